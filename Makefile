@@ -1,0 +1,49 @@
+# The README's two commands: `make demo` and `make test`. Each installs the Debian packages it
+# needs when they are missing (tools/install-deps.sh, quick when all are there), configures,
+# builds and runs.
+BUILD ?= build
+ASAN_BUILD ?= build-asan
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+# Tests that open GLFW windows need an X server; without one, run them under Xvfb.
+ifeq ($(DISPLAY),)
+XRUN = xvfb-run -a -s "-screen 0 1920x1200x24"
+else
+XRUN =
+endif
+
+.PHONY: all deps configure build test demo sanitize bench clean
+
+all: build
+
+deps:
+	@./tools/install-deps.sh
+
+configure: deps
+	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && $(XRUN) ctest --output-on-failure -j $(JOBS) --timeout 1500
+
+demo: build
+	@./tools/demo.sh $(BUILD) out/demo
+
+# The unit tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Test suites whose
+# names end in Integration are whole-pipeline runs and are left to `make test`.
+sanitize: deps
+	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMUGEN_SANITIZE=ON \
+	  -DMUGEN_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(XRUN) ctest --output-on-failure -j $(JOBS) -E 'Integration' --timeout 1500
+
+bench: build
+	@for b in $(BUILD)/tests/bench/*_bench; do echo "== $$b"; $$b; done
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD)

@@ -1,0 +1,8 @@
+# mugen-capture: camera backends, sync, recorder, daemon, calibration, the virtual studio.
+mugen_glob_sources(CAPTURE_SRCS ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(mugen_capture_lib STATIC ${CAPTURE_SRCS})
+target_include_directories(mugen_capture_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(mugen_capture_lib
+  PUBLIC mugen_core mugen_gl CLI11::CLI11 ${OpenCV_LIBS} OpenVDB::openvdb PkgConfig::ARAVIS)
+add_executable(mugen-capture main.cc)
+target_link_libraries(mugen-capture PRIVATE mugen_capture_lib)

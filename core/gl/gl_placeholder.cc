@@ -1,0 +1,1 @@
+// Placeholder until the GL helpers land; removed then.

@@ -1,0 +1,19 @@
+#include "preprocess/program.h"
+
+#include <CLI/CLI.hpp>
+
+#include "core/cli.h"
+
+namespace mugen::preprocess {
+
+int programMain(int argc, char** argv) {
+  CLI::App app{
+      "mugen-preprocess: reconstructs takes into clips (silhouettes, visual hull, coloured mesh, "
+      "skeleton per frame) and links clips into a motion graph with transition clips."};
+  app.require_subcommand(1);
+  // Subcommands are registered here as they are built.
+  CLI11_PARSE(app, argc, argv);
+  return 0;
+}
+
+}  // namespace mugen::preprocess

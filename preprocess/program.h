@@ -1,0 +1,8 @@
+#pragma once
+
+namespace mugen::preprocess {
+
+// mugen-preprocess: parses the command line (CLI11, --help on every subcommand) and runs it.
+int programMain(int argc, char** argv);
+
+}  // namespace mugen::preprocess
