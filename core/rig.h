@@ -58,4 +58,16 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
 // metres / metres_per_unit), image_width, image_height.
 void exportOpenCvCamera(const Camera& cam, const std::string& path, double metres_per_unit);
 
+// The same rig expressed in a new world frame: every cam_from_world becomes
+// cam_from_world * old_world_from_new_world, and the capture volume is replaced by the bounding
+// box of its transformed corners (exact for rotations that permute axes). Image-space behaviour
+// is unchanged: a point projects to the same pixel before and after, once it is transformed too.
+// Throws mugen::Error when the transform is not rigid.
+Rig transformRig(const Rig& rig, const Eigen::Isometry3d& new_world_from_old_world);
+
+// The rotation taking a world whose up axis is `old_up` (e.g. +Y for glTF and many
+// calibration tools, -Z for some) to mugen's +Z-up world, turning about the x axis when the two
+// axes are opposite. Use with transformRig (and to turn points) on import.
+Eigen::Isometry3d zUpFromUp(const Eigen::Vector3d& old_up);
+
 }  // namespace mugen
