@@ -36,6 +36,9 @@ nlohmann::json readJsonFile(const std::string& path) {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw Error(atOffset(path, e.byte), std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. a number too large for a double: no offset is known.
+    throw Error(path, std::string("invalid JSON: ") + e.what());
   }
 }
 

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <regex>
 #include <sstream>
 
 #include "core/camera_cv.h"
@@ -57,10 +58,12 @@ cv::Mat readMatrix(const cv::FileNode& n, const std::string& path, const std::st
   try {
     n >> m;
   } catch (const cv::Exception& e) {
-    throw Error(path, "key " + key + ": not a valid opencv-matrix (" + e.err + ")");
+    throw Error(path, "key " + key +
+                          ": not a complete opencv-matrix (it needs rows, cols, dt and rows*cols "
+                          "data values; OpenCV: " + e.err + ")");
   }
   MUGEN_CHECK(!m.empty(), path,
-              "key " << key << ": not a valid opencv-matrix (missing rows, cols, dt or data)");
+              "key " << key << ": not a complete opencv-matrix (missing rows, cols, dt or data)");
   return m;
 }
 
@@ -70,6 +73,18 @@ int readSize(const cv::FileNode& n, const std::string& path, const std::string& 
   MUGEN_CHECK(std::isfinite(v) && v == std::floor(v) && v > 0 && v < (1 << 20), path,
               "key " << key << ": expected a positive integer, got " << v);
   return static_cast<int>(v);
+}
+
+// OpenCV 4.6 reports a parse error with the parser function in `err` and "(LINE): reason" in
+// `func`; other versions differ, so fall back to whatever text there is.
+[[noreturn]] void throwParseError(const std::string& path, const cv::Exception& e) {
+  static const std::regex kLineReason(R"(^\((\d+)\): (.*)$)");
+  std::smatch m;
+  if (std::regex_match(e.func, m, kLineReason))
+    throw Error(path + ":" + m[1].str(),
+                "malformed or truncated OpenCV FileStorage file (XML or YAML): " + m[2].str());
+  throw Error(path, "malformed or truncated OpenCV FileStorage file (XML or YAML): " + e.err +
+                        (e.func.empty() ? "" : " (" + e.func + ")"));
 }
 
 }  // namespace
@@ -88,7 +103,7 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
-    throw Error(path, "not a readable OpenCV FileStorage file (XML or YAML): " + e.err);
+    throwParseError(path, e);
   }
   MUGEN_CHECK(fs.isOpened(), path, "not a readable OpenCV FileStorage file (XML or YAML)");
 
