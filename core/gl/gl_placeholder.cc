@@ -1,1 +1,0 @@
-// Placeholder until the GL helpers land; removed then.
