@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <opencv2/calib3d.hpp>
 #include <random>
 
@@ -57,6 +58,7 @@ TEST(Camera, ProjectAgreesWithOpenCvProjectPoints) {
     ASSERT_TRUE(c.project(pts[i], &px));
     worst = std::max(worst, (px - Eigen::Vector2d(cv_px[i].x, cv_px[i].y)).norm());
   }
+  std::printf("  2000 points: worst disagreement with cv::projectPoints %.3g px\n", worst);
   EXPECT_LT(worst, 1e-6) << "largest disagreement with cv::projectPoints in px";
   // The distortion must matter here, or the comparison proves little.
   Camera pinhole = c;
@@ -75,6 +77,8 @@ TEST(Camera, DistortUndistortRoundTrip) {
     const Eigen::Vector2d u(ux(rng), uy(rng));
     worst = std::max(worst, (c.undistort(c.distort(u)) - u).norm());
   }
+  std::printf("  5000 points: worst distort/undistort error %.3g (normalized), %.3g px\n", worst,
+              worst * c.fx);
   EXPECT_LT(worst, 1e-9);  // normalized units; 1e-9 * fx ~ 1e-6 px
 }
 
@@ -94,7 +98,8 @@ TEST(Camera, UndistortMatchesOpenCvUndistortPoints) {
         c.undistort(Eigen::Vector2d((in[i].x - c.cx) / c.fx, (in[i].y - c.cy) / c.fy));
     worst = std::max(worst, (u - Eigen::Vector2d(out[i].x, out[i].y)).norm() * c.fx);
   }
-  EXPECT_LT(worst, 1e-4);  // px; OpenCV's fixed-point iteration is the less accurate side
+  std::printf("  undistort vs cv::undistortPoints: worst %.3g px\n", worst);
+  EXPECT_LT(worst, 1e-6);  // px
 }
 
 TEST(Camera, ProjectUnprojectRoundTrip) {
@@ -111,6 +116,8 @@ TEST(Camera, ProjectUnprojectRoundTrip) {
     // Back again: a point along the ray projects to the same pixel.
     worst_px = std::max(worst_px, (c.project(c.center() + 2.5 * ray) - px).norm());
   }
+  std::printf("  2000 points: worst reprojection %.3g px, unproject %.3g m, ray %.3g\n", worst_px,
+              worst_m, worst_ray);
   EXPECT_LT(worst_px, 1e-6);
   EXPECT_LT(worst_m, 1e-6);
   EXPECT_LT(worst_ray, 1e-9);
