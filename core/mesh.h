@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // AlignedBox3f
 #include <array>
 #include <cstdint>
 #include <string>
@@ -28,7 +29,9 @@ struct Mesh {
   double signedVolume() const;  // m^3, positive for a closed outward-wound mesh
   // Every edge is shared by exactly two triangles, used once in each direction.
   bool isClosed() const;
-  // Components connected through shared vertices; `labels` (optional) gets one per vertex.
+  // Components connected through shared vertices; `labels` (optional) gets one per vertex,
+  // numbered by each component's lowest vertex index; vertices on no triangle get -1 and are not
+  // counted.
   int connectedComponents(std::vector<int>* labels = nullptr) const;
   Eigen::AlignedBox3f bounds() const;
 
@@ -41,6 +44,8 @@ enum class PlyFormat { kBinaryLittleEndian, kAscii };
 
 // Reads vertex x y z [nx ny nz] [red green blue [alpha]] and face vertex_indices (triangles;
 // polygons are fanned). Throws mugen::Error with file, offset or line, and the reason.
+// Reads binary little- and big-endian and ASCII; other elements and properties are skipped;
+// float colours (0..1) are scaled to 0..255. Layout as written: docs/formats.md.
 Mesh readPly(const std::string& path);
 // Writes vertex x y z (float), nx ny nz (when present), red green blue (uchar, when present), and
 // face list uchar int vertex_indices, which MeshLab, Blender and assimp read. Atomic.
