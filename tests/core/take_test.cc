@@ -1,0 +1,387 @@
+#include "core/take.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/fileio.h"
+#include "tests/support/test_support.h"
+
+namespace fs = std::filesystem;
+using mugen::Error;
+using mugen::Image;
+using mugen::PixelFormat;
+using mugen::TakeInfo;
+using mugen::TakeReader;
+using mugen::TakeWriter;
+
+namespace {
+
+// A pattern that differs per camera, frame and pixel, so a swapped or shifted frame shows.
+Image pattern(int w, int h, PixelFormat f, int cam, uint32_t frame) {
+  Image img;
+  img.width = w;
+  img.height = h;
+  img.format = f;
+  img.data.resize(img.expectedSize());
+  for (size_t i = 0; i < img.data.size(); ++i)
+    img.data[i] = static_cast<uint8_t>(i * 7 + cam * 31 + frame * 13);
+  return img;
+}
+
+struct Fixture {
+  mugen::Rig rig;
+  TakeInfo info;
+  Fixture() {
+    const std::pair<const char*, PixelFormat> cams[] = {
+        {"cam0", PixelFormat::kMono8}, {"cam1", PixelFormat::kRgb8}, {"cam2", PixelFormat::kBayerRG8}};
+    info.source = "test";
+    info.fps = 25;
+    for (auto [name, f] : cams) {
+      mugen::TakeCamera c;
+      c.name = name;
+      c.serial = std::string("SN-") + name;
+      c.width = 16;
+      c.height = 12;
+      c.format = f;
+      info.cameras.push_back(c);
+      mugen::Camera rc;
+      rc.name = name;
+      rc.width = 16;
+      rc.height = 12;
+      rc.fx = rc.fy = 20;
+      rc.cx = 8;
+      rc.cy = 6;
+      rig.cameras.push_back(rc);
+    }
+    rig.name = "test-rig";
+  }
+  std::vector<std::optional<Image>> set(uint32_t s) const {
+    std::vector<std::optional<Image>> out;
+    for (size_t i = 0; i < info.cameras.size(); ++i)
+      out.push_back(pattern(info.cameras[i].width, info.cameras[i].height, info.cameras[i].format,
+                            static_cast<int>(i), s));
+    return out;
+  }
+  // Sets 0..n-1 complete.
+  void write(const std::string& dir, uint32_t n, bool finish = true) const {
+    TakeWriter w(dir, rig, info);
+    for (uint32_t s = 0; s < n; ++s) w.writeSet(s, s / info.fps, set(s));
+    if (finish) w.finish();
+  }
+};
+
+std::string expectError(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected a mugen::Error";
+  return "";
+}
+
+void flipByte(const std::string& path, uint64_t offset) {
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekg(static_cast<std::streamoff>(offset));
+  char c;
+  f.read(&c, 1);
+  c ^= 0x5A;
+  f.seekp(static_cast<std::streamoff>(offset));
+  f.write(&c, 1);
+}
+
+constexpr uint64_t kFileHeader = 96, kRecordHeader = 48;
+
+}  // namespace
+
+TEST(Take, RoundTripKeepsEveryPixelAndTheCounts) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture fx;
+  {
+    TakeWriter w(dir, fx.rig, fx.info);
+    w.writeSet(0, 0.0, fx.set(0));
+    auto s1 = fx.set(1);
+    s1[1].reset();  // cam1 missing in set 1
+    w.writeSet(1, 0.04, s1);
+    // Set 2 lost entirely (never delivered); set 3 arrives.
+    w.writeSet(3, 0.12, fx.set(3));
+    w.countDropped(2, 4);
+    w.writeBackground(0, pattern(16, 12, PixelFormat::kMono8, 9, 9));
+    w.writeBackground(1, pattern(16, 12, PixelFormat::kRgb8, 8, 8));
+    w.finish();
+  }
+  TakeReader r(dir);
+  EXPECT_EQ(r.frameCount(), 4u);
+  EXPECT_EQ(r.cameraCount(), 3u);
+  EXPECT_EQ(r.info().status, "complete");
+  EXPECT_EQ(r.info().source, "test");
+  EXPECT_DOUBLE_EQ(r.info().fps, 25);
+  EXPECT_EQ(r.info().incomplete_sets, (std::vector<uint32_t>{1, 2}));
+  EXPECT_EQ(r.info().dropped_sets, 1u);
+  EXPECT_EQ(r.info().cameras[0].serial, "SN-cam0");
+  EXPECT_EQ(r.info().cameras[2].format, PixelFormat::kBayerRG8);
+  EXPECT_EQ(r.info().cameras[1].incomplete, 2u);
+  EXPECT_EQ(r.info().cameras[0].incomplete, 1u);
+  EXPECT_EQ(r.info().cameras[2].dropped, 4u);
+  EXPECT_EQ(r.info().cameras[1].frames_recorded, 2u);
+  EXPECT_EQ(r.cameraIndex("cam2"), 2);
+  EXPECT_EQ(r.cameraIndex("nope"), -1);
+  EXPECT_EQ(r.rig().cameras.size(), 3u);
+  for (uint32_t s : {0u, 1u, 3u}) {
+    const auto got = r.readSet(s);
+    const auto want = fx.set(s);
+    for (size_t i = 0; i < 3; ++i) {
+      if (s == 1 && i == 1) {
+        EXPECT_FALSE(got[i].has_value());
+        continue;
+      }
+      ASSERT_TRUE(got[i].has_value()) << "set " << s << " cam " << i;
+      EXPECT_EQ(got[i]->data, want[i]->data) << "set " << s << " cam " << i;
+      EXPECT_EQ(got[i]->format, want[i]->format);
+    }
+  }
+  for (const auto& img : r.readSet(2)) EXPECT_FALSE(img.has_value());
+  ASSERT_TRUE(r.background(0).has_value());
+  EXPECT_EQ(r.background(0)->data, pattern(16, 12, PixelFormat::kMono8, 9, 9).data);
+  EXPECT_EQ(r.background(1)->data, pattern(16, 12, PixelFormat::kRgb8, 8, 8).data);
+  EXPECT_FALSE(r.background(2).has_value());
+  EXPECT_NE(expectError([&] { r.readSet(4); }).find("frame 4"), std::string::npos);
+  EXPECT_EQ(r.groundTruthMeshPath(7), dir + "/ground_truth/frame_000007.ply");
+}
+
+TEST(Take, WriterRejectsMismatchedImagesAndOrder) {
+  mugen::test::TempDir tmp;
+  Fixture fx;
+  TakeWriter w(tmp.str("take"), fx.rig, fx.info);
+  auto bad = fx.set(0);
+  bad[2] = pattern(8, 8, PixelFormat::kBayerRG8, 2, 0);
+  const std::string e = expectError([&] { w.writeSet(0, 0, bad); });
+  EXPECT_NE(e.find("camera cam2"), std::string::npos) << e;
+  EXPECT_NE(e.find("8x8"), std::string::npos) << e;
+  w.writeSet(5, 0, fx.set(5));
+  EXPECT_NE(expectError([&] { w.writeSet(5, 0, fx.set(5)); }).find("increasing"), std::string::npos);
+  EXPECT_NE(expectError([&] { TakeWriter again(tmp.str("take"), fx.rig, fx.info); }).find("already contains"),
+            std::string::npos);
+}
+
+TEST(Take, UnfinishedTakeAsksForRecovery) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture().write(dir, 3, /*finish=*/false);
+  const std::string e = expectError([&] { TakeReader r(dir); });
+  EXPECT_NE(e.find("recover"), std::string::npos) << e;
+  fs::remove(dir + "/take.json");
+  const std::string e2 = expectError([&] { TakeReader r(dir); });
+  EXPECT_NE(e2.find("take.json"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("recover"), std::string::npos) << e2;
+}
+
+TEST(Take, TruncatedFrameFileNamesFileCameraAndFrame) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture().write(dir, 4);
+  const std::string cam1 = dir + "/frames/cam1.frames";
+  const uint64_t rec = kRecordHeader + 16 * 12 * 3;
+  fs::resize_file(cam1, kFileHeader + 3 * rec + 100);  // set 3's payload cut short
+  TakeReader r(dir);
+  EXPECT_TRUE(r.readImage(2, 1).has_value());
+  const std::string e = expectError([&] { r.readImage(3, 1); });
+  EXPECT_NE(e.find("cam1.frames"), std::string::npos) << e;
+  EXPECT_NE(e.find("offset " + std::to_string(kFileHeader + 3 * rec)), std::string::npos) << e;
+  EXPECT_NE(e.find("camera cam1"), std::string::npos) << e;
+  EXPECT_NE(e.find("frame 3"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  // Cut inside set 2's header: the index now points past the end; the reader refuses at open.
+  fs::resize_file(cam1, kFileHeader + 2 * rec + 10);
+  const std::string e2 = expectError([&] { TakeReader r2(dir); });
+  EXPECT_NE(e2.find("index.wal"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("camera cam1"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("past the end"), std::string::npos) << e2;
+  fs::resize_file(cam1, 40);
+  const std::string e3 = expectError([&] { TakeReader r3(dir); });
+  EXPECT_NE(e3.find("cam1.frames at offset 0"), std::string::npos) << e3;
+  EXPECT_NE(e3.find("truncated"), std::string::npos) << e3;
+}
+
+TEST(Take, CorruptedRecordsAreCaughtByTheirChecksums) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture().write(dir, 3);
+  const std::string cam0 = dir + "/frames/cam0.frames";
+  const uint64_t rec = kRecordHeader + 16 * 12;
+  flipByte(cam0, kFileHeader + rec + kRecordHeader + 50);  // payload of set 1
+  flipByte(cam0, kFileHeader + 2 * rec + 16);              // header (width) of set 2
+  TakeReader r(dir);
+  EXPECT_TRUE(r.readImage(0, 0).has_value());
+  std::string e = expectError([&] { r.readImage(1, 0); });
+  EXPECT_NE(e.find("cam0.frames at offset " + std::to_string(kFileHeader + rec)), std::string::npos) << e;
+  EXPECT_NE(e.find("frame 1"), std::string::npos) << e;
+  EXPECT_NE(e.find("payload checksum mismatch"), std::string::npos) << e;
+  e = expectError([&] { r.readSet(2); });
+  EXPECT_NE(e.find("camera cam0"), std::string::npos) << e;
+  EXPECT_NE(e.find("record header checksum mismatch"), std::string::npos) << e;
+  // A wrong magic in the file header.
+  flipByte(cam0, 0);
+  e = expectError([&] { TakeReader r2(dir); });
+  EXPECT_NE(e.find("bad magic"), std::string::npos) << e;
+}
+
+TEST(Take, CorruptedOrTruncatedIndexIsRejected) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture().write(dir, 3);
+  const std::string wal = dir + "/frames/index.wal";
+  const uint64_t entry = 20 + 8 * 3;
+  {
+    const auto backup = mugen::readFileBytes(wal);
+    flipByte(wal, 16 + entry + 20);  // entry 1's offset for camera 0
+    std::string e = expectError([&] { TakeReader r(dir); });
+    EXPECT_NE(e.find("index.wal at offset " + std::to_string(16 + entry)), std::string::npos) << e;
+    EXPECT_NE(e.find("checksum"), std::string::npos) << e;
+    mugen::writeFileAtomic(wal, std::string(backup.begin(), backup.end()));
+  }
+  fs::resize_file(wal, 16 + 2 * entry + 5);
+  std::string e = expectError([&] { TakeReader r(dir); });
+  EXPECT_NE(e.find("index.wal at offset " + std::to_string(16 + 2 * entry)), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated index entry"), std::string::npos) << e;
+  fs::resize_file(wal, 16 + 2 * entry);
+  e = expectError([&] { TakeReader r(dir); });
+  EXPECT_NE(e.find("2 frame sets"), std::string::npos) << e;
+  EXPECT_NE(e.find("frame_count 3"), std::string::npos) << e;
+  fs::resize_file(wal, 7);
+  e = expectError([&] { TakeReader r(dir); });
+  EXPECT_NE(e.find("index.wal at offset 0"), std::string::npos) << e;
+}
+
+TEST(Take, BadTakeJsonNamesTheField) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture().write(dir, 2);
+  const std::string tj = dir + "/take.json";
+  const nlohmann::json good = mugen::readJsonFile(tj);
+  auto withJson = [&](const nlohmann::json& j) {
+    mugen::writeJsonAtomic(tj, j);
+    return expectError([&] { TakeReader r(dir); });
+  };
+  nlohmann::json j = good;
+  j["version"] = 99;
+  std::string e = withJson(j);
+  EXPECT_NE(e.find("\"version\""), std::string::npos) << e;
+  EXPECT_NE(e.find("99"), std::string::npos) << e;
+  j = good;
+  j["cameras"][1]["pixel_format"] = "YUV9000";
+  e = withJson(j);
+  EXPECT_NE(e.find("cameras[1].pixel_format"), std::string::npos) << e;
+  j = good;
+  j.erase("frame_count");
+  e = withJson(j);
+  EXPECT_NE(e.find("frame_count"), std::string::npos) << e;
+  j = good;
+  j["fps"] = -3;
+  e = withJson(j);
+  EXPECT_NE(e.find("fps"), std::string::npos) << e;
+  j = good;
+  j["cameras"][0]["width"] = 17;
+  e = withJson(j);
+  EXPECT_NE(e.find("cam0"), std::string::npos) << e;
+  j = good;
+  j["incomplete_sets"] = {5};
+  e = withJson(j);
+  EXPECT_NE(e.find("incomplete_sets"), std::string::npos) << e;
+  mugen::writeFileAtomic(tj, "{\"version\": 1, \"source\": ");
+  e = expectError([&] { TakeReader r(dir); });
+  EXPECT_NE(e.find("take.json at offset"), std::string::npos) << e;
+  EXPECT_NE(e.find("invalid JSON"), std::string::npos) << e;
+}
+
+TEST(Take, RecoverAfterACrashDropsTheTornTail) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture fx;
+  fx.write(dir, 10, /*finish=*/false);  // the writer "dies": no finish()
+  // The crash hit while set 10 was being written: cam0's record is whole, cam1's half there,
+  // and the index entry never made it.
+  {
+    TakeWriter probe(tmp.str("scratch"), fx.rig, fx.info);
+    probe.writeSet(10, 0.4, fx.set(10));
+  }
+  const auto rec0 = mugen::readFileBytes(tmp.str("scratch/frames/cam0.frames"));
+  const auto rec1 = mugen::readFileBytes(tmp.str("scratch/frames/cam1.frames"));
+  {
+    std::ofstream a(dir + "/frames/cam0.frames", std::ios::app | std::ios::binary);
+    a.write(reinterpret_cast<const char*>(rec0.data() + kFileHeader), rec0.size() - kFileHeader);
+    std::ofstream b(dir + "/frames/cam1.frames", std::ios::app | std::ios::binary);
+    b.write(reinterpret_cast<const char*>(rec1.data() + kFileHeader), 200);
+  }
+  const auto res = mugen::recoverTake(dir);
+  EXPECT_EQ(res.frame_sets, 10u);
+  EXPECT_EQ(res.discarded_bytes, 200u);
+  EXPECT_EQ(res.frames, 30u);
+  TakeReader r(dir);
+  EXPECT_EQ(r.frameCount(), 10u);
+  EXPECT_EQ(r.info().status, "recovered");
+  EXPECT_TRUE(r.info().incomplete_sets.empty());
+  EXPECT_EQ(r.info().cameras[1].serial, "SN-cam1");
+  for (uint32_t s = 0; s < 10; ++s) {
+    const auto got = r.readSet(s);
+    const auto want = fx.set(s);
+    for (size_t i = 0; i < 3; ++i) {
+      ASSERT_TRUE(got[i]);
+      EXPECT_EQ(got[i]->data, want[i]->data) << "set " << s << " cam " << i;
+    }
+  }
+}
+
+TEST(Take, RecoverRebuildsTakeJsonFromTheFrameFiles) {
+  mugen::test::TempDir tmp;
+  const std::string dir = tmp.str("take");
+  Fixture fx;
+  {
+    TakeWriter w(dir, fx.rig, fx.info);
+    for (uint32_t s = 0; s < 6; ++s) {
+      auto set = fx.set(s);
+      if (s == 2) set[0].reset();
+      w.writeSet(s, s * 0.04, set);
+    }
+  }
+  fs::remove(dir + "/take.json");
+  fs::remove(dir + "/frames/index.wal");
+  const auto res = mugen::recoverTake(dir);
+  EXPECT_EQ(res.frame_sets, 6u);
+  TakeReader r(dir);
+  ASSERT_EQ(r.cameraCount(), 3u);
+  EXPECT_EQ(r.info().cameras[0].name, "cam0");
+  EXPECT_EQ(r.info().cameras[1].format, PixelFormat::kRgb8);
+  EXPECT_EQ(r.info().incomplete_sets, (std::vector<uint32_t>{2}));
+  EXPECT_FALSE(r.readImage(2, 0).has_value());
+  EXPECT_EQ(r.readImage(5, 2)->data, fx.set(5)[2]->data);
+  EXPECT_NEAR(r.readImage(4, 1).has_value() ? 1 : 0, 1, 0);
+}
+
+TEST(Take, RecoverRejectsAFolderThatIsNoTake) {
+  mugen::test::TempDir tmp;
+  const std::string e = expectError([&] { mugen::recoverTake(tmp.str()); });
+  EXPECT_NE(e.find("not a take"), std::string::npos) << e;
+}
+
+TEST(Image, PixelFormatNamesAndBayerDemosaic) {
+  PixelFormat f;
+  ASSERT_TRUE(mugen::parsePixelFormat("BayerGB8", &f));
+  EXPECT_EQ(f, PixelFormat::kBayerGB8);
+  EXPECT_STREQ(mugen::pixelFormatName(PixelFormat::kMono16), "Mono16");
+  EXPECT_FALSE(mugen::parsePixelFormat("RGB9", &f));
+  // A flat red scene seen through an RGGB mosaic: R at (0,0) only.
+  Image raw{8, 8, PixelFormat::kBayerRG8, std::vector<uint8_t>(64, 0)};
+  for (int y = 0; y < 8; y += 2)
+    for (int x = 0; x < 8; x += 2) raw.data[y * 8 + x] = 200;
+  const Image rgb = mugen::toRgb8(raw);
+  const size_t mid = (4 * 8 + 4) * 3;
+  EXPECT_GT(rgb.data[mid], 150);
+  EXPECT_LT(rgb.data[mid + 1], 30);
+  EXPECT_LT(rgb.data[mid + 2], 30);
+}
