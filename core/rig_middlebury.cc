@@ -121,6 +121,9 @@ Rig importMiddleburyPar(const std::string& path, int width, int height) {
     MUGEN_CHECK(!rig.find(cam.name), where, "image name: duplicate '" << toks[0] << "'");
     rig.cameras.push_back(std::move(cam));
   }
+  // A file cut inside the last number still has 22 fields; only the missing newline tells.
+  MUGEN_CHECK(li < lines.size() || text.ends_with('\n'), lineWhere(path, li),
+              "truncated: the last image line does not end with a newline");
   MUGEN_CHECK(!nextLine(&toks), lineWhere(path, li),
               "more image lines than the count on the first line (" << count << ")");
   rig.validate(path);

@@ -97,7 +97,22 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
   // Read it ourselves first: a missing file and an empty file get a plain message rather than
   // OpenCV's.
   const std::string text = readFileText(path);
-  MUGEN_CHECK(text.find_first_not_of(" \t\r\n") != std::string::npos, path, "empty file");
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  MUGEN_CHECK(first != std::string::npos, path, "empty file");
+  // OpenCV 4.6's XML parser reads past the end of its buffer when the text stops (or has a NUL)
+  // right after an attribute's '=': it crashes on exactly the truncated files we must report.
+  // Neither can occur in a complete text file, so catch both before OpenCV sees the text.
+  const size_t nul = text.find('\0');
+  MUGEN_CHECK(nul == std::string::npos, atOffset(path, nul),
+              "NUL byte: a binary or corrupted file, not OpenCV XML or YAML");
+  if (text[first] == '<') {
+    static const std::string kClose = "</opencv_storage>";
+    const size_t last = text.find_last_not_of(" \t\r\n");
+    MUGEN_CHECK(last + 1 >= kClose.size() &&
+                    text.compare(last + 1 - kClose.size(), kClose.size(), kClose) == 0,
+                atOffset(path, last + 1),
+                "truncated XML: the file does not end with " << kClose);
+  }
 
   cv::FileStorage fs;
   try {

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 #include <regex>
 
 #include "core/error.h"
@@ -55,6 +56,9 @@ Rig makeRig() {
 }
 
 void writeText(const std::string& path, const std::string& text) {
+  // A fresh file rather than a truncated one: ext4 flushes a file truncated and rewritten on
+  // close (auto_da_alloc), which made the damage sweeps take seconds.
+  std::filesystem::remove(path);
   std::ofstream(path, std::ios::binary) << text;
 }
 
@@ -86,6 +90,64 @@ void expectSameCamera(const Camera& a, const Camera& b, double tol) {
   EXPECT_NEAR(a.distortion.p2, b.distortion.p2, tol);
   EXPECT_NEAR(a.distortion.k3, b.distortion.k3, tol);
   EXPECT_LE((a.cam_from_world.matrix() - b.cam_from_world.matrix()).cwiseAbs().maxCoeff(), tol);
+}
+
+
+// Feeds `load` every prefix of `good` (every truncation point) and `flips` single-byte
+// corruptions of it. Each must either throw a mugen::Error naming the file, or (a cut that only
+// dropped trailing whitespace, a flipped digit) read as a valid result; a truncated file must
+// never read as something different from the original. Any other exception type fails.
+template <typename Load, typename Same>
+void sweepDamage(const std::string& path, const std::string& good, Load load, Same same,
+                 int flips = 150) {
+  int errors = 0, accepted = 0;
+  auto attempt = [&](const std::string& text, bool truncated, const std::string& what) {
+    writeText(path, text);
+    try {
+      const auto result = load();
+      ++accepted;
+      if (truncated) EXPECT_TRUE(same(result)) << what << " read as valid but different";
+    } catch (const Error& e) {
+      ++errors;
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << what << ": " << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << what << ": threw a non-mugen exception: " << e.what();
+    }
+  };
+  // Every cut near the ends (headers, closing brackets), about 300 spread over the middle:
+  // trying all of them costs seconds on a loaded machine and finds nothing more.
+  const size_t step = std::max<size_t>(1, good.size() / 300);
+  size_t cuts = 0;
+  for (size_t cut = 0; cut < good.size(); ++cut) {
+    if (cut > 64 && cut + 64 < good.size() && cut % step) continue;
+    ++cuts;
+    attempt(good.substr(0, cut), true, "cut at byte " + std::to_string(cut));
+  }
+  std::mt19937 rng(7);
+  const std::string nasty = std::string("\0\xff[]{}.,e-+n: \n9\"<>/", 20);
+  for (int i = 0; i < flips; ++i) {
+    std::string text = good;
+    const size_t at = rng() % text.size();
+    text[at] = nasty[rng() % nasty.size()];
+    attempt(text, false, "byte " + std::to_string(at) + " set to " + std::to_string(text[at]));
+  }
+  std::printf("  %s: %zu cuts and %d flips: %d errors, %d accepted\n",
+              std::filesystem::path(path).filename().c_str(), cuts, flips, errors,
+              accepted);
+}
+
+bool sameRig(const Rig& a, const Rig& b) {
+  if (a.cameras.size() != b.cameras.size()) return false;
+  for (size_t i = 0; i < a.cameras.size(); ++i) {
+    const Camera &x = a.cameras[i], &y = b.cameras[i];
+    if (x.name != y.name || x.width != y.width || x.height != y.height || x.fx != y.fx ||
+        x.fy != y.fy || x.cx != y.cx || x.cy != y.cy || x.distortion.k1 != y.distortion.k1 ||
+        x.distortion.k2 != y.distortion.k2 || x.distortion.p1 != y.distortion.p1 ||
+        x.distortion.p2 != y.distortion.p2 || x.distortion.k3 != y.distortion.k3 ||
+        !x.cam_from_world.isApprox(y.cam_from_world, 1e-12))
+      return false;
+  }
+  return a.capture_volume.has_value() == b.capture_volume.has_value();
 }
 
 // ---------------------------------------------------------------------------------- rig.json
@@ -209,6 +271,15 @@ TEST(RigJson, CorruptFilesNameFileFieldAndReason) {
   writeText(path, huge);
   expectError([&] { Rig::load(path); }, {path, "1e999"});
   expectError([&] { Rig::load(dir.str("absent.json")); }, {"absent.json", "cannot open"});
+}
+
+TEST(RigJson, EveryTruncationAndByteFlipIsAnErrorOrHarmless) {
+  TempDir dir;
+  const std::string path = dir.str("rig.json");
+  const Rig rig = makeRig();
+  rig.save(path);
+  sweepDamage(path, readFileText(path), [&] { return Rig::load(path); },
+              [&](const Rig& r) { return sameRig(r, rig); });
 }
 
 TEST(RigJson, SaveRefusesAnInvalidRig) {
@@ -351,6 +422,18 @@ TEST(MiddleburyPar, CorruptFilesNameLineFieldAndReason) {
   expectError([&] { importMiddleburyPar(path, 0, 480); }, {"image size"});
 }
 
+TEST(MiddleburyPar, EveryTruncationAndByteFlipIsAnErrorOrHarmless) {
+  TempDir dir;
+  const std::string path = dir.str("x_par.txt");
+  const std::string good =
+      "2\na.png 500 0 320 0 500 240 0 0 1 1 0 0 0 1 0 0 0 1 0.1 0.2 2.0\n"
+      "b.png 500 0 320 0 500 240 0 0 1 0 1 0 -1 0 0 0 0 1 0.1 0.2 2.0\n";
+  writeText(path, good);
+  const Rig rig = importMiddleburyPar(path, 640, 480);
+  sweepDamage(path, good, [&] { return importMiddleburyPar(path, 640, 480); },
+              [&](const Rig& r) { return sameRig(r, rig); });
+}
+
 // ---------------------------------------------------------------------- OpenCV FileStorage
 
 TEST(OpenCvCalibration, ExportImportRoundTripXmlAndYaml) {
@@ -391,6 +474,24 @@ R: !!opencv-matrix
    data: [ 0., -1., 0., 1., 0., 0., 0., 0., 1. ]
 T: [ 100., -50., 2500. ]
 )";
+
+TEST(OpenCvCalibration, EveryTruncationAndByteFlipIsAnErrorOrHarmless) {
+  TempDir dir;
+  const Camera cam = makeCamera("cam07", 0.7);
+  for (const char* name : {"cam.xml", "cam.yml"}) {
+    const std::string path = dir.str(name);
+    exportOpenCvCamera(cam, path, 0.001);
+    Rig one;
+    one.cameras = {importOpenCvCamera(path, "cam07", 0.001)};
+    sweepDamage(path, readFileText(path),
+                [&] {
+                  Rig r;
+                  r.cameras = {importOpenCvCamera(path, "cam07", 0.001)};
+                  return r;
+                },
+                [&](const Rig& r) { return sameRig(r, one); });
+  }
+}
 
 TEST(OpenCvCalibration, ReadsAliasesMatrixRotationAndUnits) {
   TempDir dir;
@@ -464,7 +565,11 @@ TEST(OpenCvCalibration, CorruptFilesNameFileKeyAndReason) {
   bad("xml-truncated.xml",
       "<?xml version=\"1.0\"?>\n<opencv_storage>\n<camera_matrix type_id=\"opencv-matrix\">\n"
       "<rows>3</rows><cols>3</cols><dt>d</dt><data>1 0 0 0 1",
-      {"xml-truncated.xml:4", "malformed or truncated"});
+      {"truncated XML", "</opencv_storage>"});
+  bad("xml-mismatched.xml",
+      "<?xml version=\"1.0\"?>\n<opencv_storage>\n<K>1 2\n</D>\n</opencv_storage>\n",
+      {"xml-mismatched.xml:4", "malformed"});
+  bad("nul.yml", replace("ImageHeight", std::string("Image\0eight", 12)), {"offset 36", "NUL byte"});
   // With a fallback size a sizeless file reads.
   const std::string path = dir.str("sizeless.yml");
   writeText(path, replace("ImageWidth: 1280\nImageHeight: 720\n", ""));
