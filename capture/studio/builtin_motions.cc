@@ -79,13 +79,13 @@ Pose walk(double t) {
   for (int side = 0; side < 2; ++side) {
     const int hip = side == 0 ? kLHip : kRHip;
     const double l = smooth(lift[side]);
-    p.rotation[hip] = flex(70 * l);
-    p.rotation[hip + 1] = flex(-95 * l);
+    p.rotation[hip] = flex(75 * l);
+    p.rotation[hip + 1] = flex(-100 * l);
     p.rotation[hip + 2] = flex(-12 * l);
     const int sh = side == 0 ? kLShoulder : kRShoulder;
-    const double swing = 38 * (side == 0 ? -s : s);  // opposite to the leg on this side
+    const double swing = 42 * (side == 0 ? -s : s);  // opposite to the leg on this side
     p.rotation[sh] = flex(swing) * abduct(side, -16);
-    p.rotation[sh + 1] = flex(65);
+    p.rotation[sh + 1] = flex(85);
   }
   p.root_offset = Vector3d(0.012 * std::sin(phase), 0, -0.015 * std::abs(s) + 0.01);
   p.rotation[kSpine] = rotZ(6 * s) * lean(4);
