@@ -1,0 +1,223 @@
+#include "preprocess/link/graph_build.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <queue>
+
+#include "core/error.h"
+
+namespace mugen::link {
+
+namespace {
+
+// Frames of all clips numbered consecutively.
+struct FrameIndex {
+  std::vector<int> offset;
+  explicit FrameIndex(const MotionGraph& g) : offset(g.clips.size() + 1, 0) {
+    for (size_t c = 0; c < g.clips.size(); ++c) offset[c + 1] = offset[c] + static_cast<int>(g.clips[c].frames);
+  }
+  int total() const { return offset.back(); }
+  int id(int clip, uint32_t frame) const { return offset[clip] + static_cast<int>(frame); }
+};
+
+void checkTransitions(const MotionGraph& g) {
+  for (size_t t = 0; t < g.transitions.size(); ++t) {
+    const Transition& tr = g.transitions[t];
+    MUGEN_CHECK(tr.from_clip >= 0 && tr.from_clip < static_cast<int>(g.clips.size()) && tr.to_clip >= 0 &&
+                    tr.to_clip < static_cast<int>(g.clips.size()),
+                "motion graph transition " + std::to_string(t), "clip index out of range");
+    MUGEN_CHECK(tr.from_frame < g.clips[tr.from_clip].frames && tr.to_frame < g.clips[tr.to_clip].frames,
+                "motion graph transition " + std::to_string(t), "frame index out of range");
+  }
+}
+
+}  // namespace
+
+MotionGraph assembleGraph(const std::vector<GraphClip>& clips,
+                          const std::vector<TransitionCandidate>& candidates) {
+  MotionGraph g;
+  g.clips = clips;
+  for (const auto& c : candidates) {
+    Transition t;
+    t.from_clip = c.from_clip;
+    t.from_frame = c.from_frame;
+    t.to_clip = c.to_clip;
+    t.to_frame = c.to_frame;
+    t.cost = c.cost;
+    t.translation = c.match.translation;
+    t.yaw = c.match.yaw;
+    g.transitions.push_back(t);
+  }
+  checkTransitions(g);
+  return g;
+}
+
+std::vector<std::vector<int>> frameComponents(const MotionGraph& g, int* component_count) {
+  checkTransitions(g);
+  const FrameIndex fi(g);
+  const int V = fi.total();
+  std::vector<std::vector<int>> out_edges(V);
+  for (size_t c = 0; c < g.clips.size(); ++c)
+    for (uint32_t f = 0; f + 1 < g.clips[c].frames; ++f)
+      out_edges[fi.id(static_cast<int>(c), f)].push_back(fi.id(static_cast<int>(c), f + 1));
+  for (const Transition& t : g.transitions)
+    out_edges[fi.id(t.from_clip, t.from_frame)].push_back(fi.id(t.to_clip, t.to_frame));
+
+  // Tarjan's algorithm without recursion: clips can be long and a frame chain is a deep path.
+  std::vector<int> index(V, -1), low(V, 0), comp(V, -1);
+  std::vector<char> on_stack(V, 0);
+  std::vector<int> stack;
+  std::vector<std::pair<int, size_t>> call;  // vertex, next edge
+  int counter = 0, components = 0;
+  for (int s = 0; s < V; ++s) {
+    if (index[s] >= 0) continue;
+    call.push_back({s, 0});
+    index[s] = low[s] = counter++;
+    stack.push_back(s);
+    on_stack[s] = 1;
+    while (!call.empty()) {
+      auto& [v, e] = call.back();
+      if (e < out_edges[v].size()) {
+        const int w = out_edges[v][e++];
+        if (index[w] < 0) {
+          index[w] = low[w] = counter++;
+          stack.push_back(w);
+          on_stack[w] = 1;
+          call.push_back({w, 0});
+        } else if (on_stack[w]) {
+          low[v] = std::min(low[v], index[w]);
+        }
+        continue;
+      }
+      const int done = v;
+      call.pop_back();
+      if (!call.empty()) low[call.back().first] = std::min(low[call.back().first], low[done]);
+      if (low[done] == index[done]) {
+        for (;;) {
+          const int w = stack.back();
+          stack.pop_back();
+          on_stack[w] = 0;
+          comp[w] = components;
+          if (w == done) break;
+        }
+        ++components;
+      }
+    }
+  }
+  if (component_count) *component_count = components;
+  std::vector<std::vector<int>> per_clip(g.clips.size());
+  for (size_t c = 0; c < g.clips.size(); ++c)
+    per_clip[c].assign(comp.begin() + fi.offset[c], comp.begin() + fi.offset[c + 1]);
+  return per_clip;
+}
+
+SccSummary pruneToLargestScc(MotionGraph& g) {
+  SccSummary s;
+  int count = 0;
+  const auto comp = frameComponents(g, &count);
+  std::vector<size_t> size(count, 0);
+  for (const auto& c : comp)
+    for (int id : c) ++size[id];
+  for (const auto& c : comp) s.frames_total += c.size();
+  s.transition_map.assign(g.transitions.size(), -1);
+  if (count == 0) {
+    s.clips_dropped = g.clips.size();
+    for (const auto& c : g.clips) s.dropped_clips.push_back(c.name);
+    s.transitions_dropped = g.transitions.size();
+    g.clips.clear();
+    g.transitions.clear();
+    g.loops.clear();
+    g.wait.clear();
+    return s;
+  }
+  // The largest component by frames; ties go to the one holding the earliest frame (components
+  // are numbered in a fixed order, so the choice does not vary between runs).
+  int best = 0;
+  for (int k = 1; k < count; ++k)
+    if (size[k] > size[best]) best = k;
+  s.frames_kept = size[best];
+
+  std::vector<int> clip_map(g.clips.size(), -1);
+  std::vector<GraphClip> clips;
+  for (size_t c = 0; c < g.clips.size(); ++c) {
+    if (std::find(comp[c].begin(), comp[c].end(), best) != comp[c].end()) {
+      clip_map[c] = static_cast<int>(clips.size());
+      clips.push_back(g.clips[c]);
+    } else {
+      s.dropped_clips.push_back(g.clips[c].name);
+    }
+  }
+  std::vector<Transition> kept;
+  for (size_t t = 0; t < g.transitions.size(); ++t) {
+    const Transition& tr = g.transitions[t];
+    if (comp[tr.from_clip][tr.from_frame] != best || comp[tr.to_clip][tr.to_frame] != best) continue;
+    Transition n = tr;
+    n.from_clip = clip_map[tr.from_clip];
+    n.to_clip = clip_map[tr.to_clip];
+    s.transition_map[t] = static_cast<int>(kept.size());
+    kept.push_back(n);
+  }
+  s.clips_dropped = g.clips.size() - clips.size();
+  s.transitions_dropped = g.transitions.size() - kept.size();
+  g.clips = std::move(clips);
+  g.transitions = std::move(kept);
+  g.loops.clear();
+  g.wait.clear();
+  return s;
+}
+
+void computeWaits(MotionGraph& g) {
+  checkTransitions(g);
+  const FrameIndex fi(g);
+  const int V = fi.total();
+  const int C = static_cast<int>(g.clips.size());
+  // Edges reversed: from each frame back to the frames that reach it, with their cost.
+  std::vector<std::vector<std::pair<int, int32_t>>> in_edges(V);
+  for (int c = 0; c < C; ++c)
+    for (uint32_t f = 0; f + 1 < g.clips[c].frames; ++f) in_edges[fi.id(c, f + 1)].push_back({fi.id(c, f), 1});
+  for (const Transition& t : g.transitions)
+    in_edges[fi.id(t.to_clip, t.to_frame)].push_back(
+        {fi.id(t.from_clip, t.from_frame), static_cast<int32_t>(t.length) + 1});
+
+  g.wait.assign(C, {});
+  for (int c = 0; c < C; ++c) g.wait[c].assign(g.clips[c].frames, std::vector<int32_t>(C, -1));
+  constexpr int64_t kInf = std::numeric_limits<int64_t>::max();
+  std::vector<int64_t> dist(V);
+  for (int d = 0; d < C; ++d) {
+    // Dijkstra from every frame of d at once, over the reversed edges.
+    std::fill(dist.begin(), dist.end(), kInf);
+    using Item = std::pair<int64_t, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> q;
+    for (int v = fi.offset[d]; v < fi.offset[d + 1]; ++v) {
+      dist[v] = 0;
+      q.push({0, v});
+    }
+    while (!q.empty()) {
+      const auto [dv, v] = q.top();
+      q.pop();
+      if (dv != dist[v]) continue;
+      for (const auto& [u, w] : in_edges[v])
+        if (dv + w < dist[u]) {
+          dist[u] = dv + w;
+          q.push({dist[u], u});
+        }
+    }
+    for (int c = 0; c < C; ++c)
+      for (uint32_t f = 0; f < g.clips[c].frames; ++f) {
+        const int64_t v = dist[fi.id(c, f)];
+        g.wait[c][f][d] = v == kInf ? -1 : static_cast<int32_t>(std::min<int64_t>(v, INT32_MAX));
+      }
+  }
+}
+
+void findLoops(MotionGraph& g) {
+  g.loops.clear();
+  for (size_t t = 0; t < g.transitions.size(); ++t) {
+    const Transition& tr = g.transitions[t];
+    if (tr.from_clip == tr.to_clip && tr.to_frame <= tr.from_frame)
+      g.loops.push_back(Loop{tr.from_clip, static_cast<int>(t)});
+  }
+}
+
+}  // namespace mugen::link

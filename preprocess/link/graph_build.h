@@ -1,0 +1,57 @@
+// The motion graph built from the transition search: clips, transitions with their cost and
+// alignment, pruned to the largest strongly connected component so that playback never
+// dead-ends, and the wait table (for every frame, the shortest wait until each clip can play).
+//
+// Connectivity is judged per frame, not per clip: a frame steps to the next frame of its clip
+// and, where a transition leaves it, to the transition's target frame. A clip's tail after its
+// last way out is a dead end even when the clip as a whole is linked, so transitions into it
+// are dropped.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/graph.h"
+#include "preprocess/link/search.h"
+
+namespace mugen::link {
+
+// Plugged in per edge by the link command: fills t.clip_file and t.length (the transition
+// clip's frames) for transition `index` of `graph`. Without one, transitions are cuts
+// (clip_file empty, length 0).
+class TransitionBuilder {
+ public:
+  virtual ~TransitionBuilder() = default;
+  virtual void build(const MotionGraph& graph, size_t index, Transition& t) = 0;
+};
+
+// Clips and every candidate as a transition (cuts), in the candidates' order.
+MotionGraph assembleGraph(const std::vector<GraphClip>& clips,
+                          const std::vector<TransitionCandidate>& candidates);
+
+struct SccSummary {
+  size_t frames_total = 0;
+  size_t frames_kept = 0;  // frames in the largest strongly connected component
+  size_t clips_dropped = 0;
+  size_t transitions_dropped = 0;
+  std::vector<std::string> dropped_clips;
+  // For each transition of the graph before pruning, its index after (-1: dropped).
+  std::vector<int> transition_map;
+};
+
+// Keeps the transitions whose both ends lie in the largest strongly connected component of the
+// frame graph, and the clips with at least one frame in it (clip indices are renumbered).
+SccSummary pruneToLargestScc(MotionGraph& graph);
+
+// Strongly connected components of the frame graph: component id per frame, clip by clip.
+std::vector<std::vector<int>> frameComponents(const MotionGraph& graph, int* component_count);
+
+// Fills graph.wait: a step to the next frame costs 1, a transition its clip's length + 1 (the
+// transition's frames, then the target frame). Unreachable: -1.
+void computeWaits(MotionGraph& graph);
+
+// A transition from a clip to an earlier (or the same) frame of itself closes a loop.
+void findLoops(MotionGraph& graph);
+
+}  // namespace mugen::link

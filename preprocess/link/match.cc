@@ -1,0 +1,383 @@
+#include "preprocess/link/match.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "core/error.h"
+
+namespace mugen::link {
+
+namespace {
+
+constexpr float kFar = 1e6f;  // padding: never anyone's nearest neighbour
+constexpr double kTwoPi = 2 * std::numbers::pi;
+
+double wrapAngle(double a) {
+  a = std::fmod(a, kTwoPi);
+  if (a <= -std::numbers::pi) a += kTwoPi;
+  if (a > std::numbers::pi) a -= kTwoPi;
+  return a;
+}
+
+// Squared distance from (ax, ay, az) to the nearest of m (a multiple of kLanes) points. Lanes
+// are kept apart so that the compiler vectorises the loop.
+inline float nearestSquared(float ax, float ay, float az, const float* X, const float* Y,
+                            const float* Z, int m) {
+  constexpr int L = MatchSkeleton::kLanes;
+  float best[L];
+  for (int l = 0; l < L; ++l) best[l] = std::numeric_limits<float>::max();
+  for (int j = 0; j < m; j += L) {
+    for (int l = 0; l < L; ++l) {
+      const float dx = X[j + l] - ax, dy = Y[j + l] - ay, dz = Z[j + l] - az;
+      const float d = dx * dx + dy * dy + dz * dz;
+      best[l] = d < best[l] ? d : best[l];
+    }
+  }
+  float b = best[0];
+  for (int l = 1; l < L; ++l) b = best[l] < b ? best[l] : b;
+  return b;
+}
+
+// Brent's minimisation of f on [a, b] starting from x (whose value fx is known): golden-section
+// steps where parabolic interpolation through the three best points is not trustworthy.
+template <class F>
+double brentMinimise(const F& f, double a, double b, double x, double fx, double tol,
+                     double* fmin) {
+  constexpr double kGold = 0.3819660112501051;
+  double w = x, v = x, fw = fx, fv = fx;
+  double d = 0, e = 0;
+  for (int it = 0; it < 60; ++it) {
+    const double xm = 0.5 * (a + b);
+    const double tol2 = 2 * tol;
+    if (std::abs(x - xm) <= tol2 - 0.5 * (b - a)) break;
+    bool golden = true;
+    if (std::abs(e) > tol) {
+      const double r = (x - w) * (fx - fv);
+      double q = (x - v) * (fx - fw);
+      double p = (x - v) * q - (x - w) * r;
+      q = 2 * (q - r);
+      if (q > 0) p = -p;
+      q = std::abs(q);
+      const double e_prev = e;
+      e = d;
+      if (std::abs(p) < std::abs(0.5 * q * e_prev) && p > q * (a - x) && p < q * (b - x)) {
+        d = p / q;
+        const double u = x + d;
+        if (u - a < tol2 || b - u < tol2) d = xm >= x ? tol : -tol;
+        golden = false;
+      }
+    }
+    if (golden) {
+      e = x >= xm ? a - x : b - x;
+      d = kGold * e;
+    }
+    const double u = std::abs(d) >= tol ? x + d : x + (d >= 0 ? tol : -tol);
+    const double fu = f(u);
+    if (fu <= fx) {
+      if (u >= x) a = x; else b = x;
+      v = w; fv = fw;
+      w = x; fw = fx;
+      x = u; fx = fu;
+    } else {
+      if (u < x) a = u; else b = u;
+      if (fu <= fw || w == x) {
+        v = w; fv = fw;
+        w = u; fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = u; fv = fu;
+      }
+    }
+  }
+  *fmin = fx;
+  return x;
+}
+
+SkeletonMatch finish(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
+                     double cost) {
+  SkeletonMatch m;
+  m.matched = true;
+  m.cost = cost;
+  m.points = source.size;
+  m.yaw = wrapAngle(yaw);
+  const double c = std::cos(m.yaw), s = std::sin(m.yaw);
+  const Eigen::Vector3d gt = target.centroid.cast<double>();
+  const Eigen::Vector3d rg(c * gt.x() - s * gt.y(), s * gt.x() + c * gt.y(), gt.z());
+  m.translation = source.centroid.cast<double>() - rg;
+  return m;
+}
+
+}  // namespace
+
+int resampledCount(size_t n, double sample_rate) {
+  MUGEN_CHECK(sample_rate > 0, "skeleton resampling", "the sample rate must be > 0, not " << sample_rate);
+  return static_cast<int>(std::ceil(static_cast<double>(n) / sample_rate)) + 1;
+}
+
+std::vector<Eigen::Vector3f> resamplePolyline(const std::vector<Eigen::Vector3f>& points,
+                                              int count) {
+  MUGEN_CHECK(!points.empty(), "skeleton resampling", "a part has no points");
+  MUGEN_CHECK(count >= 2, "skeleton resampling", "a part needs at least 2 samples, not " << count);
+  std::vector<double> arc(points.size(), 0.0);
+  for (size_t i = 1; i < points.size(); ++i)
+    arc[i] = arc[i - 1] + (points[i] - points[i - 1]).cast<double>().norm();
+  const double total = arc.back();
+  std::vector<Eigen::Vector3f> out(count);
+  size_t seg = 0;
+  for (int k = 0; k < count; ++k) {
+    const double s = total * k / (count - 1);
+    while (seg + 2 < points.size() && arc[seg + 1] < s) ++seg;
+    if (points.size() == 1 || total <= 0) {
+      out[k] = points.front();
+      continue;
+    }
+    const double len = arc[seg + 1] - arc[seg];
+    const double t = len > 0 ? std::clamp((s - arc[seg]) / len, 0.0, 1.0) : 0.0;
+    out[k] = (points[seg].cast<double>() * (1 - t) + points[seg + 1].cast<double>() * t).cast<float>();
+  }
+  out.front() = points.front();
+  out.back() = points.back();
+  return out;
+}
+
+MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
+  MatchSkeleton m;
+  m.part_count = static_cast<int>(s.parts.size());
+  m.valid = s.valid && !s.parts.empty();
+  for (const SkeletonPart& p : s.parts)
+    if (p.points.empty()) m.valid = false;
+  if (!m.valid) return m;
+  std::vector<Eigen::Vector3f> pts;
+  m.part_begin.push_back(0);
+  for (const SkeletonPart& p : s.parts) {
+    const auto r = resamplePolyline(p.points, resampledCount(p.points.size(), params.sample_rate));
+    pts.insert(pts.end(), r.begin(), r.end());
+    m.part_begin.push_back(static_cast<int>(pts.size()));
+  }
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) g += p.cast<double>();
+  g /= static_cast<double>(pts.size());
+  m.centroid = g.cast<float>();
+  m.size = static_cast<int>(pts.size());
+  const int padded = (m.size + MatchSkeleton::kLanes - 1) / MatchSkeleton::kLanes * MatchSkeleton::kLanes;
+  m.x.assign(padded, kFar);
+  m.y.assign(padded, kFar);
+  m.z.assign(padded, kFar);
+  for (int i = 0; i < m.size; ++i) {
+    const Eigen::Vector3f d = pts[i] - m.centroid;
+    m.x[i] = d.x();
+    m.y[i] = d.y();
+    m.z[i] = d.z();
+  }
+  return m;
+}
+
+double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
+                 double bail) {
+  // |a - R b| = |R^T a - b|: turning the source back is cheaper than turning the target.
+  const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
+  const int m = static_cast<int>(target.x.size());
+  const float* X = target.x.data();
+  const float* Y = target.y.data();
+  const float* Z = target.z.data();
+  double sum = 0;
+  for (int i = 0; i < source.size; ++i) {
+    const float ax = c * source.x[i] + s * source.y[i];
+    const float ay = -s * source.x[i] + c * source.y[i];
+    sum += std::sqrt(nearestSquared(ax, ay, source.z[i], X, Y, Z, m));
+    if (sum > bail) return sum;
+  }
+  return sum;
+}
+
+SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& target,
+                             const MatchParams& params) {
+  if (!matchable(source, target)) return {};
+  const int K = std::max(4, params.coarse_steps);
+  const double step = kTwoPi / K;
+  // Basins within this factor of the best coarse value are refined too: the best coarse sample
+  // need not lie in the basin of the global minimum.
+  constexpr double kSecondBasin = 1.15;
+  std::vector<double> f(K);
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < K; ++k) {
+    f[k] = costAtYaw(source, target, k * step, best * kSecondBasin);
+    best = std::min(best, f[k]);
+  }
+  std::vector<int> candidates;
+  for (int k = 0; k < K; ++k) {
+    const double prev = f[(k + K - 1) % K], next = f[(k + 1) % K];
+    if (f[k] <= best * kSecondBasin && f[k] <= prev && f[k] <= next) candidates.push_back(k);
+  }
+  std::stable_sort(candidates.begin(), candidates.end(), [&](int a, int b) { return f[a] < f[b]; });
+  if (candidates.size() > 2) candidates.resize(2);
+  double best_yaw = 0, best_cost = std::numeric_limits<double>::infinity();
+  const auto F = [&](double yaw) { return costAtYaw(source, target, yaw); };
+  for (int k : candidates) {
+    double fmin = 0;
+    const double yaw = brentMinimise(F, (k - 1) * step, (k + 1) * step, k * step, f[k],
+                                     params.yaw_tolerance, &fmin);
+    if (fmin < best_cost) {
+      best_cost = fmin;
+      best_yaw = yaw;
+    }
+  }
+  return finish(source, target, best_yaw, best_cost);
+}
+
+SkeletonMatch matchSkeletons(const Skeleton& source, const Skeleton& target,
+                             const MatchParams& params) {
+  return matchSkeletons(prepareForMatch(source, params), prepareForMatch(target, params), params);
+}
+
+SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchSkeleton& target,
+                                       double step) {
+  if (!matchable(source, target)) return {};
+  const int K = static_cast<int>(std::lround(kTwoPi / step));
+  double best = std::numeric_limits<double>::infinity(), best_yaw = 0;
+  for (int k = 0; k < K; ++k) {
+    const double c = costAtYaw(source, target, k * kTwoPi / K);
+    if (c < best) {
+      best = c;
+      best_yaw = k * kTwoPi / K;
+    }
+  }
+  return finish(source, target, best_yaw, best);
+}
+
+// ---- CylinderBound ----------------------------------------------------------------------------
+
+void CylinderBound::build(const MatchSkeleton& target) {
+  table_.assign(static_cast<size_t>(kRadiusCells) * kHeightCells, kCap);
+  const int reach = static_cast<int>(std::ceil(kCap / kCell));
+  for (int j = 0; j < target.size; ++j) {
+    const float r = std::hypot(target.x[j], target.y[j]);
+    const float h = target.z[j];
+    const int ir = static_cast<int>(std::floor(r / kCell));
+    const int ih = static_cast<int>(std::floor(h / kCell)) + kHeightCells / 2;
+    for (int ph = std::max(0, ih - reach); ph <= std::min(kHeightCells - 1, ih + reach); ++ph) {
+      const float dh = (ph - kHeightCells / 2 + 0.5f) * kCell - h;
+      float* row = table_.data() + static_cast<size_t>(ph) * kRadiusCells;
+      for (int pr = std::max(0, ir - reach); pr <= std::min(kRadiusCells - 1, ir + reach); ++pr) {
+        const float dr = (pr + 0.5f) * kCell - r;
+        const float d = std::sqrt(dr * dr + dh * dh);
+        if (d < row[pr]) row[pr] = d;
+      }
+    }
+  }
+}
+
+CylinderBound::Source CylinderBound::locate(const MatchSkeleton& source) {
+  Source s;
+  s.cell.resize(source.size);
+  s.offset.resize(source.size);
+  for (int i = 0; i < source.size; ++i) {
+    const float r = std::hypot(source.x[i], source.y[i]);
+    const float h = source.z[i];
+    const int ir = std::clamp(static_cast<int>(std::floor(r / kCell)), 0, kRadiusCells - 1);
+    const int ih = std::clamp(static_cast<int>(std::floor(h / kCell)) + kHeightCells / 2, 0,
+                              kHeightCells - 1);
+    const float dr = r - (ir + 0.5f) * kCell;
+    const float dh = h - (ih - kHeightCells / 2 + 0.5f) * kCell;
+    s.cell[i] = static_cast<uint16_t>(ih * kRadiusCells + ir);
+    // A little slack keeps float rounding from lifting the bound above the exact cost.
+    s.offset[i] = std::sqrt(dr * dr + dh * dh) + 1e-5f;
+  }
+  return s;
+}
+
+double CylinderBound::bound(const Source& source) const {
+  float sum = 0;
+  const size_t n = source.cell.size();
+  for (size_t i = 0; i < n; ++i) {
+    const float v = table_[source.cell[i]] - source.offset[i];
+    sum += v > 0 ? v : 0;
+  }
+  return sum;
+}
+
+// ---- part correspondence -----------------------------------------------------------------------
+
+std::vector<int> correspondParts(const Skeleton& source, const Skeleton& target,
+                                 const SkeletonMatch& m) {
+  const int P = static_cast<int>(source.parts.size());
+  if (!m.matched || P == 0 || P != static_cast<int>(target.parts.size())) return {};
+  constexpr int kSamples = 16;
+  const double c = std::cos(m.yaw), s = std::sin(m.yaw);
+  std::vector<std::vector<Eigen::Vector3d>> src(P), tgt(P);
+  for (int k = 0; k < P; ++k) {
+    for (const auto& p : resamplePolyline(source.parts[k].points, kSamples)) src[k].push_back(p.cast<double>());
+    for (const auto& p : resamplePolyline(target.parts[k].points, kSamples)) {
+      const Eigen::Vector3d q = p.cast<double>();
+      tgt[k].push_back(Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()) + m.translation);
+    }
+  }
+  std::vector<double> cost(P * P);
+  for (int a = 0; a < P; ++a)
+    for (int b = 0; b < P; ++b) {
+      double d = 0;
+      for (int i = 0; i < kSamples; ++i) d += (src[a][i] - tgt[b][i]).norm();
+      cost[a * P + b] = d / kSamples;
+    }
+  std::vector<int> corr(P, -1);
+  if (P <= 16) {
+    // Exact assignment by dynamic programming over the set of target parts already used.
+    const int S = 1 << P;
+    std::vector<double> best(S, std::numeric_limits<double>::infinity());
+    std::vector<int8_t> choice(S, -1);
+    best[0] = 0;
+    for (int used = 0; used < S; ++used) {
+      if (!std::isfinite(best[used])) continue;
+      const int a = __builtin_popcount(used);
+      if (a >= P) continue;
+      for (int b = 0; b < P; ++b) {
+        if (used & (1 << b)) continue;
+        const int next = used | (1 << b);
+        const double v = best[used] + cost[a * P + b];
+        if (v < best[next]) {
+          best[next] = v;
+          choice[next] = static_cast<int8_t>(b);
+        }
+      }
+    }
+    int used = S - 1;
+    for (int a = P - 1; a >= 0; --a) {
+      corr[a] = choice[used];
+      used &= ~(1 << corr[a]);
+    }
+  } else {
+    std::vector<bool> taken(P, false);
+    for (int a = 0; a < P; ++a) {
+      int bb = -1;
+      for (int b = 0; b < P; ++b)
+        if (!taken[b] && (bb < 0 || cost[a * P + b] < cost[a * P + bb])) bb = b;
+      corr[a] = bb;
+      taken[bb] = true;
+    }
+  }
+  return corr;
+}
+
+ResampledPair resamplePair(const Skeleton& source, const Skeleton& target, const SkeletonMatch& m,
+                           double sample_rate) {
+  ResampledPair out;
+  out.correspondence = correspondParts(source, target, m);
+  MUGEN_CHECK(!out.correspondence.empty(), "skeleton resampling",
+              "the skeletons do not match (invalid, or " << source.parts.size() << " vs "
+                                                          << target.parts.size() << " parts)");
+  const double c = std::cos(m.yaw), s = std::sin(m.yaw);
+  for (size_t k = 0; k < source.parts.size(); ++k) {
+    const int n = resampledCount(source.parts[k].points.size(), sample_rate);
+    out.parts_source.push_back(resamplePolyline(source.parts[k].points, n));
+    auto t = resamplePolyline(target.parts[out.correspondence[k]].points, n);
+    for (auto& p : t) {
+      const Eigen::Vector3d q = p.cast<double>();
+      p = (Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()) + m.translation).cast<float>();
+    }
+    out.parts_target.push_back(std::move(t));
+  }
+  return out;
+}
+
+}  // namespace mugen::link

@@ -1,0 +1,123 @@
+// Skeleton similarity (the reference method's Eq. 1-4 and 6): two skeletons are translated so
+// that their centroids meet, the target is turned about the vertical (+Z) by the angle that
+// minimises the sum, over the source's points, of the distance to the nearest target point, and
+// that minimum sum is the similarity. Parts are resampled (Eq. 6) first so that the point density
+// does not depend on the thinning's voxel size and both skeletons are sampled alike.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/skeleton.h"
+
+namespace mugen::link {
+
+struct MatchParams {
+  // Eq. 6's R: a part of n thinned points keeps ceil(n / R) + 1 points (both ends included).
+  double sample_rate = 4;
+  // Coarse search: this many yaw angles evenly over the full turn, then Brent's method (golden
+  // section with parabolic steps) inside the coarse step around the best ones.
+  int coarse_steps = 24;
+  double yaw_tolerance = 2e-4;  // radians; the refinement stops this close to the minimum
+};
+
+// Eq. 6.
+int resampledCount(size_t n, double sample_rate);
+
+// `count` points evenly spaced along the polyline's arc length, both ends kept.
+std::vector<Eigen::Vector3f> resamplePolyline(const std::vector<Eigen::Vector3f>& points,
+                                              int count);
+
+// A skeleton ready for matching: resampled, centred on its centroid, stored as separate
+// coordinate arrays (the nearest-neighbour loops run over them) padded with far-away points to a
+// multiple of kLanes.
+struct MatchSkeleton {
+  static constexpr int kLanes = 8;
+  bool valid = false;  // false: thinning failed or the skeleton is empty; it matches nothing
+  int part_count = 0;
+  int size = 0;  // resampled points (without the padding)
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  std::vector<float> x, y, z;  // centred coordinates, padded
+  std::vector<int> part_begin;  // part k is [part_begin[k], part_begin[k+1])
+};
+
+MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params);
+
+// Whether two skeletons can be compared at all: both valid, equal part counts.
+inline bool matchable(const MatchSkeleton& a, const MatchSkeleton& b) {
+  return a.valid && b.valid && a.part_count == b.part_count;
+}
+
+// Eq. 1 for one yaw: the sum over the source's points of the distance to the nearest target
+// point after the target is turned by `yaw` about +Z (both centred). Stops early, returning a
+// partial sum above `bail`, once the sum exceeds `bail`.
+double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
+                 double bail = 1e30);
+
+struct SkeletonMatch {
+  bool matched = false;  // false: not matchable (invalid, part counts differ)
+  double cost = 0;       // Eq. 4: sum of distances over the source's points, metres
+  int points = 0;        // source points summed
+  double yaw = 0;        // R_best: p_source = R_z(yaw) (p_target - g_target) + g_source
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // g_source - R_z(yaw) g_target
+  double meanCost() const { return points > 0 ? cost / points : 0; }
+};
+
+SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& target,
+                             const MatchParams& params);
+SkeletonMatch matchSkeletons(const Skeleton& source, const Skeleton& target,
+                             const MatchParams& params);
+
+// The brute-force baseline: every `step` radians over the full turn, no refinement.
+SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchSkeleton& target,
+                                       double step);
+
+// A lower bound of the similarity that holds for every yaw, cheap enough to evaluate for every
+// frame pair: turning about +Z keeps each point's height above the centroid and its distance from
+// the vertical through it, so the distance between two points is at least their distance in that
+// (radius, height) half-plane. The target's nearest-point distance over the half-plane is
+// tabulated on a grid; a source point then costs one look-up.
+class CylinderBound {
+ public:
+  static constexpr float kCell = 0.01f;  // metres
+  static constexpr int kRadiusCells = 128;
+  static constexpr int kHeightCells = 256;  // centred on the centroid's height
+  static constexpr float kCap = 0.10f;  // distances are tabulated up to this, then capped
+
+  // Builds the table for a target skeleton (reuses this object's memory).
+  void build(const MatchSkeleton& target);
+
+  // Per source skeleton: each point's cell and its distance from the cell's centre.
+  struct Source {
+    std::vector<uint16_t> cell;
+    std::vector<float> offset;
+  };
+  static Source locate(const MatchSkeleton& source);
+
+  // Never above costAtYaw(source, target, yaw) for any yaw.
+  double bound(const Source& source) const;
+
+ private:
+  std::vector<float> table_;
+};
+
+// Part correspondence for interpolation (issue 9): for skeletons with equal part counts, after the
+// target is aligned by `m`, the assignment of target parts to source parts that minimises the
+// summed mean distance between corresponding parts (both resampled to the same count, compared
+// start to start). correspondence[k] is the target part matched to source part k; empty when the
+// skeletons are not matchable.
+std::vector<int> correspondParts(const Skeleton& source, const Skeleton& target,
+                                 const SkeletonMatch& m);
+
+// Both skeletons' corresponding parts resampled to the same point count (Eq. 6 with the source
+// part's count), the target aligned into the source's frame. parts_source[k] and parts_target[k]
+// correspond and have equal sizes.
+struct ResampledPair {
+  std::vector<std::vector<Eigen::Vector3f>> parts_source;
+  std::vector<std::vector<Eigen::Vector3f>> parts_target;  // aligned by the match
+  std::vector<int> correspondence;
+};
+ResampledPair resamplePair(const Skeleton& source, const Skeleton& target, const SkeletonMatch& m,
+                           double sample_rate);
+
+}  // namespace mugen::link
