@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -10,6 +11,8 @@
 namespace mugen::link {
 
 namespace {
+
+#pragma GCC diagnostic ignored "-Wpsabi"  // the 8-float vectors never cross a non-inlined call
 
 constexpr float kFar = 1e6f;  // padding: never anyone's nearest neighbour
 constexpr double kTwoPi = 2 * std::numbers::pi;
@@ -21,22 +24,28 @@ double wrapAngle(double a) {
   return a;
 }
 
-// Squared distance from (ax, ay, az) to the nearest of m (a multiple of kLanes) points. Lanes
-// are kept apart so that the compiler vectorises the loop.
+// Squared distance from (ax, ay, az) to the nearest of m (a multiple of kLanes) points, eight
+// at a time (GCC vector extensions: two SSE registers, or one AVX register in the AVX2 clone).
+typedef float v8f __attribute__((vector_size(32)));
+static_assert(MatchSkeleton::kLanes == 8);
+
+inline v8f load8(const float* p) {
+  v8f v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
 inline float nearestSquared(float ax, float ay, float az, const float* X, const float* Y,
                             const float* Z, int m) {
-  constexpr int L = MatchSkeleton::kLanes;
-  float best[L];
-  for (int l = 0; l < L; ++l) best[l] = std::numeric_limits<float>::max();
-  for (int j = 0; j < m; j += L) {
-    for (int l = 0; l < L; ++l) {
-      const float dx = X[j + l] - ax, dy = Y[j + l] - ay, dz = Z[j + l] - az;
-      const float d = dx * dx + dy * dy + dz * dz;
-      best[l] = d < best[l] ? d : best[l];
-    }
+  v8f best = load8(X) - ax;
+  best = best * best + (load8(Y) - ay) * (load8(Y) - ay) + (load8(Z) - az) * (load8(Z) - az);
+  for (int j = 8; j < m; j += 8) {
+    const v8f dx = load8(X + j) - ax, dy = load8(Y + j) - ay, dz = load8(Z + j) - az;
+    const v8f d = dx * dx + dy * dy + dz * dz;
+    best = d < best ? d : best;
   }
   float b = best[0];
-  for (int l = 1; l < L; ++l) b = best[l] < b ? best[l] : b;
+  for (int l = 1; l < 8; ++l) b = best[l] < b ? best[l] : b;
   return b;
 }
 
@@ -173,8 +182,14 @@ MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
   return m;
 }
 
-double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
-                 double bail) {
+namespace {
+
+// The hot loop of the whole search: built twice, for AVX2 and for plain x86-64, and picked when
+// the program loads. Sums over every stride-th source point.
+__attribute__((target_clones("avx2", "default"))) double costStrided(const MatchSkeleton& source,
+                                                                    const MatchSkeleton& target,
+                                                                    double yaw, double bail,
+                                                                    int stride) {
   // |a - R b| = |R^T a - b|: turning the source back is cheaper than turning the target.
   const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
   const int m = static_cast<int>(target.x.size());
@@ -182,13 +197,20 @@ double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, doubl
   const float* Y = target.y.data();
   const float* Z = target.z.data();
   double sum = 0;
-  for (int i = 0; i < source.size; ++i) {
+  for (int i = 0; i < source.size; i += stride) {
     const float ax = c * source.x[i] + s * source.y[i];
     const float ay = -s * source.x[i] + c * source.y[i];
     sum += std::sqrt(nearestSquared(ax, ay, source.z[i], X, Y, Z, m));
     if (sum > bail) return sum;
   }
   return sum;
+}
+
+}  // namespace
+
+double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
+                 double bail) {
+  return costStrided(source, target, yaw, bail, 1);
 }
 
 SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& target,
@@ -201,8 +223,10 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   constexpr double kSecondBasin = 1.15;
   std::vector<double> f(K);
   double best = std::numeric_limits<double>::infinity();
+  // The coarse pass only picks basins, so every third source point is enough for it.
+  constexpr int kCoarseStride = 3;
   for (int k = 0; k < K; ++k) {
-    f[k] = costAtYaw(source, target, k * step, best * kSecondBasin);
+    f[k] = costStrided(source, target, k * step, best * kSecondBasin, kCoarseStride);
     best = std::min(best, f[k]);
   }
   std::vector<int> candidates;
@@ -216,7 +240,7 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   const auto F = [&](double yaw) { return costAtYaw(source, target, yaw); };
   for (int k : candidates) {
     double fmin = 0;
-    const double yaw = brentMinimise(F, (k - 1) * step, (k + 1) * step, k * step, f[k],
+    const double yaw = brentMinimise(F, (k - 1) * step, (k + 1) * step, k * step, F(k * step),
                                      params.yaw_tolerance, &fmin);
     if (fmin < best_cost) {
       best_cost = fmin;
