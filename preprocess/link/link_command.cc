@@ -1,0 +1,247 @@
+#include "preprocess/link/link_command.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "core/cli.h"
+#include "core/clip.h"
+#include "core/error.h"
+#include "core/fileio.h"
+#include "core/graph.h"
+#include "core/progress.h"
+#include "core/report.h"
+#include "preprocess/link/heatmap.h"
+
+namespace fs = std::filesystem;
+
+namespace mugen::link {
+
+namespace {
+
+std::string fileSafe(const std::string& s) {
+  std::string o;
+  for (char c : s) o += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+  return o.empty() ? "clip" : o;
+}
+
+double round3(double v) { return std::round(v * 1000) / 1000; }
+
+}  // namespace
+
+nlohmann::json transitionTable(const SearchResult& r, const std::vector<std::string>& names) {
+  nlohmann::json rows = nlohmann::json::array(), self = nlohmann::json::array();
+  double sum_frames = 0, sum_percent = 0;
+  int n = 0;
+  for (int a = 0; a < r.clip_count; ++a)
+    for (int b = 0; b < r.clip_count; ++b) {
+      const PairResult& p = r.pair(a, b);
+      const double percent = p.rows ? 100.0 * p.transitionable_count / p.rows : 0;
+      nlohmann::json row = {{"from", names[a]}, {"to", names[b]}, {"transitionable", p.transitionable_count},
+                            {"frames", p.rows}, {"percent", round3(percent)},
+                            {"transitions", p.transitions.size()}};
+      if (a == b) {
+        self.push_back(row);
+        continue;
+      }
+      rows.push_back(row);
+      sum_frames += p.transitionable_count;
+      sum_percent += percent;
+      ++n;
+    }
+  nlohmann::json t = {{"pairs", rows}, {"self", self}};
+  t["mean_transitionable"] = n ? round3(sum_frames / n) : 0.0;
+  t["mean_percent"] = n ? round3(sum_percent / n) : 0.0;
+  t["ordered_pairs"] = n;
+  return t;
+}
+
+std::string transitionTableMarkdown(const nlohmann::json& t) {
+  std::ostringstream o;
+  o << "# Transitionable frames\n\n"
+    << "Frames of the source from which some frame of the target can be joined under the threshold "
+       "(the reference method's Table 1).\n\n"
+    << "| from | to | transitionable / frames | % | transitions |\n|---|---|---|---|---|\n";
+  const auto row = [&](const nlohmann::json& r) {
+    char pct[32];
+    std::snprintf(pct, sizeof pct, "%.1f", r["percent"].get<double>());
+    o << "| " << r["from"].get<std::string>() << " | " << r["to"].get<std::string>() << " | "
+      << r["transitionable"].get<int>() << " / " << r["frames"].get<int>() << " | " << pct << " | "
+      << r["transitions"].get<size_t>() << " |\n";
+  };
+  for (const auto& r : t["pairs"]) row(r);
+  char mean[64];
+  std::snprintf(mean, sizeof mean, "%.1f", t["mean_percent"].get<double>());
+  o << "| **mean over " << t["ordered_pairs"].get<int>() << " ordered pairs of different clips** | | "
+    << t["mean_transitionable"].get<double>() << " | " << mean << " | |\n";
+  if (!t["self"].empty()) {
+    o << "\nA clip joined to itself (further than the window from its own frame):\n\n"
+      << "| clip | transitionable / frames | % | transitions |\n|---|---|---|---|\n";
+    for (const auto& r : t["self"]) {
+      char pct[32];
+      std::snprintf(pct, sizeof pct, "%.1f", r["percent"].get<double>());
+      o << "| " << r["from"].get<std::string>() << " | " << r["transitionable"].get<int>() << " / "
+        << r["frames"].get<int>() << " | " << pct << " | " << r["transitions"].get<size_t>() << " |\n";
+    }
+  }
+  return o.str();
+}
+
+nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
+  Stopwatch total;
+  MUGEN_CHECK(!opt.clips.empty(), "link", "no clip files given");
+  MUGEN_CHECK(!opt.out.empty(), "link --out", "no graph folder given");
+
+  // Read every clip's skeletons.
+  Stopwatch sw_read;
+  std::vector<ClipSkeletons> clips;
+  std::vector<GraphClip> graph_clips;
+  std::map<std::string, std::string> seen;
+  size_t invalid = 0;
+  for (const std::string& path : opt.clips) {
+    MUGEN_CHECK(fs::is_regular_file(path), path, "no such clip file");
+    const ClipReader reader(path);
+    ClipSkeletons c;
+    c.name = reader.info().name.empty() ? fs::path(path).stem().string() : reader.info().name;
+    MUGEN_CHECK(!seen.count(c.name), path,
+                "a clip named '" << c.name << "' was already given (" << seen[c.name] << "); clip names must differ");
+    seen[c.name] = path;
+    MUGEN_CHECK(reader.frameCount() > 0, path, "the clip has no frames");
+    c.frames.resize(reader.frameCount());
+    tbb::parallel_for(uint32_t{0}, reader.frameCount(), [&](uint32_t f) { c.frames[f] = reader.readSkeleton(f); });
+    for (const auto& s : c.frames) invalid += s.valid ? 0 : 1;
+    GraphClip g;
+    g.name = c.name;
+    g.frames = reader.frameCount();
+    g.fps = reader.info().fps;
+    graph_clips.push_back(g);
+    clips.push_back(std::move(c));
+  }
+  const double seconds_read = sw_read.seconds();
+
+  std::error_code ec;
+  fs::create_directories(opt.out, ec);
+  MUGEN_CHECK(fs::is_directory(opt.out), opt.out, "cannot create the graph folder" << (ec ? ": " + ec.message() : ""));
+  const fs::path out = fs::absolute(opt.out);
+  for (size_t c = 0; c < clips.size(); ++c)
+    graph_clips[c].file = fs::relative(fs::absolute(opt.clips[c]), out).generic_string();
+
+  // Search.
+  SearchResult result;
+  {
+    Progress progress("link: matching skeletons", searchWorkUnits(clips));
+    result = searchTransitions(clips, opt.search, [&](size_t n) { progress.tick(n); });
+  }
+  spdlog::info("link: {} frame pairs, {} matched exactly, {} transitions found", result.stats.frame_pairs,
+               result.stats.exact_pairs, result.transitions.size());
+
+  // The graph.
+  MotionGraph graph = assembleGraph(graph_clips, result.transitions);
+  const SccSummary scc = pruneToLargestScc(graph);
+  MUGEN_CHECK(!graph.clips.empty(), "link",
+              "no transitions were found under the threshold of " << opt.search.threshold
+                                                                  << " m, so there is no graph to play; try a larger --threshold");
+  if (builder)
+    for (size_t t = 0; t < graph.transitions.size(); ++t) builder->build(graph, t, graph.transitions[t]);
+  findLoops(graph);
+  computeWaits(graph);
+  graph.save((out / "graph.json").string());
+
+  // The table and the heatmaps.
+  std::vector<std::string> names;
+  for (const auto& c : clips) names.push_back(c.name);
+  const nlohmann::json table = transitionTable(result, names);
+  writeJsonAtomic((out / "transitionable.json").string(), table);
+  writeFileAtomic((out / "transitionable.md").string(), transitionTableMarkdown(table));
+  std::vector<std::string> written = {"graph.json", "transitionable.json", "transitionable.md"};
+  if (opt.heatmaps) {
+    fs::create_directories(out / "heatmaps", ec);
+    MUGEN_CHECK(fs::is_directory(out / "heatmaps"), (out / "heatmaps").string(), "cannot create the folder");
+    for (int a = 0; a < result.clip_count; ++a)
+      for (int b = 0; b < result.clip_count; ++b) {
+        char prefix[32];
+        std::snprintf(prefix, sizeof prefix, "%02d_", a);
+        std::string name = "heatmaps/" + std::string(prefix) + fileSafe(names[a]) + "__";
+        std::snprintf(prefix, sizeof prefix, "%02d_", b);
+        name += std::string(prefix) + fileSafe(names[b]) + ".png";
+        const auto png = renderHeatmapPng(result.pair(a, b), result.transitions, opt.search.threshold);
+        writeFileAtomic((out / name).string(), std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+        written.push_back(name);
+      }
+  }
+
+  // Every pair of distinct kept clips reachable both ways (the graph after pruning).
+  bool strongly_connected = true;
+  for (size_t c = 0; c < graph.clips.size(); ++c)
+    for (size_t d = 0; d < graph.clips.size(); ++d) {
+      bool reach = false;
+      for (const auto& row : graph.wait[c]) reach = reach || row[d] >= 0;
+      strongly_connected = strongly_connected && reach;
+    }
+
+  nlohmann::json report;
+  report["command"] = "link";
+  report["graph_dir"] = out.string();
+  nlohmann::json jclips = nlohmann::json::array();
+  for (size_t c = 0; c < clips.size(); ++c)
+    jclips.push_back({{"name", names[c]}, {"file", opt.clips[c]}, {"frames", clips[c].frames.size()}});
+  report["clips"] = jclips;
+  report["invalid_skeletons"] = invalid;
+  report["parameters"] = {{"window", opt.search.window}, {"threshold_m", opt.search.threshold},
+                          {"sample_rate", opt.search.match.sample_rate}, {"coarse_steps", opt.search.match.coarse_steps},
+                          {"prune", opt.search.prune}};
+  const SearchStats& st = result.stats;
+  report["search"] = {{"frames", st.frames}, {"frame_pairs", st.frame_pairs}, {"matchable_pairs", st.matchable_pairs},
+                      {"exact_pairs", st.exact_pairs}, {"windows", st.windows}, {"windows_decided_by_bound", st.windows_by_bound},
+                      {"transitions_found", result.transitions.size()}};
+  report["transitionable"] = table;
+  nlohmann::json dropped = nlohmann::json::array();
+  for (const auto& n : scc.dropped_clips) dropped.push_back(n);
+  report["graph"] = {{"clips", graph.clips.size()}, {"transitions", graph.transitions.size()}, {"loops", graph.loops.size()},
+                     {"frames", scc.frames_total}, {"frames_in_largest_scc", scc.frames_kept},
+                     {"dropped_clips", dropped}, {"transitions_dropped", scc.transitions_dropped},
+                     {"strongly_connected", strongly_connected}};
+  report["outputs"] = written;
+  report["timings_s"] = {{"read", seconds_read}, {"prepare", st.seconds_prepare}, {"bound", st.seconds_bound},
+                         {"exact", st.seconds_exact}, {"select", st.seconds_select}, {"total", total.seconds()}};
+  writeReport(opt.report, report);
+  return report;
+}
+
+void addLinkCommand(CLI::App& app) {
+  auto opt = std::make_shared<LinkOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "link",
+      "Links clips into a motion graph: matches every frame's skeleton against every other clip's (a clip's own "
+      "included), finds the transitionable frames and the transitions, and writes graph.json, the table of "
+      "transitionable frames and a cost heatmap per clip pair into GRAPH_DIR.");
+  sub->add_option("clips", opt->clips, "clip files (mugen-preprocess reconstruct output)")->required();
+  sub->add_option("--out", opt->out, "graph folder to write (created if missing)")->required();
+  sub->add_option("--window", opt->search.window, "N: the cost of joining two frames sums the 2N+1 frame pairs around them")
+      ->capture_default_str();
+  sub->add_option("--threshold", opt->search.threshold,
+                  "metres: a window joins when its mean distance per skeleton point is at most this")
+      ->capture_default_str();
+  sub->add_option("--sample-rate", opt->search.match.sample_rate,
+                  "R of the resampling: a part of n thinned points keeps ceil(n/R)+1")
+      ->capture_default_str();
+  sub->add_flag("--exact", [opt](int64_t) { opt->search.prune = false; },
+                "match every frame pair exactly instead of pruning with the lower bound (slow; same result)");
+  sub->add_flag("--no-heatmaps", [opt](int64_t) { opt->heatmaps = false; }, "do not write the heatmap PNGs");
+  sub->add_option("--report", opt->report, "write a JSON summary of the run here");
+  sub->callback([opt] {
+    const int rc = runMain("preprocess", [&] {
+      runLink(*opt);
+      return 0;
+    });
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace mugen::link

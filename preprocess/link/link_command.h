@@ -1,0 +1,38 @@
+// `mugen-preprocess link CLIP_FILE... --out GRAPH_DIR`: reads the clips' skeletons, searches the
+// transitions, builds the motion graph and writes graph.json, the table of transitionable frames
+// and the cost heatmaps into GRAPH_DIR.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "preprocess/link/graph_build.h"
+#include "preprocess/link/search.h"
+
+namespace CLI {
+class App;
+}
+
+namespace mugen::link {
+
+struct LinkOptions {
+  std::vector<std::string> clips;
+  std::string out;
+  SearchParams search;
+  bool heatmaps = true;
+  std::string report;  // --report FILE; empty: none
+};
+
+// Runs the whole link step; returns the report (also written to options.report). `builder`,
+// when given, makes each transition's clip (issue 9); without it transitions are cuts.
+nlohmann::json runLink(const LinkOptions& options, TransitionBuilder* builder = nullptr);
+
+// The transitionable-frame table (the reference's Table 1) as JSON and as Markdown.
+nlohmann::json transitionTable(const SearchResult& r, const std::vector<std::string>& names);
+std::string transitionTableMarkdown(const nlohmann::json& table);
+
+void addLinkCommand(CLI::App& app);
+
+}  // namespace mugen::link
