@@ -39,7 +39,7 @@ Body makeBody() {
     b.rest[sh + 3] = b.rest[sh + 2] + 0.17 * down;
     const int hip = side == 0 ? kLHip : kRHip;
     b.rest[hip] = V(sx * 0.095, 0, 0.92);
-    b.rest[hip + 1] = V(sx * 0.095, -0.01, 0.50);
+    b.rest[hip + 1] = V(sx * 0.095, 0, 0.50);  // straight legs: the squat solve is exact
     b.rest[hip + 2] = V(sx * 0.095, 0, 0.085);
     b.rest[hip + 3] = V(sx * 0.095, -0.17, 0.03);
   }

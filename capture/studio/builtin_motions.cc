@@ -12,7 +12,7 @@ using Eigen::Vector3d;
 
 constexpr double kDeg = M_PI / 180;
 constexpr double kThigh = 0.42;  // hip to knee in the rest pose, metres
-constexpr double kShin = 0.415;  // knee to ankle
+constexpr double kShin = 0.415;  // knee to ankle (the rest legs are straight)
 
 // Limbs hang along -Z: a rotation about -X... written out so each call reads as anatomy.
 Quaterniond rotX(double deg) { return Quaterniond(AngleAxisd(deg * kDeg, Vector3d::UnitX())); }

@@ -69,7 +69,12 @@ class Reader {
       fail(where, "unknown component type " + std::to_string(a.componentType));
     if (a.type >= TINYGLTF_TYPE_MAT2 && a.type <= TINYGLTF_TYPE_MAT4 && csize != 4)
       fail(where, "matrices of non-float components are not supported");
-    if (a.count > (1u << 28)) fail(where, "implausible count " + std::to_string(a.count));
+    // Check the byte range before allocating: a corrupt count must not ask for gigabytes.
+    if (a.bufferView >= 0) {
+      checkRange(a.bufferView, a.byteOffset, 0, csize * out.components, a.count, where);
+    } else if (a.count > (1u << 24)) {
+      fail(where, "implausible count " + std::to_string(a.count) + " without a buffer view");
+    }
     out.count = a.count;
     out.values.assign(out.count * out.components, 0.0);
     if (a.bufferView >= 0)
@@ -80,10 +85,10 @@ class Reader {
   }
 
  private:
-  // count elements of `comps` components from buffer view `view`, starting `offset` bytes in;
-  // `stride` 0 takes the view's byteStride (or tight packing).
-  void readView(int view, size_t offset, size_t stride, int ctype, bool normalized, int comps,
-                size_t count, const std::string& where, double* dst) const {
+  // The bytes `count` elements of `elem` bytes from `offset` in buffer view `view` span lie in
+  // the view, and the view in its buffer; returns the view's byte stride (or elem).
+  size_t checkRange(int view, size_t offset, size_t stride, size_t elem, size_t count,
+                    const std::string& where) const {
     if (view < 0 || view >= static_cast<int>(m_.bufferViews.size()))
       fail(where, "no buffer view " + std::to_string(view));
     const tg::BufferView& bv = m_.bufferViews[view];
@@ -96,14 +101,23 @@ class Reader {
                       std::to_string(bv.byteOffset + bv.byteLength) + ") runs past buffer " +
                       std::to_string(bv.buffer) + " of " + std::to_string(buf.size()) +
                       " bytes (truncated file?)");
-    const size_t csize = tg::GetComponentSizeInBytes(static_cast<uint32_t>(ctype));
-    const size_t elem = csize * comps;
     if (stride == 0) stride = bv.byteStride ? bv.byteStride : elem;
-    if (count > 0 && (offset > bv.byteLength || (count - 1) * stride + elem > bv.byteLength - offset))
+    if (count > 0 && (offset > bv.byteLength || (count - 1) > (bv.byteLength - offset) / stride ||
+                      (count - 1) * stride + elem > bv.byteLength - offset))
       fail(where, std::to_string(count) + " elements of " + std::to_string(elem) +
                       " bytes from offset " + std::to_string(offset) + " do not fit buffer view " +
                       std::to_string(view) + " of " + std::to_string(bv.byteLength) + " bytes");
-    const unsigned char* base = buf.data() + bv.byteOffset + offset;
+    return stride;
+  }
+
+  // count elements of `comps` components from buffer view `view`, starting `offset` bytes in;
+  // `stride` 0 takes the view's byteStride (or tight packing).
+  void readView(int view, size_t offset, size_t stride, int ctype, bool normalized, int comps,
+                size_t count, const std::string& where, double* dst) const {
+    const size_t csize = tg::GetComponentSizeInBytes(static_cast<uint32_t>(ctype));
+    stride = checkRange(view, offset, stride, csize * comps, count, where);
+    const tg::BufferView& bv = m_.bufferViews[view];
+    const unsigned char* base = m_.buffers[bv.buffer].data.data() + bv.byteOffset + offset;
     for (size_t i = 0; i < count; ++i)
       for (int k = 0; k < comps; ++k)
         dst[i * comps + k] = component(base + i * stride + k * csize, ctype, normalized);

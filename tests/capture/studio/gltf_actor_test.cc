@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstring>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <set>
 
 #include "capture/studio/actor.h"
@@ -231,6 +234,50 @@ TEST(GltfActor, TruncatedAndCorruptedGlbGiveClearErrors) {
   for (size_t i = 400; i < 900; ++i) scrambled[i] = '#';
   writeBytes(dir.str("scrambled.glb"), scrambled);
   expectBadFile(dir.str("scrambled.glb"), "glTF");
+}
+
+// Mutated copies of a real asset (digits changed in the JSON chunk, bytes overwritten anywhere,
+// cut short): each either loads and poses or gives a mugen::Error, never another exception.
+TEST(GltfActor, MutatedAssetsLoadOrFailCleanly) {
+  MUGEN_REQUIRE_SHARED(path, "gltf/RobotExpressive.glb");
+  const std::string bytes = readBytes(path);
+  ASSERT_GT(bytes.size(), 20u);
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, &bytes[12], 4);
+  ASSERT_LT(json_length + 20u, bytes.size());
+  test::TempDir dir;
+  const std::string file = dir.str("mutated.glb");
+  std::mt19937 rng(12345);
+  int loaded = 0, refused = 0;
+  for (int i = 0; i < 60; ++i) {
+    std::string b = bytes;
+    switch (i % 3) {
+      case 0:
+        for (int k = 0; k < 4; ++k) {
+          const size_t at = 20 + rng() % json_length;
+          if (std::isdigit(static_cast<unsigned char>(b[at]))) b[at] = static_cast<char>('0' + rng() % 10);
+        }
+        break;
+      case 1:
+        for (int k = 0; k < 16; ++k) b[rng() % b.size()] = static_cast<char>(rng());
+        break;
+      case 2:
+        b.resize(rng() % b.size());
+        break;
+    }
+    writeBytes(file, b);
+    try {
+      auto actor = loadActor(file, ActorPlacement{1.5});
+      for (const auto& m : actor->motions()) actor->pose(m.name, 0.4);
+      ++loaded;
+    } catch (const Error& e) {
+      EXPECT_NE(e.where().find(file), std::string::npos) << e.what();
+      ++refused;
+    }
+  }
+  RecordProperty("loaded", loaded);
+  RecordProperty("refused", refused);
+  EXPECT_GT(refused, 20);
 }
 
 }  // namespace
