@@ -1,0 +1,84 @@
+#include "preprocess/skeleton/skeleton_from_volume.h"
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/report.h"
+#include "preprocess/skeleton/volume_vdb.h"
+
+namespace mugen::skeleton {
+
+nlohmann::json toJson(const SkeletonStats& s) {
+  return {{"volume_voxels", s.volume_voxels},
+          {"dropped_voxels", s.dropped_voxels},
+          {"skeleton_voxels", s.skeleton_voxels},
+          {"parts", s.parts},
+          {"endpoints", s.endpoints},
+          {"junctions", s.junctions},
+          {"loops", s.graph.loops},
+          {"components", s.graph.components},
+          {"pruned_spurs", s.graph.pruned_spurs},
+          {"merged_junctions", s.graph.merged_junctions},
+          {"dropped_loops", s.graph.dropped_loops},
+          {"thin_ms", s.thin_ms},
+          {"graph_ms", s.graph_ms}};
+}
+
+size_t dropSmallComponents(VoxelVolume& v, double fraction) {
+  if (fraction <= 0) return 0;
+  std::vector<int> labels;
+  const int n = countComponents26(v, &labels);
+  if (n <= 1) return 0;
+  std::vector<size_t> sizes(n, 0);
+  for (int l : labels)
+    if (l >= 0) ++sizes[l];
+  const size_t largest = *std::max_element(sizes.begin(), sizes.end());
+  size_t dropped = 0;
+  for (size_t i = 0; i < v.size(); ++i)
+    if (labels[i] >= 0 && double(sizes[labels[i]]) < fraction * double(largest)) {
+      v.inside[i] = 0;
+      ++dropped;
+    }
+  return dropped;
+}
+
+Skeleton skeletonFromVolume(const VoxelVolume& volume, const SkeletonOptions& options,
+                            SkeletonStats* out, const std::string& where) {
+  volume.validate(where);
+  SkeletonStats stats;
+  stats.volume_voxels = volume.insideCount();
+  Skeleton s;
+  if (stats.volume_voxels == 0) {
+    s.valid = false;
+    if (out) *out = stats;
+    return s;
+  }
+  Stopwatch thin_clock;
+  const VoxelVolume* input = &volume;
+  VoxelVolume kept;
+  if (options.min_component_fraction > 0) {
+    kept = volume;
+    stats.dropped_voxels = dropSmallComponents(kept, options.min_component_fraction);
+    input = &kept;
+  }
+  const ThinResult t = thin(*input, options.thin, where);
+  stats.thin_ms = thin_clock.seconds() * 1e3;
+  stats.skeleton_voxels = t.voxels.size();
+  Stopwatch graph_clock;
+  s = buildSkeleton(t, options.graph, &stats.graph);
+  stats.graph_ms = graph_clock.seconds() * 1e3;
+  stats.parts = int(s.parts.size());
+  for (const auto& n : s.nodes) {
+    stats.endpoints += n.kind == SkeletonNode::Kind::kEndpoint;
+    stats.junctions += n.kind == SkeletonNode::Kind::kJunction;
+  }
+  if (out) *out = stats;
+  return s;
+}
+
+Skeleton skeletonFromVdbStream(const std::vector<uint8_t>& bytes, const SkeletonOptions& options,
+                               SkeletonStats* stats, const std::string& where) {
+  return skeletonFromVolume(volumeFromVdbStream(bytes, where), options, stats, where);
+}
+
+}  // namespace mugen::skeleton

@@ -1,0 +1,327 @@
+#include "preprocess/skeleton/skeleton_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+
+#include "preprocess/skeleton/topology.h"
+
+namespace mugen::skeleton {
+namespace {
+
+struct GNode {
+  Eigen::Vector3f pos{0, 0, 0};
+  float radius = 0;  // metres: distance to the outside, largest over the node's voxels
+  int voxel_count = 0;
+  bool alive = true;
+};
+
+struct GEdge {
+  int a = -1, b = -1;
+  std::vector<Eigen::Vector3f> inner;  // points strictly between a and b, in order a -> b
+  bool alive = true;
+};
+
+class Graph {
+ public:
+  std::vector<GNode> nodes;
+  std::vector<GEdge> edges;
+
+  float length(const GEdge& e) const {
+    float len = 0;
+    Eigen::Vector3f prev = nodes[e.a].pos;
+    for (const auto& p : e.inner) {
+      len += (p - prev).norm();
+      prev = p;
+    }
+    return len + (nodes[e.b].pos - prev).norm();
+  }
+  std::vector<int> degrees() const {
+    std::vector<int> d(nodes.size(), 0);
+    for (const auto& e : edges)
+      if (e.alive) {
+        ++d[e.a];
+        ++d[e.b];
+      }
+    return d;
+  }
+  // Removes node n of degree 2 (not a lone loop's anchor) by joining its two parts.
+  bool joinThrough(int n) {
+    int e1 = -1, e2 = -1;
+    for (int i = 0; i < int(edges.size()); ++i) {
+      const GEdge& e = edges[i];
+      if (!e.alive || (e.a != n && e.b != n)) continue;
+      if (e.a == n && e.b == n) return false;  // a loop's anchor stays
+      (e1 < 0 ? e1 : e2) = i;
+    }
+    if (e1 < 0 || e2 < 0) return false;
+    GEdge& x = edges[e1];
+    GEdge& y = edges[e2];
+    // Orient x to end at n and y to start at n.
+    if (x.a == n) {
+      std::swap(x.a, x.b);
+      std::reverse(x.inner.begin(), x.inner.end());
+    }
+    if (y.b == n) {
+      std::swap(y.a, y.b);
+      std::reverse(y.inner.begin(), y.inner.end());
+    }
+    x.inner.push_back(nodes[n].pos);
+    x.inner.insert(x.inner.end(), y.inner.begin(), y.inner.end());
+    x.b = y.b;
+    y.alive = false;
+    nodes[n].alive = false;
+    return true;
+  }
+  void joinAllDegreeTwo() {
+    const auto d = degrees();
+    for (int n = 0; n < int(nodes.size()); ++n)
+      if (nodes[n].alive && d[n] == 2) joinThrough(n);
+  }
+};
+
+Graph traceVoxels(const ThinResult& t, GraphStats& stats) {
+  const VoxelVolume& v = t.skeleton;
+  const size_t n = t.voxels.size();
+  std::unordered_map<size_t, int> id_of;
+  id_of.reserve(n * 2);
+  for (size_t i = 0; i < n; ++i) id_of[t.voxels[i]] = int(i);
+  const int64_t sy = v.dims[0], sz = int64_t(v.dims[0]) * v.dims[1];
+  std::vector<std::vector<int>> nbrs(n);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t c = t.voxels[i];
+    for (const auto& o : kNeighbourOffsets) {
+      const auto it = id_of.find(c + o[0] + o[1] * sy + o[2] * sz);
+      if (it != id_of.end()) nbrs[i].push_back(it->second);
+    }
+  }
+  Graph g;
+  std::vector<int> node_of(n, -1);
+  std::vector<Eigen::Vector3f> pos(n);
+  std::vector<float> radius(n);
+  for (size_t i = 0; i < n; ++i) {
+    pos[i] = v.worldPosition(t.voxels[i]);
+    radius[i] = float(std::sqrt(double(t.squared_distance[t.voxels[i]])) * v.voxel_size);
+  }
+  auto newNode = [&](const std::vector<int>& members) {
+    GNode node;
+    for (int m : members) {
+      node.pos += pos[m];
+      node.radius = std::max(node.radius, radius[m]);
+      node_of[m] = int(g.nodes.size());
+    }
+    node.pos /= float(members.size());
+    node.voxel_count = int(members.size());
+    g.nodes.push_back(node);
+    return int(g.nodes.size()) - 1;
+  };
+  std::vector<std::vector<int>> members;
+  for (size_t i = 0; i < n; ++i) {
+    if (node_of[i] >= 0) continue;
+    const size_t deg = nbrs[i].size();
+    if (deg <= 1) {
+      members.push_back({int(i)});
+      newNode(members.back());
+      deg == 1 ? ++stats.raw_endpoints : 0;
+    } else if (deg >= 3) {
+      // The 26-connected cluster of junction voxels around i is one junction.
+      std::vector<int> cluster{int(i)};
+      node_of[i] = -2;
+      for (size_t k = 0; k < cluster.size(); ++k)
+        for (int w : nbrs[cluster[k]])
+          if (node_of[w] == -1 && nbrs[w].size() >= 3) {
+            node_of[w] = -2;
+            cluster.push_back(w);
+          }
+      std::sort(cluster.begin(), cluster.end());
+      members.push_back(cluster);
+      newNode(cluster);
+      ++stats.raw_junctions;
+    }
+  }
+  std::vector<uint8_t> visited(n, 0);
+  // Walks from node voxel `from` into regular voxel `first` until a node voxel is reached.
+  auto walk = [&](int start_node, int from, int first) {
+    GEdge e;
+    e.a = start_node;
+    int prev = from, cur = first;
+    while (node_of[cur] < 0) {
+      visited[cur] = 1;
+      e.inner.push_back(pos[cur]);
+      const auto& nb = nbrs[cur];
+      const int next = nb[0] == prev ? nb[1] : nb[0];
+      if (node_of[next] < 0 && visited[next]) return;  // closed on itself: cannot happen
+      prev = cur;
+      cur = next;
+    }
+    e.b = node_of[cur];
+    if (e.b == e.a && e.inner.size() <= 2) return;  // a kink beside a junction, not a loop
+    g.edges.push_back(std::move(e));
+  };
+  const int initial_nodes = int(g.nodes.size());
+  for (int nd = 0; nd < initial_nodes; ++nd)
+    for (int u : members[nd])
+      for (int w : nbrs[u]) {
+        if (node_of[w] == nd) continue;
+        if (node_of[w] >= 0) {
+          if (nd < node_of[w]) g.edges.push_back(GEdge{nd, node_of[w], {}, true});
+        } else if (!visited[w]) {
+          walk(nd, u, w);
+        }
+      }
+  // Closed curves with no junction on them: anchor each at its first voxel.
+  for (size_t i = 0; i < n; ++i) {
+    if (node_of[i] >= 0 || visited[i]) continue;
+    const int anchor = newNode({int(i)});
+    visited[i] = 1;
+    walk(anchor, int(i), nbrs[i][0]);
+  }
+  stats.raw_parts = int(g.edges.size());
+  return g;
+}
+
+void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
+  g.joinAllDegreeTwo();
+  while (true) {
+    const auto deg = g.degrees();
+    // The shortest candidate first, so that a later decision sees the earlier ones' result.
+    int best = -1, kind = 0;
+    float best_len = std::numeric_limits<float>::infinity();
+    for (int i = 0; i < int(g.edges.size()); ++i) {
+      const GEdge& e = g.edges[i];
+      if (!e.alive) continue;
+      const float len = g.length(e);
+      if (len >= best_len) continue;
+      if (e.a == e.b) {
+        if (len < o.loop_ratio * g.nodes[e.a].radius) best = i, kind = 3, best_len = len;
+        continue;
+      }
+      const bool a_tip = deg[e.a] == 1, b_tip = deg[e.b] == 1;
+      if (a_tip != b_tip) {
+        const int junction = a_tip ? e.b : e.a;
+        const float limit =
+            std::max(float(o.spur_ratio) * g.nodes[junction].radius, float(o.min_spur_length));
+        if (deg[junction] >= 3 && len < limit) best = i, kind = 1, best_len = len;
+      } else if (!a_tip && !b_tip) {
+        const float r = std::max(g.nodes[e.a].radius, g.nodes[e.b].radius);
+        if (len < o.merge_ratio * r) best = i, kind = 2, best_len = len;
+      }
+    }
+    if (best < 0) break;
+    GEdge& e = g.edges[best];
+    e.alive = false;
+    if (kind == 1) {
+      g.nodes[deg[e.a] == 1 ? e.a : e.b].alive = false;
+      ++stats.pruned_spurs;
+    } else if (kind == 2) {
+      // b joins a: one node at the voxel-weighted mean, as thick as the thicker of the two.
+      GNode& a = g.nodes[e.a];
+      GNode& b = g.nodes[e.b];
+      const float wa = float(a.voxel_count), wb = float(b.voxel_count);
+      a.pos = (a.pos * wa + b.pos * wb) / (wa + wb);
+      a.radius = std::max(a.radius, b.radius);
+      a.voxel_count += b.voxel_count;
+      b.alive = false;
+      for (auto& other : g.edges) {
+        if (!other.alive) continue;
+        if (other.a == e.b) other.a = e.a;
+        if (other.b == e.b) other.b = e.a;
+      }
+      ++stats.merged_junctions;
+    } else {
+      ++stats.dropped_loops;
+    }
+    g.joinAllDegreeTwo();
+  }
+}
+
+std::vector<Eigen::Vector3f> smooth(std::vector<Eigen::Vector3f> pts, int passes) {
+  for (int p = 0; p < passes && pts.size() > 2; ++p) {
+    std::vector<Eigen::Vector3f> next = pts;
+    for (size_t i = 1; i + 1 < pts.size(); ++i)
+      next[i] = 0.25f * pts[i - 1] + 0.5f * pts[i] + 0.25f * pts[i + 1];
+    pts.swap(next);
+  }
+  return pts;
+}
+
+// Union-find over node indices.
+int findRoot(std::vector<int>& p, int x) {
+  while (p[x] != x) x = p[x] = p[p[x]];
+  return x;
+}
+
+}  // namespace
+
+void orientParts(Skeleton& s) {
+  Eigen::Vector3d sum(0, 0, 0);
+  size_t count = 0;
+  for (const auto& part : s.parts)
+    for (const auto& p : part.points) {
+      sum += p.cast<double>();
+      ++count;
+    }
+  if (count == 0) return;
+  const Eigen::Vector3f g = (sum / double(count)).cast<float>();
+  for (auto& part : s.parts) {
+    if (part.start_node == part.end_node || part.points.empty()) continue;
+    if ((part.points.back() - g).norm() < (part.points.front() - g).norm()) {
+      std::reverse(part.points.begin(), part.points.end());
+      std::swap(part.start_node, part.end_node);
+    }
+  }
+}
+
+int skeletonComponents(const Skeleton& s) {
+  std::vector<int> p(s.nodes.size());
+  std::iota(p.begin(), p.end(), 0);
+  for (const auto& part : s.parts) p[findRoot(p, part.start_node)] = findRoot(p, part.end_node);
+  int c = 0;
+  for (int i = 0; i < int(p.size()); ++i) c += findRoot(p, i) == i;
+  return c;
+}
+
+int skeletonLoops(const Skeleton& s) {
+  return int(s.parts.size()) - int(s.nodes.size()) + skeletonComponents(s);
+}
+
+Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, GraphStats* out) {
+  GraphStats stats;
+  Graph g = traceVoxels(thinned, stats);
+  simplify(g, options, stats);
+  const auto deg = g.degrees();
+  Skeleton s;
+  std::vector<int> new_index(g.nodes.size(), -1);
+  for (int i = 0; i < int(g.nodes.size()); ++i) {
+    if (!g.nodes[i].alive) continue;
+    new_index[i] = int(s.nodes.size());
+    SkeletonNode node;
+    node.position = g.nodes[i].pos;
+    node.kind = deg[i] == 0   ? SkeletonNode::Kind::kIsolated
+                : deg[i] == 1 ? SkeletonNode::Kind::kEndpoint
+                              : SkeletonNode::Kind::kJunction;
+    s.nodes.push_back(node);
+  }
+  for (const auto& e : g.edges) {
+    if (!e.alive) continue;
+    SkeletonPart part;
+    part.start_node = new_index[e.a];
+    part.end_node = new_index[e.b];
+    part.points.reserve(e.inner.size() + 2);
+    part.points.push_back(g.nodes[e.a].pos);
+    part.points.insert(part.points.end(), e.inner.begin(), e.inner.end());
+    part.points.push_back(g.nodes[e.b].pos);
+    part.points = smooth(std::move(part.points), options.smoothing_passes);
+    s.parts.push_back(std::move(part));
+  }
+  orientParts(s);
+  stats.components = skeletonComponents(s);
+  stats.loops = skeletonLoops(s);
+  s.valid = !s.nodes.empty();
+  if (out) *out = stats;
+  return s;
+}
+
+}  // namespace mugen::skeleton
