@@ -1,0 +1,211 @@
+#include "preprocess/skeleton/skeleton_graph.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "preprocess/skeleton/skeleton_from_volume.h"
+#include "preprocess/skeleton/volume_vdb.h"
+#include "tests/preprocess/skeleton/shapes.h"
+
+namespace mugen::skeleton {
+namespace {
+
+using test::drawBall;
+using test::drawCapsule;
+using test::drawTorus;
+
+int countKind(const Skeleton& s, SkeletonNode::Kind k) {
+  int n = 0;
+  for (const auto& node : s.nodes) n += node.kind == k;
+  return n;
+}
+int endpoints(const Skeleton& s) { return countKind(s, SkeletonNode::Kind::kEndpoint); }
+int junctions(const Skeleton& s) { return countKind(s, SkeletonNode::Kind::kJunction); }
+
+// Parts are non-empty and start and end at their nodes.
+void expectConsistent(const Skeleton& s) {
+  for (const auto& p : s.parts) {
+    ASSERT_GE(p.points.size(), 2u);
+    ASSERT_GE(p.start_node, 0);
+    ASSERT_LT(p.start_node, int(s.nodes.size()));
+    ASSERT_GE(p.end_node, 0);
+    ASSERT_LT(p.end_node, int(s.nodes.size()));
+    EXPECT_LT((p.points.front() - s.nodes[p.start_node].position).norm(), 1e-5);
+    EXPECT_LT((p.points.back() - s.nodes[p.end_node].position).norm(), 1e-5);
+  }
+}
+
+Skeleton skeletonOf(const VoxelVolume& v, SkeletonStats* stats = nullptr) {
+  return skeletonFromVolume(v, {}, stats, "synthetic");
+}
+
+TEST(SkeletonGraph, TorusIsOneLoopWithoutEndpoints) {
+  VoxelVolume v(64, 64, 20, 0.005);
+  drawTorus(v, {32, 32, 10}, 22, 6);
+  const Skeleton s = skeletonOf(v);
+  expectConsistent(s);
+  EXPECT_EQ(endpoints(s), 0);
+  EXPECT_EQ(skeletonLoops(s), 1);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_EQ(s.parts.size(), 1u);
+}
+
+TEST(SkeletonGraph, SolidWithCavityIsOneComponent) {
+  VoxelVolume v(40, 40, 40, 0.005);
+  drawBall(v, {20, 20, 20}, 16);
+  drawBall(v, {20, 20, 20}, 6, 0);
+  const Skeleton s = skeletonOf(v);
+  expectConsistent(s);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_EQ(skeletonLoops(s), 0);
+}
+
+// A binary tree of tubes: trunk, two branches, four twigs: 4 leaf tips + the root = 5 endpoints.
+VoxelVolume tubeTree() {
+  VoxelVolume v(120, 40, 130, 0.005);
+  const Eigen::Vector3d root(60, 20, 5), fork(60, 20, 45);
+  drawCapsule(v, root, fork, 6);
+  for (int side : {-1, 1}) {
+    const Eigen::Vector3d fork2(60 + side * 28, 20, 80);
+    drawCapsule(v, fork, fork2, 5);
+    for (int twig : {-1, 1}) drawCapsule(v, fork2, Eigen::Vector3d(60 + side * 28 + twig * 18, 20, 122), 4);
+  }
+  return v;
+}
+
+TEST(SkeletonGraph, BranchingTubeTreeHasItsEndpointsAndJunctions) {
+  SkeletonStats stats;
+  const Skeleton s = skeletonOf(tubeTree(), &stats);
+  expectConsistent(s);
+  EXPECT_EQ(endpoints(s), 5);
+  EXPECT_EQ(junctions(s), 3);
+  EXPECT_EQ(s.parts.size(), 7u);
+  EXPECT_EQ(skeletonLoops(s), 0);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_EQ(stats.parts, 7);
+  // Part order: every part starts at its end nearer the centroid of all points.
+  Eigen::Vector3d g(0, 0, 0);
+  size_t n = 0;
+  for (const auto& p : s.parts)
+    for (const auto& q : p.points) g += q.cast<double>(), ++n;
+  const Eigen::Vector3f c = (g / double(n)).cast<float>();
+  for (const auto& p : s.parts)
+    EXPECT_LE((p.points.front() - c).norm(), (p.points.back() - c).norm());
+}
+
+TEST(SkeletonGraph, TwoBodiesAreTwoComponents) {
+  VoxelVolume v(60, 30, 60, 0.005);
+  drawCapsule(v, {10, 15, 10}, {10, 15, 50}, 5);
+  drawCapsule(v, {40, 15, 10}, {50, 15, 50}, 6);
+  const Skeleton s = skeletonOf(v);
+  expectConsistent(s);
+  EXPECT_EQ(skeletonComponents(s), 2);
+  EXPECT_EQ(endpoints(s), 4);
+  EXPECT_EQ(s.parts.size(), 2u);
+}
+
+TEST(SkeletonGraph, ShortSpursArePrunedLongBranchesKept) {
+  VoxelVolume v(40, 40, 100, 0.005);
+  drawCapsule(v, {20, 20, 10}, {20, 20, 90}, 8);
+  // A bump on the side: its spur is shorter than the tube's thickness there.
+  drawBall(v, {28, 20, 50}, 4);
+  SkeletonStats stats;
+  const Skeleton bumpy = skeletonOf(v, &stats);
+  EXPECT_EQ(endpoints(bumpy), 2);
+  EXPECT_EQ(bumpy.parts.size(), 1u);
+  // A real branch, several thicknesses long, stays.
+  drawCapsule(v, {20, 20, 50}, {38, 20, 60}, 4);
+  VoxelVolume wide(70, 40, 100, 0.005);
+  drawCapsule(wide, {20, 20, 10}, {20, 20, 90}, 8);
+  drawCapsule(wide, {20, 20, 50}, {62, 20, 70}, 4);
+  const Skeleton branched = skeletonOf(wide);
+  EXPECT_EQ(endpoints(branched), 3);
+  EXPECT_EQ(branched.parts.size(), 3u);
+}
+
+TEST(SkeletonGraph, SmallGhostComponentsAreDropped) {
+  VoxelVolume v(60, 30, 60, 0.005);
+  drawCapsule(v, {10, 15, 10}, {10, 15, 50}, 6);
+  drawBall(v, {45, 15, 30}, 2);  // a carving ghost: far below 2 % of the body
+  SkeletonStats stats;
+  const Skeleton s = skeletonOf(v, &stats);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_GT(stats.dropped_voxels, 0u);
+}
+
+TEST(SkeletonGraph, EmptyVolumeGivesInvalidSkeleton) {
+  const Skeleton s = skeletonOf(VoxelVolume(8, 8, 8, 0.005));
+  EXPECT_FALSE(s.valid);
+  EXPECT_TRUE(s.parts.empty());
+}
+
+TEST(SkeletonVdb, StreamRoundTripAndWorldPositions) {
+  VoxelVolume v = tubeTree();
+  v.origin_ijk = {-60, -20, 3};
+  const auto bytes = vdbStreamFromVolume(v);
+  const VoxelVolume back = volumeFromVdbStream(bytes, "frame 0");
+  EXPECT_EQ(back.insideCount(), v.insideCount());
+  EXPECT_DOUBLE_EQ(back.voxel_size, v.voxel_size);
+  // Same world positions of the inside voxels (the box may be tighter).
+  for (size_t c = 0; c < back.size(); ++c)
+    if (back.inside[c]) {
+      const Eigen::Vector3f w = back.worldPosition(c);
+      const Eigen::Vector3d ijk = (w.cast<double>() / v.voxel_size).array().round();
+      const int i = int(ijk.x()) - v.origin_ijk[0], j = int(ijk.y()) - v.origin_ijk[1],
+                k = int(ijk.z()) - v.origin_ijk[2];
+      ASSERT_EQ(v.at(i, j, k), 1);
+    }
+  const Skeleton a = skeletonFromVdbStream(bytes, {}, nullptr, "frame 0");
+  EXPECT_EQ(endpoints(a), 5);
+  // The world position of the root tip: near voxel (60,20,5) + origin, times 5 mm.
+  float lowest = 1e9f;
+  for (const auto& n : a.nodes) lowest = std::min(lowest, n.position.z());
+  EXPECT_GE(lowest, (3 + 5) * 0.005f - 1e-4f);
+  EXPECT_LT(lowest, (3 + 5 + 8) * 0.005f);
+}
+
+TEST(SkeletonVdb, BadStreamsAreClearErrors) {
+  try {
+    volumeFromVdbStream({1, 2, 3, 4, 5}, "clip a frame 9");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where(), "clip a frame 9");
+    EXPECT_NE(e.why().find("OpenVDB"), std::string::npos) << e.why();
+  }
+  EXPECT_THROW(volumeFromVdbStream({}, "frame 1"), Error);
+  // An empty grid has no inside.
+  VoxelVolume empty(4, 4, 4, 0.005);
+  try {
+    volumeFromVdbStream(vdbStreamFromVolume(empty), "frame 2");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(e.why().find("no inside"), std::string::npos) << e.why();
+  }
+}
+
+TEST(SkeletonVdb, MeshVoxelizationIsSolid) {
+  // A closed cube mesh, 10 cm: about (0.1/0.005)^3 = 8000 voxels inside.
+  Mesh m;
+  for (int i = 0; i < 8; ++i)
+    m.positions.emplace_back((i & 1) * 0.1f, ((i >> 1) & 1) * 0.1f, ((i >> 2) & 1) * 0.1f);
+  const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (const auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
+  const VoxelVolume v = voxelizeMesh(m, 0.005, "cube");
+  EXPECT_NEAR(double(v.insideCount()), 8000.0, 1300.0);
+  EXPECT_EQ(countComponents26(v), 1);
+}
+
+TEST(SkeletonStatsJson, HasTheCounts) {
+  SkeletonStats st;
+  st.parts = 7;
+  st.endpoints = 5;
+  const nlohmann::json j = toJson(st);
+  EXPECT_EQ(j.at("parts"), 7);
+  EXPECT_EQ(j.at("endpoints"), 5);
+}
+
+}  // namespace
+}  // namespace mugen::skeleton
