@@ -1,7 +1,5 @@
 #include "preprocess/skeleton/topology.h"
 
-#include <bit>
-#include <cstdlib>
 
 namespace mugen::skeleton {
 namespace {
@@ -16,46 +14,45 @@ constexpr std::array<std::array<int, 3>, 26> makeOffsets() {
   return o;
 }
 
-struct Tables {
-  uint32_t adj26[26];  // neighbours 26-adjacent to neighbour n (within the 26)
-  uint32_t adj6[26];   // neighbours 6-adjacent to neighbour n
-  uint32_t n18 = 0;    // the 18 face and edge neighbours
-  uint32_t n6 = 0;     // the 6 face neighbours
-  Tables() {
-    const auto o = makeOffsets();
-    for (int a = 0; a < 26; ++a) {
-      adj26[a] = adj6[a] = 0;
-      const int l1 = std::abs(o[a][0]) + std::abs(o[a][1]) + std::abs(o[a][2]);
-      if (l1 <= 2) n18 |= 1u << a;
-      if (l1 == 1) n6 |= 1u << a;
-      for (int b = 0; b < 26; ++b) {
-        if (a == b) continue;
-        const int dx = std::abs(o[a][0] - o[b][0]), dy = std::abs(o[a][1] - o[b][1]),
-                  dz = std::abs(o[a][2] - o[b][2]);
-        if (dx <= 1 && dy <= 1 && dz <= 1) adj26[a] |= 1u << b;
-        if (dx + dy + dz == 1) adj6[a] |= 1u << b;
-      }
-    }
-  }
-};
+// The 3x3x3 cube as 27 bits, bit x + 3y + 9z (x, y, z in 0..2; the centre is bit 13). Our 26-bit
+// neighbour masks enumerate the same order with the centre left out.
+constexpr uint32_t to27(uint32_t m26) { return (m26 & 0x1FFFu) | ((m26 >> 13) << 14); }
 
-const Tables& tables() {
-  static const Tables t;
-  return t;
+constexpr uint32_t planeMask(int axis, int value) {
+  uint32_t m = 0;
+  for (int z = 0; z < 3; ++z)
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 3; ++x)
+        if ((axis == 0 ? x : axis == 1 ? y : z) == value) m |= 1u << (x + 3 * y + 9 * z);
+  return m;
 }
+constexpr uint32_t kX0 = planeMask(0, 0), kX2 = planeMask(0, 2);
+constexpr uint32_t kY0 = planeMask(1, 0), kY2 = planeMask(1, 2);
+constexpr uint32_t kZ0 = planeMask(2, 0), kZ2 = planeMask(2, 2);
 
-// Components of `set` (through `adj`) that contain a bit of `seeds`; stops counting at 2.
-int components(uint32_t set, const uint32_t* adj, uint32_t seeds) {
+// One step of growth inside the cube by a shift along each axis (bits that would wrap dropped).
+inline uint32_t stepX(uint32_t s) { return ((s & ~kX2) << 1) | ((s & ~kX0) >> 1); }
+inline uint32_t stepY(uint32_t s) { return ((s & ~kY2) << 3) | ((s & ~kY0) >> 3); }
+inline uint32_t stepZ(uint32_t s) { return ((s & ~kZ2) << 9) | ((s & ~kZ0) >> 9); }
+inline uint32_t grow26(uint32_t s) {
+  s |= stepX(s);
+  s |= stepY(s);
+  return s | stepZ(s);
+}
+inline uint32_t grow6(uint32_t s) { return s | stepX(s) | stepY(s) | stepZ(s); }
+
+// Components of `set` (27-bit) under the growth `grow`, counting only those that contain a bit of
+// `seeds`; stops at 2.
+template <uint32_t (*Grow)(uint32_t)>
+int components27(uint32_t set, uint32_t seeds) {
   int n = 0;
   while (set & seeds) {
-    uint32_t comp = (set & seeds) & (~(set & seeds) + 1);  // lowest seed
-    uint32_t frontier = comp;
-    while (frontier) {
-      uint32_t grow = 0;
-      for (uint32_t f = frontier; f; f &= f - 1) grow |= adj[std::countr_zero(f)];
-      grow &= set & ~comp;
-      comp |= grow;
-      frontier = grow;
+    const uint32_t s = set & seeds;
+    uint32_t comp = s & (~s + 1);
+    while (true) {
+      const uint32_t next = Grow(comp) & set;
+      if (next == comp) break;
+      comp = next;
     }
     set &= ~comp;
     if (++n > 1) return n;
@@ -63,29 +60,35 @@ int components(uint32_t set, const uint32_t* adj, uint32_t seeds) {
   return n;
 }
 
+constexpr uint32_t kCentre = 1u << 13;
+constexpr uint32_t kAll27 = (1u << 27) - 1;
+constexpr uint32_t kFace27 = (1u << 4) | (1u << 10) | (1u << 12) | (1u << 14) | (1u << 16) | (1u << 22);
+constexpr uint32_t kCorners27 = (1u << 0) | (1u << 2) | (1u << 6) | (1u << 8) | (1u << 18) |
+                                (1u << 20) | (1u << 24) | (1u << 26);
+constexpr uint32_t kN18_27 = kAll27 & ~kCorners27 & ~kCentre;
+
 }  // namespace
 
 const std::array<std::array<int, 3>, 26> kNeighbourOffsets = makeOffsets();
 
 int topologicalNumber26(uint32_t inside) {
-  const Tables& t = tables();
-  const uint32_t all = (1u << 26) - 1;
-  return components(inside & all, t.adj26, all);
+  const uint32_t set = to27(inside) & ~kCentre;
+  return components27<grow26>(set, set);
 }
 
 int topologicalNumber6(uint32_t inside) {
-  const Tables& t = tables();
-  const uint32_t background = ~inside & t.n18;
-  return components(background, t.adj6, t.n6);
+  // The centre itself is not background, so growth never passes through it.
+  const uint32_t background = ~to27(inside) & kN18_27;
+  return components27<grow6>(background, kFace27);
 }
 
 bool isSimple(uint32_t inside) {
-  // Cheap rejections first: an interior voxel (all six faces inside) is never simple.
-  const Tables& t = tables();
-  if ((inside & t.n6) == t.n6) return false;
+  // Cheap rejection first: an interior voxel (all six faces inside) is never simple.
+  const uint32_t m = to27(inside);
+  if ((m & kFace27) == kFace27) return false;
   return topologicalNumber6(inside) == 1 && topologicalNumber26(inside) == 1;
 }
 
-uint32_t faceNeighbourMask() { return tables().n6; }
+uint32_t faceNeighbourMask() { return (kFace27 & 0x1FFFu) | ((kFace27 >> 14) << 13); }
 
 }  // namespace mugen::skeleton

@@ -43,3 +43,37 @@ inline void drawTorus(VoxelVolume& v, Eigen::Vector3d c, double R, double r) {
 }
 
 }  // namespace mugen::skeleton::test
+
+namespace mugen::skeleton::test {
+
+// A standing person 1.8 m tall made of capsules (metres, +Z up, feet on the floor, facing +Y),
+// drawn at `voxel` metres per voxel into a box that holds it with a margin. For tests and
+// benchmarks that need a body-shaped volume without the virtual studio.
+inline VoxelVolume mannequin(double voxel) {
+  const Eigen::Vector3d lo(-0.75, -0.25, 0.0), hi(0.75, 0.35, 1.85);
+  const Eigen::Vector3d size = (hi - lo) / voxel;
+  VoxelVolume v(int(size.x()) + 1, int(size.y()) + 1, int(size.z()) + 1, voxel);
+  v.world_origin = lo;
+  auto cap = [&](Eigen::Vector3d a, Eigen::Vector3d b, double r) {
+    drawCapsule(v, (a - lo) / voxel, (b - lo) / voxel, r / voxel);
+  };
+  cap({0, 0, 1.00}, {0, 0, 1.38}, 0.13);     // torso
+  cap({0, 0, 1.45}, {0, 0, 1.55}, 0.05);     // neck
+  cap({0, 0.01, 1.63}, {0, 0.01, 1.70}, 0.095);  // head
+  for (int s : {-1, 1}) {
+    const Eigen::Vector3d shoulder(s * 0.19, 0, 1.44), elbow(s * 0.42, 0.02, 1.24),
+        wrist(s * 0.58, 0.10, 1.05), hand(s * 0.64, 0.14, 0.97);
+    cap({s * 0.05, 0, 1.42}, shoulder, 0.055);
+    cap(shoulder, elbow, 0.045);
+    cap(elbow, wrist, 0.035);
+    cap(wrist, hand, 0.025);
+    const Eigen::Vector3d hip(s * 0.10, 0, 0.93), knee(s * 0.12, 0.03, 0.50),
+        ankle(s * 0.13, 0, 0.08), toe(s * 0.14, 0.18, 0.035);
+    cap(hip, knee, 0.075);
+    cap(knee, ankle, 0.05);
+    cap(ankle, toe, 0.035);
+  }
+  return v;
+}
+
+}  // namespace mugen::skeleton::test

@@ -221,3 +221,63 @@ TEST(Thinning, MalformedVolumeIsAnError) {
 
 }  // namespace
 }  // namespace mugen::skeleton
+
+namespace mugen::skeleton {
+namespace {
+
+// T26 and T6 by a plain search over coordinates, for comparison with the bit-parallel version.
+std::pair<int, int> referenceTopologicalNumbers(uint32_t m) {
+  int occ[3][3][3] = {};
+  for (int n = 0; n < 26; ++n) {
+    const auto& o = kNeighbourOffsets[n];
+    occ[o[0] + 1][o[1] + 1][o[2] + 1] = (m >> n) & 1;
+  }
+  auto count = [&](bool fg) {
+    int label[3][3][3] = {};
+    int comps = 0;
+    for (int x = 0; x < 3; ++x)
+      for (int y = 0; y < 3; ++y)
+        for (int z = 0; z < 3; ++z) {
+          const int l1 = std::abs(x - 1) + std::abs(y - 1) + std::abs(z - 1);
+          if (l1 == 0 || label[x][y][z]) continue;
+          if (fg ? !occ[x][y][z] : (occ[x][y][z] || l1 != 1)) continue;  // bg seeds: faces
+          ++comps;
+          std::vector<std::array<int, 3>> st{{x, y, z}};
+          label[x][y][z] = comps;
+          while (!st.empty()) {
+            const auto c = st.back();
+            st.pop_back();
+            for (int dx = -1; dx <= 1; ++dx)
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                  const int a = c[0] + dx, b = c[1] + dy, e = c[2] + dz;
+                  if (a < 0 || b < 0 || e < 0 || a > 2 || b > 2 || e > 2) continue;
+                  if (!fg && std::abs(dx) + std::abs(dy) + std::abs(dz) != 1) continue;
+                  const int l = std::abs(a - 1) + std::abs(b - 1) + std::abs(e - 1);
+                  if (l == 0 || label[a][b][e]) continue;
+                  if (fg ? !occ[a][b][e] : (occ[a][b][e] || l == 3)) continue;
+                  label[a][b][e] = comps;
+                  st.push_back({a, b, e});
+                }
+          }
+        }
+    return comps;
+  };
+  return {count(true), count(false)};
+}
+
+TEST(Topology, BitParallelNumbersMatchPlainSearch) {
+  std::mt19937 rng(11);
+  for (int t = 0; t < 20000; ++t) {
+    // Vary the density so that both sparse and dense neighbourhoods occur.
+    const int density = 1 + t % 9;
+    uint32_t m = 0;
+    for (int n = 0; n < 26; ++n) m |= uint32_t(int(rng() % 10) < density) << n;
+    const auto [t26, t6] = referenceTopologicalNumbers(m);
+    ASSERT_EQ(std::min(topologicalNumber26(m), 2), std::min(t26, 2)) << "mask " << m;
+    ASSERT_EQ(std::min(topologicalNumber6(m), 2), std::min(t6, 2)) << "mask " << m;
+  }
+}
+
+}  // namespace
+}  // namespace mugen::skeleton
