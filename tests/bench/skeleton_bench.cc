@@ -5,11 +5,16 @@
 //
 // skimage runs once per voxel size in a child python3 (only the skeletonize_3d call is timed,
 // inside python); its skeleton comes back as raw bytes and its endpoints (voxels with one
-// 26-neighbour) are counted here. Counters: skimage_ms, speedup, endpoints (ours, after
-// pruning), raw_endpoints (ours, tips among the thinned voxels), skimage_endpoints.
+// 26-neighbour) are counted here. Times are processor time (ours: all threads of the process),
+// because this machine is shared and wall-clock times of runs minutes apart do not compare;
+// wall-clock times are reported beside them. Counters: ms_per_frame, skimage_ms, speedup,
+// endpoints (ours, after pruning), raw_endpoints (ours, tips among the thinned voxels),
+// skimage_endpoints.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -24,8 +29,22 @@ namespace sk = mugen::skeleton;
 
 namespace {
 
+// Processor time of the whole process (all threads): the comparison stays fair on a loaded
+// machine, where wall-clock times of two programs run minutes apart are not comparable.
+double processCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+double wallMs() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
 struct SkimageResult {
-  double ms = -1;
+  double ms = -1;       // processor time of the call
+  double wall_ms = -1;
   int endpoints = -1;
   size_t voxels = 0;
 };
@@ -55,11 +74,11 @@ SkimageResult runSkimage(const sk::VoxelVolume& v) {
                            "from skimage.morphology import skeletonize_3d\n"
                            "nx, ny, nz = int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])\n"
                            "a = np.fromfile(sys.argv[1], dtype=np.uint8).reshape(nz, ny, nx)\n"
-                           "t = time.perf_counter()\n"
+                           "t, c = time.perf_counter(), time.process_time()\n"
                            "s = skeletonize_3d(a)\n"
-                           "ms = (time.perf_counter() - t) * 1e3\n"
+                           "c, t = time.process_time() - c, time.perf_counter() - t\n"
                            "(s > 0).astype(np.uint8).tofile(sys.argv[2])\n"
-                           "print(ms)\n";
+                           "print(c * 1e3, t * 1e3)\n";
   std::ostringstream cmd;
   // Debian's python3 has python3-skimage; a pyenv shim in PATH may not.
   const char* py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
@@ -68,7 +87,7 @@ SkimageResult runSkimage(const sk::VoxelVolume& v) {
   SkimageResult r;
   if (FILE* p = popen(cmd.str().c_str(), "r")) {
     char buf[256] = {0};
-    if (fgets(buf, sizeof buf, p)) r.ms = std::atof(buf);
+    if (fgets(buf, sizeof buf, p)) std::sscanf(buf, "%lf %lf", &r.ms, &r.wall_ms);
     pclose(p);
   }
   if (r.ms > 0) {
@@ -88,20 +107,27 @@ void BM_Skeleton(benchmark::State& state) {
   const sk::VoxelVolume v = sk::padded(sk::test::mannequin(voxel), 1);
   sk::SkeletonStats stats;
   mugen::Skeleton s;
+  double cpu_ms = 0, wall_ms = 0;
   for (auto _ : state) {
+    const double c0 = processCpuMs(), w0 = wallMs();
     s = sk::skeletonFromVolume(v, {}, &stats, "bench");
+    cpu_ms += processCpuMs() - c0;
+    wall_ms += wallMs() - w0;
     benchmark::DoNotOptimize(s);
   }
+  cpu_ms /= double(state.iterations());
+  wall_ms /= double(state.iterations());
   const sk::ThinResult t = sk::thin(v);
   static std::map<int64_t, SkimageResult> skimage;  // once per voxel size per run
   if (!skimage.count(state.range(0))) skimage[state.range(0)] = runSkimage(v);
   const SkimageResult& ref = skimage[state.range(0)];
-  const double ours_ms = stats.thin_ms + stats.graph_ms;
   state.counters["voxel_mm"] = voxel * 1e3;
   state.counters["inside_voxels"] = double(stats.volume_voxels);
-  state.counters["ms_per_frame"] = ours_ms;
+  state.counters["ms_per_frame"] = cpu_ms;
+  state.counters["wall_ms_per_frame"] = wall_ms;
   state.counters["skimage_ms"] = ref.ms;
-  state.counters["speedup"] = ref.ms > 0 ? ref.ms / ours_ms : 0;
+  state.counters["skimage_wall_ms"] = ref.wall_ms;
+  state.counters["speedup"] = ref.ms > 0 ? ref.ms / cpu_ms : 0;
   state.counters["endpoints"] = stats.endpoints;
   state.counters["parts"] = stats.parts;
   state.counters["raw_endpoints"] = tipsOf(t.skeleton);
