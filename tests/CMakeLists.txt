@@ -22,7 +22,7 @@ endfunction()
 mugen_add_test_binary(test_core core mugen_core ${OpenCV_LIBS})
 mugen_add_test_binary(test_gl gl mugen_gl ${OpenCV_LIBS})
 mugen_add_test_binary(test_capture capture mugen_capture_lib)
-mugen_add_test_binary(test_preprocess preprocess mugen_preprocess_lib)
+mugen_add_test_binary(test_preprocess preprocess mugen_preprocess_lib mugen_capture_lib)
 mugen_add_test_binary(test_runtime runtime mugen_runtime_lib)
 
 if(MUGEN_BUILD_BENCH)

@@ -189,8 +189,13 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   report["command"] = "link";
   report["graph_dir"] = out.string();
   nlohmann::json jclips = nlohmann::json::array();
-  for (size_t c = 0; c < clips.size(); ++c)
-    jclips.push_back({{"name", names[c]}, {"file", opt.clips[c]}, {"frames", clips[c].frames.size()}});
+  for (size_t c = 0; c < clips.size(); ++c) {
+    // Frames per part count: only equal counts can match, so this explains empty rows.
+    std::map<std::string, int> parts;
+    for (const auto& s : clips[c].frames) ++parts[s.valid ? std::to_string(s.parts.size()) : "invalid"];
+    jclips.push_back({{"name", names[c]}, {"file", opt.clips[c]}, {"frames", clips[c].frames.size()},
+                      {"frames_by_part_count", parts}});
+  }
   report["clips"] = jclips;
   report["invalid_skeletons"] = invalid;
   report["parameters"] = {{"window", opt.search.window}, {"threshold_m", opt.search.threshold},

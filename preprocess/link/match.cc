@@ -220,11 +220,11 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   const double step = kTwoPi / K;
   // Basins within this factor of the best coarse value are refined too: the best coarse sample
   // need not lie in the basin of the global minimum.
-  constexpr double kSecondBasin = 1.15;
+  constexpr double kSecondBasin = 1.05;
   std::vector<double> f(K);
   double best = std::numeric_limits<double>::infinity();
-  // The coarse pass only picks basins, so every third source point is enough for it.
-  constexpr int kCoarseStride = 3;
+  // The coarse pass only picks basins, so every fourth source point is enough for it.
+  constexpr int kCoarseStride = 4;
   for (int k = 0; k < K; ++k) {
     f[k] = costStrided(source, target, k * step, best * kSecondBasin, kCoarseStride);
     best = std::min(best, f[k]);

@@ -17,8 +17,8 @@ struct MatchParams {
   double sample_rate = 4;
   // Coarse search: this many yaw angles evenly over the full turn, then Brent's method (golden
   // section with parabolic steps) inside the coarse step around the best ones.
-  int coarse_steps = 24;
-  double yaw_tolerance = 1e-3;  // radians; the refinement stops this close to the minimum
+  int coarse_steps = 16;
+  double yaw_tolerance = 2e-3;  // radians; the refinement stops this close to the minimum
 };
 
 // Eq. 6.

@@ -31,7 +31,7 @@ struct ClipSkeletons {
 
 struct SearchParams {
   int window = 2;           // N: the window is 2N+1 frame pairs (truncated at clip ends)
-  double threshold = 0.05;  // metres: mean distance per source point over the window
+  double threshold = 0.07;  // metres: mean distance per source point over the window (docs/linking.md)
   // A window needs its centre pair matchable and at least this many matchable pairs; -1: N+1
   // (which a window truncated by a clip end still has).
   int min_pairs = -1;

@@ -58,7 +58,7 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
   ASSERT_EQ(g.wait.size(), 2u);
   EXPECT_EQ(g.wait[0].size(), 30u);
   for (const Transition& t : g.transitions) {
-    EXPECT_LE(t.cost, 0.05);
+    EXPECT_LE(t.cost, SearchParams{}.threshold);
     EXPECT_TRUE(t.clip_file.empty());
     // crouch was recorded turned by 1.2 rad: joining it to idle turns it back.
     if (t.from_clip == 0 && t.to_clip == 1) EXPECT_NEAR(std::remainder(t.yaw + 1.2, 2 * M_PI), 0, 0.1);  // different poses

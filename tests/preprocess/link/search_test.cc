@@ -173,7 +173,7 @@ TEST(LinkSearch, BadParametersAreRejected) {
   SearchParams sp;
   sp.threshold = -1;
   EXPECT_THROW(searchTransitions({}, sp), Error);
-  sp.threshold = 0.05;
+  sp.threshold = 0.07;
   sp.window = -2;
   EXPECT_THROW(searchTransitions({}, sp), Error);
 }
