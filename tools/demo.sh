@@ -1,11 +1,50 @@
 #!/usr/bin/env bash
-# `make demo`: runs the main job on the built-in virtual studio, as far as the pipeline goes.
+# `make demo`: the whole pipeline on the built-in virtual studio. Records the built-in actor's
+# five motions through the 8-camera studio rig, reconstructs each take into a clip (mesh,
+# colours, skeleton per frame), links the clips into a motion graph with transition clips, and
+# plays 30 s of it headless in random mode with scripted switches. Everything lands in OUT:
+#   takes/<motion>/        the recorded takes (with ground truth)
+#   clips/<motion>.clip    reconstructed clips
+#   graph/                 graph.json, transition clips, the transitionable-frames table, heatmaps
+#   playback/              performance.mp4 (when ffmpeg is installed), frames/, events.jsonl
+#   reports/               every stage's --report
 set -euo pipefail
 BUILD=${1:-build}
 OUT=${2:-out/demo}
-mkdir -p "$OUT"
-echo "demo: writing to $OUT"
-"$BUILD/capture/mugen-capture" --help > /dev/null
-"$BUILD/preprocess/mugen-preprocess" --help > /dev/null
-"$BUILD/runtime/mugen-runtime" --help > /dev/null
-echo "demo: done"
+FRAMES=${MUGEN_DEMO_FRAMES:-50}
+RIG=${MUGEN_DEMO_RIG:-config/rig-studio8.json}
+VOXEL=${MUGEN_DEMO_VOXEL:-0.01}
+MOTIONS=(idle walk wave jump crouch)
+
+CAP="$BUILD/capture/mugen-capture"
+PRE="$BUILD/preprocess/mugen-preprocess"
+RT="$BUILD/runtime/mugen-runtime"
+
+rm -rf "$OUT"
+mkdir -p "$OUT/takes" "$OUT/clips" "$OUT/reports"
+start=$(date +%s)
+stage() { echo; echo "demo [$(( $(date +%s) - start )) s]: $*"; }
+
+for m in "${MOTIONS[@]}"; do
+  stage "recording '$m' ($FRAMES frames through $RIG)"
+  "$CAP" record --backend sim --actor builtin --motion "$m" --frames "$FRAMES" --rig "$RIG" \
+    --out "$OUT/takes/$m" --report "$OUT/reports/record-$m.json"
+done
+
+for m in "${MOTIONS[@]}"; do
+  stage "reconstructing '$m' at $VOXEL m voxels"
+  "$PRE" reconstruct "$OUT/takes/$m" --out "$OUT/clips/$m.clip" --voxel-size "$VOXEL" \
+    --report "$OUT/reports/reconstruct-$m.json"
+done
+
+stage "linking the clips into a motion graph"
+clips=()
+for m in "${MOTIONS[@]}"; do clips+=("$OUT/clips/$m.clip"); done
+"$PRE" link "${clips[@]}" --out "$OUT/graph" --report "$OUT/reports/link.json"
+
+stage "playing 30 s headless (random mode, scripted switches)"
+"$RT" "$OUT/graph" --display headless --stereo side-by-side --config config/runtime-demo.json \
+  --frames 900 --png-every 30 --out "$OUT/playback" --report "$OUT/reports/runtime.json"
+
+stage "done: $OUT"
+ls "$OUT/graph" "$OUT/playback" | sed 's/^/  /'
