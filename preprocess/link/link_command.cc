@@ -1,4 +1,5 @@
 #include "preprocess/link/link_command.h"
+#include "preprocess/transition/transition_builder.h"
 
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
@@ -235,9 +236,27 @@ void addLinkCommand(CLI::App& app) {
                 "match every frame pair exactly instead of pruning with the lower bound (slow; same result)");
   sub->add_flag("--no-heatmaps", [opt](int64_t) { opt->heatmaps = false; }, "do not write the heatmap PNGs");
   sub->add_option("--report", opt->report, "write a JSON summary of the run here");
-  sub->callback([opt] {
+  auto transitions = std::make_shared<transition::BuilderOptions>();
+  auto no_transitions = std::make_shared<bool>(false);
+  sub->add_option("--transition-frames", transitions->interpolation.frames,
+                  "in-between frames of each transition clip")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 240));
+  sub->add_flag("--no-transitions", *no_transitions,
+                "write no transition clips: every transition is a cut (aligned, but a visible jump)");
+  sub->callback([opt, transitions, no_transitions] {
     const int rc = runMain("preprocess", [&] {
-      runLink(*opt);
+      if (*no_transitions) {
+        runLink(*opt);
+        return 0;
+      }
+      transitions->sample_rate = opt->search.match.sample_rate;
+      std::error_code ec;
+      fs::create_directories(opt->out, ec);
+      transition::TransitionClipBuilder builder(opt->out, *transitions);
+      nlohmann::json report = runLink(*opt, &builder);
+      report["transition_clips"] = builder.report();
+      writeReport(opt->report, report);
       return 0;
     });
     if (rc != 0) throw CLI::RuntimeError(rc);

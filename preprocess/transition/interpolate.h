@@ -1,0 +1,63 @@
+// Transition clips: the in-between frames that join frame f_A of clip A to frame f_B of clip B,
+// following the reference method (Hattori, Nakazawa, Takemura):
+//   - the skeleton is interpolated by segment vectors (Eq. 7-10): each point is its predecessor
+//     plus a blend of the two skeletons' corresponding segment vectors, so segment lengths are
+//     kept (plain point-wise blending shrinks a bending arm);
+//   - each mesh vertex follows the nearest skeleton point it faces (Eq. 11-12); each skeleton
+//     point carries a local frame from its segment direction and its direction of motion along
+//     the interpolation (Eq. 14-16, 19-20); corresponding vertices are found in those local
+//     frames, their local positions blended (Eq. 17) and taken back to the world through the
+//     interpolated frames (Eq. 18);
+//   - colours of corresponding vertices are blended.
+// Everything is in A's coordinates: B's frame is aligned to A by the linker's translation and
+// rotation about +Z before it gets here.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/skeleton.h"
+
+namespace mugen::transition {
+
+// Corresponding parts of the two skeletons, resampled to equal point counts (start to end), the
+// target already aligned into the source's coordinates. `source_start_node[k]` /
+// `source_end_node[k]` are the source skeleton's node ids at part k's ends (so that parts that
+// meet at a junction stay joined while they move).
+struct PartPairs {
+  std::vector<std::vector<Eigen::Vector3f>> source, target;
+  std::vector<int> source_start_node, source_end_node;
+};
+
+// The interpolated skeleton's parts at blend t in [0, 1] (Eq. 7-10, with each segment vector's
+// direction turned and its length blended, which keeps lengths exactly where Eq. 8's straight
+// blend would shorten a segment that turns).
+std::vector<std::vector<Eigen::Vector3f>> interpolateSkeleton(const PartPairs& pairs, double t);
+
+// The baseline the reference method improves on: every point blended on its own.
+std::vector<std::vector<Eigen::Vector3f>> interpolateSkeletonLinear(const PartPairs& pairs, double t);
+
+struct TransitionOptions {
+  int frames = 10;             // in-between frames f
+  int smoothing_iterations = 8;  // of the correspondence field over the source mesh
+};
+
+struct TransitionFrames {
+  std::vector<double> t;  // blend of each frame: (k + 1) / (f + 1)
+  std::vector<Mesh> meshes;
+  std::vector<Skeleton> skeletons;
+  // Diagnostics: vertices that found no facing skeleton point (fell back to the nearest).
+  size_t unfacing_vertices = 0;
+};
+
+// `source` and `target` meshes need normals (computed when absent); `target` is aligned into the
+// source's coordinates. The meshes keep the source's connectivity (a closed source stays closed).
+TransitionFrames interpolateTransition(const Mesh& source, const Mesh& target,
+                                       const PartPairs& pairs, const TransitionOptions& options);
+
+// A Skeleton (nodes, parts) from interpolated part polylines with the source's topology.
+Skeleton skeletonFromParts(const std::vector<std::vector<Eigen::Vector3f>>& parts,
+                           const PartPairs& pairs);
+
+}  // namespace mugen::transition

@@ -1,0 +1,229 @@
+#include "preprocess/transition/interpolate.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "preprocess/link/search.h"
+#include "preprocess/transition/transition_builder.h"
+
+namespace mugen::transition {
+namespace {
+
+using Vec3 = Eigen::Vector3f;
+
+// An arm of two 30 cm segments from the shoulder at the origin, the elbow bent by `bend`
+// radians (about +Z) and the whole arm turned by `yaw`; `n` points per segment.
+std::vector<Vec3> arm(double bend, double yaw, int n = 8) {
+  std::vector<Vec3> pts;
+  const Eigen::AngleAxisf turn(static_cast<float>(yaw), Vec3::UnitZ());
+  for (int i = 0; i <= n; ++i) pts.push_back(turn * Vec3(0.3f * i / n, 0, 1.4f));
+  const Vec3 elbow = pts.back();
+  const Vec3 dir = turn * (Eigen::AngleAxisf(static_cast<float>(bend), Vec3::UnitZ()) * Vec3(1, 0, 0));
+  for (int i = 1; i <= n; ++i) pts.push_back(elbow + dir * (0.3f * i / n));
+  return pts;
+}
+
+PartPairs onePart(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  PartPairs p;
+  p.source = {a};
+  p.target = {b};
+  p.source_start_node = {0};
+  p.source_end_node = {1};
+  return p;
+}
+
+std::vector<float> segmentLengths(const std::vector<Vec3>& pts) {
+  std::vector<float> l;
+  for (size_t i = 1; i < pts.size(); ++i) l.push_back((pts[i] - pts[i - 1]).norm());
+  return l;
+}
+
+TEST(SkeletonInterpolation, WithItselfGivesItself) {
+  const auto a = arm(0.7, 0.2);
+  const PartPairs p = onePart(a, a);
+  for (double t : {0.0, 0.1, 0.5, 0.93, 1.0}) {
+    const auto s = interpolateSkeleton(p, t);
+    ASSERT_EQ(s[0].size(), a.size());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((s[0][i] - a[i]).norm(), 1e-6f) << "t " << t;
+  }
+}
+
+TEST(SkeletonInterpolation, KeepsSegmentLengthsWhereLinearBlendingShrinksThem) {
+  // Straight arm to an elbow bent by 120 degrees, with the upper arm turned too.
+  const auto a = arm(0.0, 0.0), b = arm(2.1, 0.6);
+  const PartPairs p = onePart(a, b);
+  const auto la = segmentLengths(a), lb = segmentLengths(b);
+  double worst_ours = 0, worst_linear_ratio = 1;
+  for (int k = 1; k < 10; ++k) {
+    const double t = k / 10.0;
+    const auto ours = segmentLengths(interpolateSkeleton(p, t)[0]);
+    const auto lin = segmentLengths(interpolateSkeletonLinear(p, t)[0]);
+    for (size_t i = 0; i < la.size(); ++i) {
+      const double expect = (1 - t) * la[i] + t * lb[i];
+      worst_ours = std::max(worst_ours, std::abs(ours[i] - expect) / expect);
+      worst_linear_ratio = std::min(worst_linear_ratio, lin[i] / expect);
+    }
+  }
+  EXPECT_LT(worst_ours, 0.01) << "segment vectors keep lengths within 1 %";
+  EXPECT_LT(worst_linear_ratio, 0.9) << "plain linear blending shortens the bending arm";
+  // The ends: exactly the source and the target.
+  const auto s0 = interpolateSkeleton(p, 0)[0], s1 = interpolateSkeleton(p, 1)[0];
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_LT((s0[i] - a[i]).norm(), 1e-5f);
+    EXPECT_LT((s1[i] - b[i]).norm(), 1e-5f);
+  }
+}
+
+TEST(SkeletonInterpolation, PartsStayJoinedAtJunctions) {
+  // A trunk and two branches from its top; the branches start where the trunk ends.
+  PartPairs p;
+  std::vector<Vec3> trunk_a, trunk_b, l_a, l_b, r_a, r_b;
+  for (int i = 0; i <= 6; ++i) {
+    trunk_a.push_back({0, 0, 0.1f * i});
+    trunk_b.push_back({0.02f * i * i / 6.0f, 0, 0.1f * i});  // leaning
+  }
+  for (int i = 0; i <= 5; ++i) {
+    l_a.push_back(trunk_a.back() + Vec3(-0.06f * i, 0, 0));
+    l_b.push_back(trunk_b.back() + Vec3(-0.04f * i, 0, 0.045f * i));
+    r_a.push_back(trunk_a.back() + Vec3(0.06f * i, 0, 0));
+    r_b.push_back(trunk_b.back() + Vec3(0.05f * i, 0, -0.03f * i));
+  }
+  p.source = {trunk_a, l_a, r_a};
+  p.target = {trunk_b, l_b, r_b};
+  p.source_start_node = {0, 1, 1};
+  p.source_end_node = {1, 2, 3};
+  for (double t : {0.25, 0.5, 0.75}) {
+    const auto s = interpolateSkeleton(p, t);
+    EXPECT_LT((s[1].front() - s[0].back()).norm(), 1e-6f);
+    EXPECT_LT((s[2].front() - s[0].back()).norm(), 1e-6f);
+    const Skeleton sk = skeletonFromParts(s, p);
+    EXPECT_EQ(sk.nodes.size(), 4u);
+    EXPECT_EQ(sk.junctionCount(), 1);
+    EXPECT_EQ(sk.endpointCount(), 3);
+  }
+}
+
+// A closed tube (capsule-ish) of radius r around the polyline, with caps.
+Mesh tube(const std::vector<Vec3>& axis, float r, int ring = 16) {
+  Mesh m;
+  const size_t n = axis.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec3 d = (i + 1 < n ? axis[i + 1] - axis[i] : axis[i] - axis[i - 1]).normalized();
+    const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
+    for (int k = 0; k < ring; ++k) {
+      const float a = 2 * static_cast<float>(M_PI) * k / ring;
+      m.positions.push_back(axis[i] + r * (std::cos(a) * u + std::sin(a) * v));
+      m.colors.push_back({static_cast<uint8_t>(100 + 10 * (i % 10)), 80, 60});
+    }
+  }
+  auto id = [&](size_t i, int k) { return static_cast<uint32_t>(i * ring + (k % ring)); };
+  for (size_t i = 0; i + 1 < n; ++i)
+    for (int k = 0; k < ring; ++k) {
+      m.triangles.push_back({id(i, k), id(i + 1, k), id(i, k + 1)});
+      m.triangles.push_back({id(i, k + 1), id(i + 1, k), id(i + 1, k + 1)});
+    }
+  const uint32_t c0 = static_cast<uint32_t>(m.positions.size());
+  m.positions.push_back(axis.front() - r * (axis[1] - axis[0]).normalized());
+  m.colors.push_back({90, 80, 60});
+  const uint32_t c1 = static_cast<uint32_t>(m.positions.size());
+  m.positions.push_back(axis.back() + r * (axis[n - 1] - axis[n - 2]).normalized());
+  m.colors.push_back({90, 80, 60});
+  for (int k = 0; k < ring; ++k) {
+    m.triangles.push_back({c0, id(0, k), id(0, k + 1)});
+    m.triangles.push_back({c1, id(n - 1, k + 1), id(n - 1, k)});
+  }
+  // Orient outward: flip everything if the volume came out negative.
+  if (m.signedVolume() < 0)
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  m.computeNormals();
+  return m;
+}
+
+double meanEdgeLength(const Mesh& m) {
+  double s = 0;
+  for (const auto& t : m.triangles)
+    for (int e = 0; e < 3; ++e) s += (m.positions[t[e]] - m.positions[t[(e + 1) % 3]]).norm();
+  return s / (3.0 * m.triangles.size());
+}
+
+double meanDistanceToVertices(const Mesh& a, const Mesh& b) {
+  double s = 0;
+  for (const auto& p : a.positions) {
+    float best = 1e9f;
+    for (const auto& q : b.positions) best = std::min(best, (p - q).squaredNorm());
+    s += std::sqrt(best);
+  }
+  return s / a.positions.size();
+}
+
+TEST(MeshInterpolation, BendingTubeStaysClosedWholeAndKeepsItsVolume) {
+  const auto a = arm(0.0, 0.0, 10), b = arm(1.2, 0.3, 10);
+  const Mesh ma = tube(a, 0.05f), mb = tube(b, 0.05f);
+  ASSERT_TRUE(ma.isClosed());
+  const PartPairs p = onePart(a, b);
+  TransitionOptions opt;
+  opt.frames = 10;
+  const TransitionFrames tf = interpolateTransition(ma, mb, p, opt);
+  ASSERT_EQ(tf.meshes.size(), 10u);
+  const double v_mean = 0.5 * (ma.signedVolume() + mb.signedVolume());
+  for (size_t k = 0; k < tf.meshes.size(); ++k) {
+    const Mesh& m = tf.meshes[k];
+    EXPECT_TRUE(m.isClosed()) << "frame " << k;
+    EXPECT_EQ(m.connectedComponents(), 1) << "frame " << k;
+    EXPECT_NEAR(m.signedVolume() / v_mean, 1.0, 0.10) << "frame " << k;
+    EXPECT_EQ(tf.skeletons[k].partCount(), 1u);
+  }
+  // The ends of the transition lie next to the frames they join.
+  EXPECT_LT(meanDistanceToVertices(tf.meshes.front(), ma), 0.02);
+  EXPECT_LT(meanDistanceToVertices(tf.meshes.back(), mb), 0.02);
+  // No tearing: edges change smoothly from frame to frame.
+  double prev = meanEdgeLength(ma);
+  for (const Mesh& m : tf.meshes) {
+    const double cur = meanEdgeLength(m);
+    EXPECT_NEAR(cur / prev, 1.0, 0.05);
+    prev = cur;
+  }
+}
+
+// A frame whose skeleton failed is never a transition endpoint: the search only joins frames
+// whose skeletons both exist.
+TEST(TransitionEndpoints, FailedSkeletonsAreNeverJoined) {
+  link::ClipSkeletons clip;
+  clip.name = "wave";
+  for (int f = 0; f < 40; ++f) {
+    Skeleton s;
+    const double phase = 2 * M_PI * f / 20.0;  // two periods: frames 20 apart match
+    const auto pts = arm(0.6 + 0.5 * std::sin(phase), 0.0);
+    s.nodes = {{pts.front(), SkeletonNode::Kind::kEndpoint}, {pts.back(), SkeletonNode::Kind::kEndpoint}};
+    SkeletonPart part;
+    part.points = pts;
+    part.start_node = 0;
+    part.end_node = 1;
+    s.parts.push_back(part);
+    s.valid = !(f == 25 || f == 5);  // thinning failed on these
+    if (!s.valid) s.parts.clear();
+    clip.frames.push_back(s);
+  }
+  link::SearchParams params;
+  params.window = 1;
+  const link::SearchResult r = link::searchTransitions({clip}, params);
+  ASSERT_FALSE(r.transitions.empty()) << "the periodic clip links with itself";
+  for (const auto& t : r.transitions) {
+    EXPECT_NE(t.from_frame, 5u);
+    EXPECT_NE(t.from_frame, 25u);
+    EXPECT_NE(t.to_frame, 5u);
+    EXPECT_NE(t.to_frame, 25u);
+  }
+}
+
+TEST(TransitionStrip, RendersOneTilePerFrame) {
+  const Mesh m = tube(arm(0.5, 0.0), 0.05f);
+  const auto png = renderStripPng({&m, &m, &m}, {"a", "b", "c"}, 100, 150);
+  ASSERT_GT(png.size(), 100u);
+  EXPECT_EQ(png[1], 'P');
+}
+
+}  // namespace
+}  // namespace mugen::transition
