@@ -81,6 +81,15 @@ std::vector<uint8_t> encodeSkeleton(const Skeleton& s) {
   return std::move(w.data());
 }
 
+// Fills `v` with `count` packed items of sizeof(T) bytes; checks the size before allocating.
+template <typename T>
+void readPacked(bytes::Reader& r, std::vector<T>& v, uint64_t count, const char* field) {
+  r.needItems(count, sizeof(T), field);
+  v.resize(size_t(count));
+  const uint8_t* src = r.getBytes(size_t(count) * sizeof(T), field);
+  if (count) std::memcpy(static_cast<void*>(v.data()), src, size_t(count) * sizeof(T));
+}
+
 Mesh decodeMesh(bytes::Reader& r, const std::string& where) {
   Mesh m;
   const uint32_t nv = r.get<uint32_t>("mesh vertex count");
@@ -91,22 +100,10 @@ Mesh decodeMesh(bytes::Reader& r, const std::string& where) {
   if (flags & ~(kMeshHasNormals | kMeshHasColors))
     throw Error(atOffset(r.file(), flags_at), "mesh flags 0x" + std::to_string(flags) +
                                                   " has unknown bits");
-  r.needItems(nv, 12, "mesh positions");
-  m.positions.resize(nv);
-  std::memcpy(m.positions.data()->data(), r.getBytes(size_t(nv) * 12, "mesh positions"), size_t(nv) * 12);
-  if (flags & kMeshHasNormals) {
-    r.needItems(nv, 12, "mesh normals");
-    m.normals.resize(nv);
-    std::memcpy(m.normals.data()->data(), r.getBytes(size_t(nv) * 12, "mesh normals"), size_t(nv) * 12);
-  }
-  if (flags & kMeshHasColors) {
-    r.needItems(nv, 3, "mesh colours");
-    m.colors.resize(nv);
-    std::memcpy(m.colors.data(), r.getBytes(size_t(nv) * 3, "mesh colours"), size_t(nv) * 3);
-  }
-  r.needItems(nt, 12, "mesh triangles");
-  m.triangles.resize(nt);
-  std::memcpy(m.triangles.data(), r.getBytes(size_t(nt) * 12, "mesh triangles"), size_t(nt) * 12);
+  readPacked(r, m.positions, nv, "mesh positions");
+  if (flags & kMeshHasNormals) readPacked(r, m.normals, nv, "mesh normals");
+  if (flags & kMeshHasColors) readPacked(r, m.colors, nv, "mesh colours");
+  readPacked(r, m.triangles, nt, "mesh triangles");
   if (!r.atEnd())
     throw Error(atOffset(r.file(), r.offset()),
                 "mesh section has " + std::to_string(r.remaining()) + " bytes after its data");
@@ -142,10 +139,7 @@ Skeleton decodeSkeleton(bytes::Reader& r, const std::string& where) {
     p.end_node = r.get<int32_t>("skeleton part end node");
     const uint32_t npts = r.get<uint32_t>("skeleton part point count");
     p.label = r.getString("skeleton part label", kMaxNameLength);
-    r.needItems(npts, 12, "skeleton part points");
-    p.points.resize(npts);
-    std::memcpy(p.points.data()->data(), r.getBytes(size_t(npts) * 12, "skeleton part points"),
-                size_t(npts) * 12);
+    readPacked(r, p.points, npts, "skeleton part points");
   }
   if (!r.atEnd())
     throw Error(atOffset(r.file(), r.offset()),

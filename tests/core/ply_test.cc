@@ -218,6 +218,16 @@ TEST(Ply, InconsistentFilesNameWhereAndWhy) {
   expectError([&] { readPly(p); }, {"line 3", "-4"});
   expectError([&] { readPly(dir.str("missing.ply")); }, {"missing.ply", "cannot open"});
 
+  // A binary face index out of range names its byte offset.
+  writePly(p, makeColouredCube(), PlyFormat::kBinaryLittleEndian);
+  auto b = fileBytes(p);
+  const size_t last = b.size() - 4;
+  const int32_t big = 99;
+  std::memcpy(b.data() + last, &big, 4);
+  writeBytes(p, b);
+  expectError([&] { readPly(p); },
+              {p + " at offset " + std::to_string(last), "face 11", "99", "out of range"});
+
   // A binary vertex count far beyond the file must fail on the data, not on allocation.
   writePly(p, makeColouredCube(), PlyFormat::kBinaryLittleEndian);
   std::string s = test::fileText(p);
