@@ -160,12 +160,34 @@ PlyHeader parseHeader(const std::vector<uint8_t>& bytes, const std::string& path
   }
 }
 
-// One value at a time from the body, in file order. `what` describes the value for errors.
+// Names the value being read, for errors only: built into text only when one is thrown, so
+// reading a large mesh does not format a string per value.
+struct Field {
+  const std::string& element;
+  uint64_t index;
+  const std::string& property;
+  const char* part;  // "", "count", "item", "vertex index"
+  std::string str() const {
+    std::string s = element + " " + std::to_string(index) + " property '" + property + "'";
+    if (*part) s += std::string(" ") + part;
+    return s;
+  }
+};
+
+// A position in the body, for errors that refer back to where a value started.
+struct Mark {
+  size_t pos;
+  int line;
+};
+
+// One value at a time from the body, in file order.
 class ValueSource {
  public:
   virtual ~ValueSource() = default;
-  virtual double next(PlyType t, const std::string& what) = 0;
-  virtual std::string where() const = 0;
+  virtual double next(PlyType t, const Field& f) = 0;
+  virtual Mark mark() const = 0;
+  virtual std::string whereAt(Mark m) const = 0;
+  std::string where() const { return whereAt(mark()); }
   virtual size_t remainingBytes() const = 0;
 };
 
@@ -174,10 +196,10 @@ class BinarySource : public ValueSource {
   BinarySource(const std::vector<uint8_t>& b, size_t pos, std::string path, bool big_endian)
       : b_(b), pos_(pos), path_(std::move(path)), swap_(big_endian) {}
 
-  double next(PlyType t, const std::string& what) override {
+  double next(PlyType t, const Field& f) override {
     const size_t n = typeSize(t);
     if (n > b_.size() - pos_)
-      throw Error(where(), what + ": file ends (truncated; needs " + std::to_string(n) +
+      throw Error(where(), f.str() + ": file ends (truncated; needs " + std::to_string(n) +
                                " bytes, " + std::to_string(b_.size() - pos_) + " remain)");
     uint8_t raw[8];
     std::memcpy(raw, b_.data() + pos_, n);
@@ -195,7 +217,8 @@ class BinarySource : public ValueSource {
     }
     return 0;
   }
-  std::string where() const override { return atOffset(path_, pos_); }
+  Mark mark() const override { return {pos_, 0}; }
+  std::string whereAt(Mark m) const override { return atOffset(path_, m.pos); }
   size_t remainingBytes() const override { return b_.size() - pos_; }
 
  private:
@@ -218,8 +241,8 @@ class AsciiSource : public ValueSource {
     skipSpace();
   }
 
-  double next(PlyType t, const std::string& what) override {
-    if (pos_ >= b_.size()) throw Error(where(), what + ": file ends (truncated)");
+  double next(PlyType t, const Field& f) override {
+    if (pos_ >= b_.size()) throw Error(where(), f.str() + ": file ends (truncated)");
     const char* begin = reinterpret_cast<const char*>(b_.data() + pos_);
     size_t len = 0;
     while (pos_ + len < b_.size() && !std::isspace(b_[pos_ + len])) ++len;
@@ -227,15 +250,16 @@ class AsciiSource : public ValueSource {
     double v = 0;
     const auto r = std::from_chars(begin, begin + len, v);
     if (r.ec != std::errc() || r.ptr != begin + len)
-      throw Error(where(), what + ": '" + std::string(tok.substr(0, 40)) + "' is not a number");
+      throw Error(where(), f.str() + ": '" + std::string(tok.substr(0, 40)) + "' is not a number");
     if (!isFloatType(t) && v != std::floor(v))
-      throw Error(where(), what + ": '" + std::string(tok.substr(0, 40)) +
+      throw Error(where(), f.str() + ": '" + std::string(tok.substr(0, 40)) +
                                "' is not an integer");
     pos_ += len;
     skipSpace();  // so where() names the line of the next value
     return v;
   }
-  std::string where() const override { return path_ + " line " + std::to_string(line_); }
+  Mark mark() const override { return {pos_, line_}; }
+  std::string whereAt(Mark m) const override { return path_ + " line " + std::to_string(m.line); }
   size_t remainingBytes() const override { return b_.size() - pos_; }
 
  private:
@@ -286,13 +310,13 @@ void readVertices(ValueSource& src, const PlyElement& e, Mesh& mesh) {
     for (size_t k = 0; k < e.props.size(); ++k) {
       const PlyProperty& p = e.props[k];
       if (p.is_list) {
-        const std::string what = "vertex " + std::to_string(i) + " list '" + p.name + "'";
-        const double n = src.next(p.count_type, what + " count");
-        if (n < 0) throw Error(src.where(), what + ": negative count");
-        for (double j = 0; j < n; ++j) src.next(p.type, what + " item");
+        const Mark at = src.mark();
+        const double n = src.next(p.count_type, {e.name, i, p.name, "count"});
+        if (n < 0) throw Error(src.whereAt(at), Field{e.name, i, p.name, "count"}.str() + " is negative");
+        for (double j = 0; j < n; ++j) src.next(p.type, {e.name, i, p.name, "item"});
         vals[k] = 0;
       } else {
-        vals[k] = src.next(p.type, "vertex " + std::to_string(i) + " property '" + p.name + "'");
+        vals[k] = src.next(p.type, {e.name, i, p.name, ""});
       }
     }
     mesh.positions.emplace_back(float(vals[ix]), float(vals[iy]), float(vals[iz]));
@@ -317,29 +341,29 @@ void readFaces(ValueSource& src, const PlyElement& e, uint64_t vertex_count, Mes
   for (uint64_t i = 0; i < e.count; ++i) {
     for (size_t k = 0; k < e.props.size(); ++k) {
       const PlyProperty& p = e.props[k];
-      const std::string face = "face " + std::to_string(i);
       if (!p.is_list) {
-        src.next(p.type, face + " property '" + p.name + "'");
+        src.next(p.type, {e.name, i, p.name, ""});
         continue;
       }
-      const std::string where_count = src.where();
-      const double n = src.next(p.count_type, face + " '" + p.name + "' count");
+      const Mark count_at = src.mark();
+      const double n = src.next(p.count_type, {e.name, i, p.name, "count"});
       if (int(k) != iv) {
-        if (n < 0) throw Error(where_count, face + " '" + p.name + "': negative count");
-        for (double j = 0; j < n; ++j) src.next(p.type, face + " '" + p.name + "' item");
+        if (n < 0) throw Error(src.whereAt(count_at), Field{e.name, i, p.name, "count"}.str() + " is negative");
+        for (double j = 0; j < n; ++j) src.next(p.type, {e.name, i, p.name, "item"});
         continue;
       }
       if (n < 3)
-        throw Error(where_count, face + " has " + std::to_string(int64_t(n)) +
-                                     " vertices; a face needs at least 3");
+        throw Error(src.whereAt(count_at), "face " + std::to_string(i) + " has " +
+                                               std::to_string(int64_t(n)) +
+                                               " vertices; a face needs at least 3");
       poly.clear();
       for (double j = 0; j < n; ++j) {
-        const std::string where_idx = src.where();
-        const double v = src.next(p.type, face + " vertex index");
+        const Mark at = src.mark();
+        const double v = src.next(p.type, {e.name, i, p.name, "vertex index"});
         if (v < 0 || v >= double(vertex_count))
-          throw Error(where_idx, face + " vertex index " + std::to_string(int64_t(v)) +
-                                     " is out of range (" + std::to_string(vertex_count) +
-                                     " vertices)");
+          throw Error(src.whereAt(at), "face " + std::to_string(i) + " vertex index " +
+                                           std::to_string(int64_t(v)) + " is out of range (" +
+                                           std::to_string(vertex_count) + " vertices)");
         poly.push_back(uint32_t(v));
       }
       for (size_t j = 1; j + 1 < poly.size(); ++j) mesh.triangles.push_back({poly[0], poly[j], poly[j + 1]});
@@ -350,13 +374,13 @@ void readFaces(ValueSource& src, const PlyElement& e, uint64_t vertex_count, Mes
 void skipElement(ValueSource& src, const PlyElement& e) {
   for (uint64_t i = 0; i < e.count; ++i)
     for (const auto& p : e.props) {
-      const std::string what = e.name + " " + std::to_string(i) + " property '" + p.name + "'";
       if (p.is_list) {
-        const double n = src.next(p.count_type, what + " count");
-        if (n < 0) throw Error(src.where(), what + ": negative count");
-        for (double j = 0; j < n; ++j) src.next(p.type, what);
+        const Mark at = src.mark();
+        const double n = src.next(p.count_type, {e.name, i, p.name, "count"});
+        if (n < 0) throw Error(src.whereAt(at), Field{e.name, i, p.name, "count"}.str() + " is negative");
+        for (double j = 0; j < n; ++j) src.next(p.type, {e.name, i, p.name, "item"});
       } else {
-        src.next(p.type, what);
+        src.next(p.type, {e.name, i, p.name, ""});
       }
     }
 }
