@@ -13,20 +13,27 @@ constexpr uint32_t kFar = 1u << 30;
 
 // One line of the separable transform, in place with a stride: d[q] = min_p (f[p] + (q-p)^2),
 // f = kFar meaning "no site". Beyond both ends of the line lies outside, so the ends act as
-// sites at index -1 and n. Returns early when the line has nothing inside.
+// sites at index -1 and n.
 struct Line {
   std::vector<uint32_t> f;
   std::vector<int> v;
   std::vector<double> z;
 
-  void run(uint32_t* d, int n, size_t stride) {
-    bool any_inside = false;
+  void run(uint32_t* d, int n_line, size_t stride) {
+    // Only the span from the first to the last inside voxel needs the envelope: the outside
+    // voxel (or the box's edge) just beyond each end of the span is nearer to every voxel of
+    // the span than any site further out.
+    int lo = -1, hi = -1;
+    for (int q = 0; q < n_line; ++q)
+      if (d[q * stride] != 0) {
+        if (lo < 0) lo = q;
+        hi = q;
+      }
+    if (lo < 0) return;
+    const int n = hi - lo + 1;
+    d += size_t(lo) * stride;
     f.resize(n);
-    for (int q = 0; q < n; ++q) {
-      f[q] = d[q * stride];
-      any_inside |= f[q] != 0;
-    }
-    if (!any_inside) return;
+    for (int q = 0; q < n; ++q) f[q] = d[q * stride];
     v.resize(n + 1);
     z.resize(n + 2);
     int k = -1;
