@@ -4,6 +4,7 @@
 
 #include "core/cli.h"
 #include "preprocess/link/link_command.h"
+#include "preprocess/skeleton/skeleton_command.h"
 
 namespace mugen::preprocess {
 
@@ -14,6 +15,7 @@ int programMain(int argc, char** argv) {
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
   link::addLinkCommand(app);
+  skeleton::addSkeletonCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
