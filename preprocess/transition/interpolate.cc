@@ -292,7 +292,17 @@ TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target
                                        const PartPairs& pairs, const TransitionOptions& options) {
   checkPairs(pairs);
   MUGEN_CHECK(options.frames >= 1, "transition", "needs at least one in-between frame");
-  MUGEN_CHECK(!source_in.empty() && !target_in.empty(), "transition", "empty source or target mesh");
+  if (source_in.empty() || target_in.empty()) {
+    // Skeleton-only clips (no surface): the transition carries the skeletons alone.
+    TransitionFrames out;
+    for (int k = 1; k <= options.frames; ++k) {
+      const double t = static_cast<double>(k) / (options.frames + 1);
+      out.t.push_back(t);
+      out.meshes.emplace_back();
+      out.skeletons.push_back(skeletonFromParts(interpolateSkeleton(pairs, t), pairs));
+    }
+    return out;
+  }
   Mesh source = source_in, target = target_in;
   if (source.normals.size() != source.positions.size()) source.computeNormals();
   if (target.normals.size() != target.positions.size()) target.computeNormals();

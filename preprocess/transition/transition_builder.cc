@@ -86,7 +86,7 @@ void TransitionClipBuilder::build(const MotionGraph& graph, size_t index, Transi
   t.clip_file = clip_rel;
   t.length = static_cast<uint32_t>(frames.meshes.size());
 
-  if (options_.strips) {
+  if (options_.strips && !a.mesh.empty() && !target.empty()) {
     std::vector<const Mesh*> meshes = {&a.mesh};
     std::vector<std::string> labels = {graph.clips[t.from_clip].name + " " + std::to_string(t.from_frame)};
     for (size_t k = 0; k < frames.meshes.size(); ++k) {

@@ -59,7 +59,10 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
   EXPECT_EQ(g.wait[0].size(), 30u);
   for (const Transition& t : g.transitions) {
     EXPECT_LE(t.cost, 0.05);
-    EXPECT_TRUE(t.clip_file.empty());
+    // Each edge has its transition clip (skeletons only here: these clips have no meshes).
+    ASSERT_FALSE(t.clip_file.empty());
+    EXPECT_EQ(t.length, 10u);
+    EXPECT_EQ(ClipReader(dir.str("graph/" + t.clip_file)).frameCount(), 10u);
     // crouch was recorded turned by 1.2 rad: joining it to idle turns it back.
     if (t.from_clip == 0 && t.to_clip == 1) EXPECT_NEAR(std::remainder(t.yaw + 1.2, 2 * M_PI), 0, 0.1);  // different poses
   }
