@@ -39,21 +39,47 @@ Framebuffer::Framebuffer(const FramebufferSpec& spec) : spec_(spec) {
       "framebuffer " + std::to_string(spec.width) + "x" + std::to_string(spec.height);
   MUGEN_CHECK(spec.width > 0 && spec.height > 0, where, "size must be positive");
   MUGEN_CHECK(spec.colors.size() <= 8, where, "at most 8 colour attachments");
+  MUGEN_CHECK(spec.samples >= 1 && spec.samples <= 32, where, "samples " << spec.samples);
+  const bool ms = spec.samples > 1;
+  MUGEN_CHECK(!ms || spec.depth != DepthAttachment::kTexture, where,
+              "a multisampled depth attachment is a renderbuffer, not a texture");
+  if (ms) {
+    GLint max_samples = 0;
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    MUGEN_CHECK(spec.samples <= max_samples, where,
+                spec.samples << " samples asked, the driver offers " << max_samples);
+  }
   glGenFramebuffers(1, &fbo_);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   std::vector<GLenum> draw_buffers;
   for (size_t i = 0; i < spec.colors.size(); ++i) {
     MUGEN_CHECK(spec.colors[i] != TextureFormat::kDepth32f, where,
                 "colour attachment " << i << " cannot be a depth format");
-    colors_.emplace_back(spec.width, spec.height, spec.colors[i], spec.color_options);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D,
-                           colors_.back().id(), 0);
+    if (ms) {
+      static const GLenum kInternal[] = {GL_RGBA8, GL_RGB8, GL_R8, GL_RG32F, GL_R32F};
+      GLuint rb = 0;
+      glGenRenderbuffers(1, &rb);
+      glBindRenderbuffer(GL_RENDERBUFFER, rb);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, spec.samples,
+                                       kInternal[static_cast<int>(spec.colors[i])], spec.width,
+                                       spec.height);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_RENDERBUFFER, rb);
+      color_rbs_.push_back(rb);
+    } else {
+      colors_.emplace_back(spec.width, spec.height, spec.colors[i], spec.color_options);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D,
+                             colors_.back().id(), 0);
+    }
     draw_buffers.push_back(GL_COLOR_ATTACHMENT0 + i);
   }
   if (spec.depth == DepthAttachment::kRenderbuffer) {
     glGenRenderbuffers(1, &depth_rb_);
     glBindRenderbuffer(GL_RENDERBUFFER, depth_rb_);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, spec.width, spec.height);
+    if (ms)
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, spec.samples, GL_DEPTH_COMPONENT32F,
+                                       spec.width, spec.height);
+    else
+      glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, spec.width, spec.height);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb_);
   } else if (spec.depth == DepthAttachment::kTexture) {
     depth_tex_ = Texture2D(spec.width, spec.height, TextureFormat::kDepth32f, spec.depth_options);
@@ -71,6 +97,8 @@ Framebuffer::Framebuffer(const FramebufferSpec& spec) : spec_(spec) {
   if (status != GL_FRAMEBUFFER_COMPLETE) {
     glDeleteFramebuffers(1, &fbo_);
     fbo_ = 0;
+    for (GLuint rb : color_rbs_) glDeleteRenderbuffers(1, &rb);
+    color_rbs_.clear();
     throw Error(where, std::string("the driver rejects it: ") + statusName(status));
   }
   checkError(where);
@@ -79,6 +107,7 @@ Framebuffer::Framebuffer(const FramebufferSpec& spec) : spec_(spec) {
 Framebuffer::~Framebuffer() {
   if (fbo_) glDeleteFramebuffers(1, &fbo_);
   if (depth_rb_) glDeleteRenderbuffers(1, &depth_rb_);
+  for (GLuint rb : color_rbs_) glDeleteRenderbuffers(1, &rb);
 }
 
 Framebuffer::Framebuffer(Framebuffer&& o) noexcept { *this = std::move(o); }
@@ -87,6 +116,9 @@ Framebuffer& Framebuffer::operator=(Framebuffer&& o) noexcept {
   if (this != &o) {
     if (fbo_) glDeleteFramebuffers(1, &fbo_);
     if (depth_rb_) glDeleteRenderbuffers(1, &depth_rb_);
+    for (GLuint rb : color_rbs_) glDeleteRenderbuffers(1, &rb);
+    color_rbs_ = std::move(o.color_rbs_);
+    o.color_rbs_.clear();
     spec_ = o.spec_;
     fbo_ = o.fbo_;
     depth_rb_ = o.depth_rb_;
@@ -110,6 +142,8 @@ void Framebuffer::bindDefault(int width, int height) {
 
 void Framebuffer::readInto(int attachment, unsigned int format, unsigned int type,
                            int bytes_per_pixel, RowOrder order, uint8_t* out) const {
+  MUGEN_CHECK(spec_.samples == 1, "framebuffer readback",
+              "a multisampled framebuffer cannot be read: blitTo a single-sampled one first");
   glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
   if (format != GL_DEPTH_COMPONENT) glReadBuffer(GL_COLOR_ATTACHMENT0 + attachment);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -121,6 +155,60 @@ void Framebuffer::readInto(int attachment, unsigned int format, unsigned int typ
     flipRows(out, spec_.height, static_cast<size_t>(spec_.width) * bytes_per_pixel);
 }
 
+void Framebuffer::blitTo(const Framebuffer& dst, int src, int dst_attachment) const {
+  const int n_src = static_cast<int>(spec_.colors.size());
+  const int n_dst = static_cast<int>(dst.spec_.colors.size());
+  MUGEN_CHECK(src >= 0 && src < n_src && dst_attachment >= 0 && dst_attachment < n_dst,
+              "framebuffer blit", "attachment " << src << " -> " << dst_attachment << " of "
+                                                << n_src << " -> " << n_dst);
+  MUGEN_CHECK(dst.spec_.width == spec_.width && dst.spec_.height == spec_.height,
+              "framebuffer blit",
+              "sizes differ: " << spec_.width << "x" << spec_.height << " -> "
+                               << dst.spec_.width << "x" << dst.spec_.height);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+  glReadBuffer(GL_COLOR_ATTACHMENT0 + src);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, dst.fbo_);
+  // Draw into the one target attachment only, then restore the target's full set.
+  std::vector<GLenum> bufs(n_dst, GL_NONE);
+  bufs[dst_attachment] = GL_COLOR_ATTACHMENT0 + dst_attachment;
+  glDrawBuffers(n_dst, bufs.data());
+  glBlitFramebuffer(0, 0, spec_.width, spec_.height, 0, 0, spec_.width, spec_.height,
+                    GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  for (int i = 0; i < n_dst; ++i) bufs[i] = GL_COLOR_ATTACHMENT0 + i;
+  glDrawBuffers(n_dst, bufs.data());
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  checkError("framebuffer blit");
+}
+
+void Framebuffer::copyTo(const Framebuffer& dst, int src, int dst_attachment) const {
+  const int n_src = static_cast<int>(spec_.colors.size());
+  const int n_dst = static_cast<int>(dst.spec_.colors.size());
+  MUGEN_CHECK(src >= 0 && src < n_src && dst_attachment >= 0 && dst_attachment < n_dst,
+              "framebuffer copy", "attachment " << src << " -> " << dst_attachment << " of "
+                                                << n_src << " -> " << n_dst);
+  MUGEN_CHECK(dst.spec_.width == spec_.width && dst.spec_.height == spec_.height &&
+                  dst.spec_.samples == spec_.samples &&
+                  dst.spec_.colors[dst_attachment] == spec_.colors[src],
+              "framebuffer copy", "size, samples or format differ");
+  auto object = [](const Framebuffer& f, int i, GLuint* id, GLenum* target) {
+    if (f.spec_.samples > 1) {
+      *id = f.color_rbs_[i];
+      *target = GL_RENDERBUFFER;
+    } else {
+      *id = f.colors_[i].id();
+      *target = GL_TEXTURE_2D;
+    }
+  };
+  GLuint sid, did;
+  GLenum starget, dtarget;
+  object(*this, src, &sid, &starget);
+  object(dst, dst_attachment, &did, &dtarget);
+  glCopyImageSubData(sid, starget, 0, 0, 0, 0, did, dtarget, 0, 0, 0, 0, spec_.width,
+                     spec_.height, 1);
+  checkError("framebuffer copy");
+}
+
 Image Framebuffer::readRgb8(int attachment, RowOrder order) const {
   MUGEN_CHECK(attachment >= 0 && attachment < static_cast<int>(colors_.size()),
               "framebuffer readback", "no colour attachment " << attachment);
@@ -128,8 +216,21 @@ Image Framebuffer::readRgb8(int attachment, RowOrder order) const {
   img.width = spec_.width;
   img.height = spec_.height;
   img.format = PixelFormat::kRgb8;
-  img.data.resize(static_cast<size_t>(img.width) * img.height * 3);
-  readInto(attachment, GL_RGB, GL_UNSIGNED_BYTE, 3, order, img.data.data());
+  const size_t n = static_cast<size_t>(img.width) * img.height;
+  img.data.resize(n * 3);
+  if (spec_.colors[attachment] == TextureFormat::kRgba8) {
+    // Reading the attachment's own layout is a copy; asking GL for RGB makes Mesa convert on
+    // the rasteriser (a blit pass). Packing RGBA to RGB here is cheaper.
+    std::vector<uint8_t> rgba(n * 4);
+    readInto(attachment, GL_RGBA, GL_UNSIGNED_BYTE, 4, order, rgba.data());
+    for (size_t i = 0; i < n; ++i) {
+      img.data[3 * i] = rgba[4 * i];
+      img.data[3 * i + 1] = rgba[4 * i + 1];
+      img.data[3 * i + 2] = rgba[4 * i + 2];
+    }
+  } else {
+    readInto(attachment, GL_RGB, GL_UNSIGNED_BYTE, 3, order, img.data.data());
+  }
   return img;
 }
 

@@ -16,6 +16,8 @@ struct FramebufferSpec {
   DepthAttachment depth = DepthAttachment::kRenderbuffer;
   TextureOptions color_options = {};  // filtering when the colours are sampled later
   TextureOptions depth_options = {};  // e.g. depth_compare for a shadow map
+  // > 1: multisampled renderbuffers (not samplable; resolve with blitTo, then read the target).
+  int samples = 1;
 };
 
 // GL's rows go bottom-up; Images go top-down. kGl keeps GL's order (for renders that already
@@ -42,6 +44,14 @@ class Framebuffer {
   const Texture2D& color(int i) const { return colors_.at(i); }
   const Texture2D& depthTexture() const { return depth_tex_; }  // kTexture only
 
+  // Copies colour attachment `src` into `dst`'s attachment `dst_attachment` (same size), the way
+  // a multisampled target is resolved. Depth is not copied.
+  void blitTo(const Framebuffer& dst, int src = 0, int dst_attachment = 0) const;
+
+  // The same, as a raw copy (glCopyImageSubData): formats and sample counts must match. Much
+  // cheaper than a blit on a software rasteriser, which draws a blit as a textured quad.
+  void copyTo(const Framebuffer& dst, int src = 0, int dst_attachment = 0) const;
+
   // RGB8 of colour attachment i (formats with fewer channels read as zero-filled channels).
   Image readRgb8(int attachment = 0, RowOrder order = RowOrder::kImage) const;
   // The red channel of attachment i as Mono8.
@@ -54,6 +64,7 @@ class Framebuffer {
                 RowOrder order, uint8_t* out) const;
   FramebufferSpec spec_;
   unsigned int fbo_ = 0, depth_rb_ = 0;
+  std::vector<unsigned int> color_rbs_;  // multisampled colour attachments
   std::vector<Texture2D> colors_;
   Texture2D depth_tex_;
 };

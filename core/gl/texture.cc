@@ -48,8 +48,9 @@ GLuint makeTexture(int width, int height, TextureFormat format, const TextureOpt
     if (o.mipmaps) glGenerateMipmap(GL_TEXTURE_2D);
   }
   const GLint mag = o.linear ? GL_LINEAR : GL_NEAREST;
-  const GLint min = o.mipmaps ? (o.linear ? GL_LINEAR_MIPMAP_LINEAR : GL_NEAREST_MIPMAP_NEAREST)
-                              : mag;
+  const GLint min = !o.mipmaps ? mag
+                    : o.linear ? (o.trilinear ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR_MIPMAP_NEAREST)
+                               : GL_NEAREST_MIPMAP_NEAREST;
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, mag);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, min);
   const GLint wrap = o.repeat ? GL_REPEAT : GL_CLAMP_TO_EDGE;

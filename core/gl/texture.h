@@ -18,7 +18,9 @@ enum class TextureFormat {
 };
 
 struct TextureOptions {
-  bool mipmaps = false;   // trilinear minification (for textures seen at grazing angles)
+  bool mipmaps = false;   // minify from mip levels (for textures seen at grazing angles)
+  bool trilinear = true;  // blend two mip levels; false: the nearest level (about half the cost
+                          // on a software rasteriser)
   bool repeat = false;    // GL_REPEAT, else clamp to edge
   bool linear = true;     // bilinear, else nearest
   bool depth_compare = false;  // kDepth32f only: sampler2DShadow with hardware PCF

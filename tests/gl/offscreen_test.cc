@@ -262,3 +262,48 @@ void main() {
 
 }  // namespace
 }  // namespace mugen::gl
+
+namespace mugen::gl {
+namespace {
+
+// A multisampled target resolves into a single-sampled one: a half-covered pixel column along a
+// vertical edge through pixel centres reads back as the average of the two colours.
+TEST_F(GlOffscreen, MultisampleResolvesEdgesToCoverage) {
+  const char* fs = R"(#version 410 core
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out float o_mask;
+void main() { o_color = vec4(1.0); o_mask = 1.0; }
+)";
+  ShaderProgram prog("test.msaa", {kFlatVs, fs});
+  Mesh m;  // the left half of the viewport, edge at x = 0 (NDC) = between pixel columns 7 and 8
+  // of 16, moved half a pixel right so that it crosses column 8's centre.
+  const float e = 1.0f / 16.0f;
+  m.positions = {{-1, -1, 0}, {e, -1, 0}, {e, 1, 0}, {-1, 1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  GpuMesh gpu;
+  gpu.upload(m);
+  const std::vector<TextureFormat> formats = {TextureFormat::kRgba8, TextureFormat::kR8};
+  Framebuffer ms({.width = 16, .height = 4, .colors = formats, .samples = 4});
+  Framebuffer single({.width = 16, .height = 4, .colors = formats});
+  ms.bind();
+  glClearColor(0, 0, 0, 1);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  prog.use();
+  gpu.draw();
+  EXPECT_THROW(ms.readRgb8(), Error);
+  ms.blitTo(single, 0, 0);
+  ms.blitTo(single, 1, 1);
+  const Image c = single.readRgb8();
+  const Image mask = single.readMono8(1);
+  EXPECT_EQ(c.data[3 * 2], 255);        // column 2: fully covered
+  EXPECT_EQ(c.data[3 * 12], 0);         // column 12: empty
+  EXPECT_GT(c.data[3 * 8], 40);         // column 8: partly covered
+  EXPECT_LT(c.data[3 * 8], 215);
+  EXPECT_EQ(mask.data[2], 255);
+  EXPECT_EQ(mask.data[12], 0);
+  EXPECT_GT(mask.data[8], 40);
+  EXPECT_LT(mask.data[8], 215);
+}
+
+}  // namespace
+}  // namespace mugen::gl
