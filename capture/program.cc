@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/studio/commands.h"
 #include "core/cli.h"
 
 namespace mugen::capture {
@@ -12,6 +13,8 @@ int programMain(int argc, char** argv) {
       "or the virtual studio), calibrates rigs and imports existing footage."};
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
+  studio::addStudioCommands(app);
+  studio::addStandaloneRecordCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

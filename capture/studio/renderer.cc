@@ -278,15 +278,11 @@ struct StudioRenderer::Impl {
     actor_prog->set("u_albedo", 0);
     if (shadow_fb) shadow_fb->depthTexture().bind(1);
     for (const MaterialRange& r : actor_ranges) {
-      const gl::Texture2D* tex = nullptr;
-      Eigen::Vector3f base(1, 1, 1);
-      if (r.material >= 0) {
-        const ActorMaterial& m = actor.materials[r.material];
-        tex = materialTexture(m);
-        base = Eigen::Vector3f(m.base_color[0], m.base_color[1], m.base_color[2]) / 255.0f;
-      }
+      // A material's texture already carries its colour factor (actor.h); without a texture
+      // the vertex colours do.
+      const gl::Texture2D* tex =
+          r.material >= 0 ? materialTexture(actor.materials[r.material]) : nullptr;
       actor_prog->set("u_textured", tex ? 1 : 0);
-      actor_prog->set("u_base_color", base);
       if (tex) tex->bind(0);
       actor_mesh->drawTriangles(r.first, r.count);
     }

@@ -174,11 +174,10 @@ in vec3 v_lit;
 in vec3 v_unlit;
 uniform int u_textured;
 uniform sampler2D u_albedo;
-uniform vec3 u_base_color;  // multiplies the texture (glTF baseColorFactor), display space
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out float o_mask;
 void main() {
-  vec3 albedo = u_textured != 0 ? texture(u_albedo, v_uv).rgb * u_base_color : v_color;
+  vec3 albedo = u_textured != 0 ? texture(u_albedo, v_uv).rgb : v_color;
   vec3 light = mix(v_unlit, v_lit, keyVisibility(v_shadow_pos, 4));
   o_color = vec4(clamp(albedo * light, 0.0, 1.0), 1.0);
   o_mask = 1.0;

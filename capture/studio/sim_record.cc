@@ -1,0 +1,213 @@
+#include "capture/studio/sim_record.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/task_group.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <memory>
+#include <optional>
+
+#include "capture/studio/renderer.h"
+#include "capture/studio/rig_builder.h"
+#include "core/error.h"
+#include "core/fileio.h"
+#include "core/mesh.h"
+#include "core/progress.h"
+#include "core/report.h"
+#include "core/take.h"
+
+namespace mugen::studio {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string frameName(uint32_t frame, const char* ext) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%06u.%s", frame, ext);
+  return buf;
+}
+
+nlohmann::json jointsJson(const PosedActor& a, uint32_t frame, double t) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (size_t i = 0; i < a.joints.size(); ++i) {
+    const Eigen::Vector3d& p = a.joint_positions.at(i);
+    joints.push_back({{"name", a.joints[i].name},
+                      {"parent", a.joints[i].parent},
+                      {"position", {p.x(), p.y(), p.z()}}});
+  }
+  return {{"format", "mugen.ground_truth.joints"},
+          {"version", 1},
+          {"frame", frame},
+          {"time_s", t},
+          {"units", "metres, world frame (+Z up)"},
+          {"joints", joints}};
+}
+
+// PNG through a temporary name, as every output.
+void writeMaskPng(const std::string& path, const Image& mask) {
+  std::vector<uint8_t> png;
+  const cv::Mat m(mask.height, mask.width, CV_8UC1, const_cast<uint8_t*>(mask.data.data()));
+  MUGEN_CHECK(cv::imencode(".png", m, png, {cv::IMWRITE_PNG_COMPRESSION, 1}), path,
+              "PNG encoding failed");
+  writeFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+}
+
+Eigen::AlignedBox3d meshBounds(const Mesh& m) {
+  Eigen::AlignedBox3d b;
+  for (const auto& p : m.positions) b.extend(p.cast<double>());
+  return b;
+}
+
+}  // namespace
+
+std::string groundTruthMaskPath(const std::string& take_dir, const std::string& camera,
+                                uint32_t frame) {
+  return (fs::path(take_dir) / "ground_truth" / "masks" / camera / frameName(frame, "png"))
+      .string();
+}
+
+nlohmann::json toJson(const SimRecordResult& r) {
+  return {{"frame_sets", r.frame_sets},
+          {"cameras", r.cameras},
+          {"frames", r.frame_sets * r.cameras},
+          {"seconds", r.seconds},
+          {"render_seconds", r.render_seconds},
+          {"frame_sets_per_second", r.frame_sets_per_second},
+          {"frames_per_second", r.frame_sets_per_second * r.cameras},
+          {"actor_height_m", {{"min", r.min_height_m}, {"max", r.max_height_m}}}};
+}
+
+SimRecordResult recordSimTake(const SimRecordOptions& o) {
+  Stopwatch total;
+  MUGEN_CHECK(o.frames >= 1, "record --frames", "needs at least one frame set");
+  MUGEN_CHECK(std::isfinite(o.fps) && o.fps > 0 && o.fps <= 1000, "record --fps",
+              "frame rate " << o.fps << " is not in (0, 1000]");
+  MUGEN_CHECK(std::isfinite(o.start_s) && o.start_s >= 0, "record --start",
+              "start time " << o.start_s << " s must be >= 0");
+  MUGEN_CHECK(!o.out_dir.empty(), "record --out", "needs the take folder to create");
+  MUGEN_CHECK(!o.rig_path.empty(), "record --rig", "needs the rig (rig.json) to film through");
+
+  const Rig rig = Rig::load(o.rig_path);
+  rig.validate(o.rig_path);
+  MUGEN_CHECK(!rig.cameras.empty(), o.rig_path, "the rig has no cameras");
+
+  const std::unique_ptr<Actor> actor = loadActor(o.actor, o.placement);
+  bool known = false;
+  std::string names;
+  for (const MotionInfo& m : actor->motions()) {
+    known |= m.name == o.motion;
+    names += (names.empty() ? "" : ", ") + m.name;
+  }
+  MUGEN_CHECK(known, "actor " + o.actor,
+              "unknown motion '" << o.motion << "'; its motions are: " << names);
+
+  // The cameras must see the whole capture volume; without one in the rig, the actor's
+  // first pose is what they must see.
+  const PosedActor first = actor->pose(o.motion, o.start_s);
+  if (rig.capture_volume) {
+    checkRigSeesVolume(rig, *rig.capture_volume, o.rig_path);
+    const Eigen::AlignedBox3d b = meshBounds(first.mesh);
+    if (!rig.capture_volume->contains(b))
+      spdlog::warn("actor {} leaves the capture volume of {} in its first pose", o.actor,
+                   o.rig_path);
+  } else {
+    checkRigSeesVolume(rig, meshBounds(first.mesh), o.rig_path + " (no capture_volume: the actor)");
+  }
+
+  TakeInfo info;
+  info.source = "sim";
+  info.fps = o.fps;
+  info.has_ground_truth = true;
+  for (const Camera& c : rig.cameras) {
+    TakeCamera tc;
+    tc.name = c.name;
+    tc.serial = "sim:" + c.name;
+    tc.width = c.width;
+    tc.height = c.height;
+    tc.format = PixelFormat::kRgb8;
+    info.cameras.push_back(tc);
+  }
+
+  StudioRenderer renderer(rig, {.samples = o.samples, .noise_sigma = o.noise_sigma, .seed = o.seed});
+  TakeWriter writer(o.out_dir, rig, info);
+  const fs::path gt = fs::path(o.out_dir) / "ground_truth";
+  SimRecordResult result;
+  result.cameras = rig.cameras.size();
+  result.min_height_m = 1e9;
+  try {
+    fs::create_directories(gt);
+    if (o.masks)
+      for (const Camera& c : rig.cameras) fs::create_directories(gt / "masks" / c.name);
+    for (size_t c = 0; c < rig.cameras.size(); ++c)
+      writer.writeBackground(c, renderer.renderBackground(c));
+
+    std::optional<Progress> progress;
+    if (o.progress) progress.emplace("record " + o.motion, o.frames);
+    // Posing the next frame and writing the last one overlap with rendering, which must stay
+    // on this thread (the GL context is current here). Outputs do not depend on the overlap.
+    tbb::task_group pose_tasks, write_tasks;
+    std::optional<PosedActor> next = first;
+    std::exception_ptr write_error;
+    for (uint32_t i = 0; i < o.frames; ++i) {
+      pose_tasks.wait();
+      PosedActor posed = std::move(*next);
+      next.reset();
+      const double t = o.start_s + i / o.fps;
+      if (i + 1 < o.frames)
+        pose_tasks.run([&, i] { next = actor->pose(o.motion, o.start_s + (i + 1) / o.fps); });
+      Stopwatch render_clock;
+      std::vector<CameraView> views = renderer.render(posed, i, o.masks);
+      result.render_seconds += render_clock.seconds();
+      const Eigen::AlignedBox3d b = meshBounds(posed.mesh);
+      result.min_height_m = std::min(result.min_height_m, b.max().z() - b.min().z());
+      result.max_height_m = std::max(result.max_height_m, b.max().z() - b.min().z());
+
+      write_tasks.wait();
+      if (write_error) std::rethrow_exception(write_error);
+      // TBB runs the task as a const functor: the frame's data travels behind a pointer.
+      struct Frame {
+        PosedActor posed;
+        std::vector<CameraView> views;
+      };
+      auto frame = std::make_shared<Frame>(Frame{std::move(posed), std::move(views)});
+      write_tasks.run([&, i, t, frame] {
+        try {
+          std::vector<std::optional<Image>> images;
+          for (auto& v : frame->views) images.emplace_back(std::move(v.color));
+          writer.writeSet(i, t, images);
+          writePly((gt / frameName(i, "ply")).string(), frame->posed.mesh);
+          writeJsonAtomic((gt / frameName(i, "json")).string(), jointsJson(frame->posed, i, t));
+          if (o.masks)
+            for (size_t c = 0; c < frame->views.size(); ++c)
+              writeMaskPng(groundTruthMaskPath(o.out_dir, rig.cameras[c].name, i),
+                           frame->views[c].mask);
+        } catch (...) {
+          write_error = std::current_exception();
+        }
+      });
+      if (progress) progress->tick();
+    }
+    pose_tasks.wait();
+    write_tasks.wait();
+    if (write_error) std::rethrow_exception(write_error);
+    if (progress) progress->finish();
+    writer.finish("complete");
+  } catch (const std::exception& e) {
+    try {
+      writer.finish("aborted", e.what());
+    } catch (...) {
+    }
+    throw;
+  }
+  result.frame_sets = o.frames;
+  result.seconds = total.seconds();
+  result.frame_sets_per_second = o.frames / std::max(result.seconds, 1e-9);
+  return result;
+}
+
+}  // namespace mugen::studio

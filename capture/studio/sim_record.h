@@ -1,0 +1,52 @@
+// Recording a take in the virtual studio: an actor's motion rendered through a rig, written with
+// TakeWriter exactly as real cameras would be (source "sim"), plus background plates and the
+// ground truth real cameras cannot give (ground_truth/: world mesh PLY, joints JSON, and the
+// actor's mask per camera).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "capture/studio/actor.h"
+
+namespace mugen::studio {
+
+struct SimRecordOptions {
+  std::string actor = "builtin";  // "builtin" or a .glb/.gltf path
+  std::string motion;
+  uint32_t frames = 0;
+  double fps = 30;
+  double start_s = 0;
+  ActorPlacement placement;
+  std::string rig_path;
+  std::string out_dir;
+  double noise_sigma = 0;  // 8-bit levels
+  int samples = 4;         // MSAA
+  bool masks = true;       // ground_truth/masks/<cam>/frame_NNNNNN.png
+  uint32_t seed = 1;
+  bool progress = true;
+};
+
+struct SimRecordResult {
+  uint32_t frame_sets = 0;
+  size_t cameras = 0;
+  double seconds = 0;         // the whole recording
+  double render_seconds = 0;  // GL rendering and readback (frame sets only)
+  double frame_sets_per_second = 0;
+  double min_height_m = 0, max_height_m = 0;  // the actor's z extent over the take
+};
+
+// Throws mugen::Error for a bad actor file, an unknown motion, a rig that cannot be read or
+// whose cameras do not see the capture volume, an existing take in out_dir, or a write failure
+// (the take is then finished as "aborted" with the reason).
+SimRecordResult recordSimTake(const SimRecordOptions& options);
+
+nlohmann::json toJson(const SimRecordResult& r);
+
+// ground_truth/ file names for frame set i.
+std::string groundTruthMaskPath(const std::string& take_dir, const std::string& camera,
+                                uint32_t frame);
+
+}  // namespace mugen::studio
