@@ -55,6 +55,21 @@ cv::Mat readMatrix(const cv::FileNode& n, const std::string& path, const std::st
     return cv::Mat(v, true);
   }
   MUGEN_CHECK(n.isMap(), path, "key " << key << ": expected a matrix, got a scalar or string");
+  // Check the header before OpenCV allocates rows x cols: a corrupted "rows: 3" can ask for
+  // gigabytes. Calibration matrices are at most 14 elements per side.
+  const cv::FileNode rows = n["rows"], cols = n["cols"], dt = n["dt"], data = n["data"];
+  MUGEN_CHECK(rows.isInt() && cols.isInt() && dt.isString() && data.isSeq(), path,
+              "key " << key << ": not a complete opencv-matrix (needs integer rows and cols, dt "
+                               "and a data sequence)");
+  const int r = static_cast<int>(rows), c = static_cast<int>(cols);
+  MUGEN_CHECK(r >= 1 && r <= 14 && c >= 1 && c <= 14, path,
+              "key " << key << ": " << r << "x" << c << " is not a calibration matrix size");
+  const std::string type = static_cast<std::string>(dt);
+  MUGEN_CHECK(type.size() == 1 && std::string("ucwsifd").find(type[0]) != std::string::npos,
+              path, "key " << key << ": dt '" << type << "' is not a single-channel number type");
+  MUGEN_CHECK(data.size() == static_cast<size_t>(r) * c, path,
+              "key " << key << ": " << r << "x" << c << " needs " << r * c << " data values (rows*cols), has "
+                     << data.size());
   try {
     n >> m;
   } catch (const cv::Exception& e) {
