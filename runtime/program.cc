@@ -1,6 +1,7 @@
 #include "runtime/program.h"
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -13,6 +14,10 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "runtime/playback.h"
+#include "runtime/input/hid_source.h"
+#include "runtime/input/record_command.h"
+#include "runtime/input/replay.h"
+#include "runtime/touch/interaction.h"
 
 namespace mugen::runtime {
 
@@ -85,8 +90,25 @@ int play(const Args& a) {
   po.mode = a.mode;
   MUGEN_CHECK(a.display == "headless" || a.display == "window", "--display",
               "unknown display '" << a.display << "' (window, headless)");
-  MUGEN_CHECK(a.input == "none", "--input",
-              "input '" << a.input << "' is not available in this build (none)");
+  // Touch input: the config's "input" and "touch" sections (docs/input.md).
+  std::unique_ptr<touch::Interaction> interaction;
+  if (a.input != "none") {
+    const input::InteractionConfig ic =
+        a.config.empty() ? input::InteractionConfig{} : input::loadInteractionConfig(a.config);
+    std::unique_ptr<input::ReportSource> source;
+    if (a.input == "hid") {
+      source = std::make_unique<input::HidSource>(ic.input);
+    } else if (a.input.rfind("replay:", 0) == 0) {
+      input::Recording rec = input::readRecording(a.input.substr(7));
+      MUGEN_CHECK(rec.device == ic.input.device, a.input,
+                  "the recording is of a " << input::deviceKindName(rec.device) << " but the config's input device is "
+                                           << input::deviceKindName(ic.input.device));
+      source = std::make_unique<input::ReplaySource>(std::move(rec));
+    } else {
+      throw Error("--input", "unknown input '" + a.input + "' (none, hid, replay:FILE)");
+    }
+    interaction = std::make_unique<touch::Interaction>(ic, std::move(source));
+  }
   if (po.stereo == StereoMode::kQuadBuffer && a.display == "headless")
     throw Error("--stereo quad-buffer",
                 "quad-buffer stereo needs a window on a display whose GL offers a stereo visual "
@@ -122,8 +144,17 @@ int play(const Args& a) {
                                           playback.renderer()->outputHeight(), po.config.display_hz);
   std::unique_ptr<Progress> progress;
   if (frames) progress = std::make_unique<Progress>("playing", frames);
+  const auto wall_start = std::chrono::steady_clock::now();
   for (uint64_t i = 0; frames == 0 || i < frames; ++i) {
+    if (interaction) {
+      // Headless runs are paced by display frames (replays then land on the same frames every
+      // run); a window by the wall clock, as a live device is.
+      const double now = window ? std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count()
+                                : static_cast<double>(i) / po.config.display_hz;
+      interaction->update(playback, now);
+    }
     const DisplayFrame& d = playback.step();
+    if (interaction) interaction->afterStep(d);
     if (window) {
       int w = 0, h = 0;
       window->framebufferSize(&w, &h);
@@ -148,6 +179,7 @@ int play(const Args& a) {
   nlohmann::json report = playback.report();
   report["display"] = a.display;
   report["stereo"] = a.stereo;
+  if (interaction) report["input"] = interaction->report();
   report["output_size"] = {playback.renderer()->outputWidth(), playback.renderer()->outputHeight()};
   writeReport(a.report, report);
   spdlog::info("played {} display frames, {} transitions, mean frame {:.1f} ms",
@@ -163,7 +195,7 @@ int programMain(int argc, char** argv) {
       "mugen-runtime: plays a motion graph as an endless free-viewpoint performance, in stereo "
       "or headless, switching motion when a visitor touches the avatar."};
   Args a;
-  app.add_option("graph_dir", a.graph_dir, "motion graph folder (graph.json + clips)")->required();
+  app.add_option("graph_dir", a.graph_dir, "motion graph folder (graph.json + clips)");
   app.add_option("--config", a.config, "runtime config (JSON: display, screen, head, player)");
   app.add_option("--display", a.display, "window or headless (EGL, no X server)")
       ->check(CLI::IsMember({"window", "headless"}));
@@ -175,8 +207,13 @@ int programMain(int argc, char** argv) {
   app.add_flag("--no-video", a.no_video, "do not encode OUT/performance.mp4");
   app.add_option("--input", a.input, "none, hid or replay:FILE");
   app.add_option("--report", a.report, "write a JSON summary here");
+  input::addRecordInputCommand(app);
   CLI11_PARSE(app, argc, argv);
-  return runMain("runtime", [&] { return play(a); });
+  if (app.get_subcommands().size() > 0) return 0;  // a subcommand ran in its callback
+  return runMain("runtime", [&] {
+    MUGEN_CHECK(!a.graph_dir.empty(), "mugen-runtime", "graph_dir is required (see --help)");
+    return play(a);
+  });
 }
 
 }  // namespace mugen::runtime
