@@ -14,6 +14,10 @@ int programMain(int argc, char** argv) {
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
   studio::addStudioCommands(app);
+  // The virtual studio's `record --backend sim`. Once capture's own `record` (--config, with
+  // registerRecordBackend) is registered here, replace this line by
+  //   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
+  // placed before addCaptureCommands(app): two `record` subcommands cannot coexist.
   studio::addStandaloneRecordCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;

@@ -95,6 +95,9 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   const Rig rig = Rig::load(o.rig_path);
   rig.validate(o.rig_path);
   MUGEN_CHECK(!rig.cameras.empty(), o.rig_path, "the rig has no cameras");
+  // The cameras must see the whole capture volume; without one in the rig, the actor's
+  // first pose is what they must see (checked below).
+  if (rig.capture_volume) checkRigSeesVolume(rig, *rig.capture_volume, o.rig_path);
 
   const std::unique_ptr<Actor> actor = loadActor(o.actor, o.placement);
   bool known = false;
@@ -106,11 +109,8 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   MUGEN_CHECK(known, "actor " + o.actor,
               "unknown motion '" << o.motion << "'; its motions are: " << names);
 
-  // The cameras must see the whole capture volume; without one in the rig, the actor's
-  // first pose is what they must see.
   const PosedActor first = actor->pose(o.motion, o.start_s);
   if (rig.capture_volume) {
-    checkRigSeesVolume(rig, *rig.capture_volume, o.rig_path);
     const Eigen::AlignedBox3d b = meshBounds(first.mesh);
     if (!rig.capture_volume->contains(b))
       spdlog::warn("actor {} leaves the capture volume of {} in its first pose", o.actor,
@@ -139,6 +139,12 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   SimRecordResult result;
   result.cameras = rig.cameras.size();
   result.min_height_m = 1e9;
+  // Posing the next frame and writing the last one overlap with rendering, which must stay
+  // on this thread (the GL context is current here). Outputs do not depend on the overlap.
+  // Declared before the tasks' group so that they outlive every task (the catch waits).
+  std::optional<PosedActor> next;
+  std::exception_ptr write_error;
+  tbb::task_group pose_tasks, write_tasks;
   try {
     fs::create_directories(gt);
     if (o.masks)
@@ -148,11 +154,7 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
 
     std::optional<Progress> progress;
     if (o.progress) progress.emplace("record " + o.motion, o.frames);
-    // Posing the next frame and writing the last one overlap with rendering, which must stay
-    // on this thread (the GL context is current here). Outputs do not depend on the overlap.
-    tbb::task_group pose_tasks, write_tasks;
-    std::optional<PosedActor> next = first;
-    std::exception_ptr write_error;
+    next = first;
     for (uint32_t i = 0; i < o.frames; ++i) {
       pose_tasks.wait();
       PosedActor posed = std::move(*next);
@@ -198,6 +200,13 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
     if (progress) progress->finish();
     writer.finish("complete");
   } catch (const std::exception& e) {
+    // No task may touch the writer or the frame data once we leave.
+    for (tbb::task_group* g : {&pose_tasks, &write_tasks}) {
+      try {
+        g->wait();
+      } catch (...) {
+      }
+    }
     try {
       writer.finish("aborted", e.what());
     } catch (...) {

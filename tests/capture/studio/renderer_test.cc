@@ -106,5 +106,4 @@ TEST(StudioRenderer, MaskMatchesProjectedMeshThroughDistortion) {
 }
 
 }  // namespace
-PosedActor testActorForTiming() { return testActor(); }
 }  // namespace mugen::studio
