@@ -35,8 +35,8 @@ demo: build
 # The unit tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Test suites whose
 # names end in Integration are whole-pipeline runs and are left to `make test`.
 sanitize: deps
-	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMUGEN_SANITIZE=ON \
-	  -DMUGEN_BUILD_BENCH=OFF >/dev/null
+	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" \
+	  -DMUGEN_SANITIZE=ON -DMUGEN_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
