@@ -14,6 +14,8 @@ OUT=${2:-out/demo}
 FRAMES=${MUGEN_DEMO_FRAMES:-50}
 RIG=${MUGEN_DEMO_RIG:-config/rig-studio8.json}
 VOXEL=${MUGEN_DEMO_VOXEL:-0.01}
+PLAY_FRAMES=${MUGEN_DEMO_PLAY_FRAMES:-900}
+EYE_CONFIG=${MUGEN_DEMO_RUNTIME_CONFIG:-config/runtime-demo.json}
 MOTIONS=(idle walk wave jump crouch)
 
 CAP="$BUILD/capture/mugen-capture"
@@ -43,8 +45,8 @@ for m in "${MOTIONS[@]}"; do clips+=("$OUT/clips/$m.clip"); done
 "$PRE" link "${clips[@]}" --out "$OUT/graph" --report "$OUT/reports/link.json"
 
 stage "playing 30 s headless (random mode, scripted switches)"
-"$RT" "$OUT/graph" --display headless --stereo side-by-side --config config/runtime-demo.json \
-  --frames 900 --png-every 30 --out "$OUT/playback" --report "$OUT/reports/runtime.json"
+"$RT" "$OUT/graph" --display headless --stereo side-by-side --config "$EYE_CONFIG" \
+  --frames "$PLAY_FRAMES" --png-every 30 --out "$OUT/playback" --report "$OUT/reports/runtime.json"
 
 stage "done: $OUT"
 ls "$OUT/graph" "$OUT/playback" | sed 's/^/  /'

@@ -1,0 +1,174 @@
+// The whole pipeline on the built-in virtual studio, once for the suite: tools/demo.sh (what
+// `make demo` runs) records the built-in actor's five motions (50 frames each), reconstructs,
+// links (with transition clips) and plays headless. The tests then check the bars of linking,
+// transition clips and the runtime on what it wrote.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/clip.h"
+#include "core/fileio.h"
+#include "core/graph.h"
+#include "core/graph_paths.h"
+#include "runtime/player/player.h"
+#include "tests/support/test_support.h"
+
+namespace mugen {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PipelineIntegration : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const std::string cfg = dir_->str("runtime.json");
+    std::ofstream(cfg) << R"({"display": {"eye_width": 320, "eye_height": 360, "hz": 30},
+      "player": {"mode": "random", "start_clip": "idle", "seed": 5},
+      "script": [{"at_s": 3.0, "clip": "wave"}]})";
+    const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_RIG=config/rig-studio4.json " +
+                            "MUGEN_DEMO_PLAY_FRAMES=300 MUGEN_DEMO_RUNTIME_CONFIG=" + cfg + " " +
+                            "tools/demo.sh " + test::binDir() + " " + dir_->str("demo");
+    rc_ = test::runCommand(cmd, &log_);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  void SetUp() override { ASSERT_EQ(rc_, 0) << "the pipeline failed:\n" << log_; }
+  static std::string out(const std::string& rel) { return dir_->str("demo/" + rel); }
+
+  static test::TempDir* dir_;
+  static int rc_;
+  static std::string log_;
+};
+test::TempDir* PipelineIntegration::dir_ = nullptr;
+int PipelineIntegration::rc_ = -1;
+std::string PipelineIntegration::log_;
+
+TEST_F(PipelineIntegration, GraphIsStronglyConnectedWithEnoughTransitionableFrames) {
+  const auto report = readJsonFile(out("reports/link.json"));
+  EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
+  EXPECT_EQ(report["graph"]["clips"], 5);
+  const double pct = report["transitionable"]["mean_percent"].get<double>();
+  std::printf("transitionable frames, mean over ordered pairs of different clips: %.1f %%\n", pct);
+  EXPECT_GE(pct, 24.0);
+  EXPECT_TRUE(fs::exists(out("graph/transitionable.md")));
+}
+
+double meanEdge(const Mesh& m) {
+  double s = 0;
+  for (const auto& t : m.triangles)
+    for (int e = 0; e < 3; ++e) s += (m.positions[t[e]] - m.positions[t[(e + 1) % 3]]).norm();
+  return m.triangles.empty() ? 0 : s / (3.0 * m.triangles.size());
+}
+
+// Mean over a's vertices of the distance to the nearest vertex of b (brute force on a sample).
+double meanVertexDistance(const Mesh& a, const Mesh& b) {
+  double s = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < a.positions.size(); i += 7, ++n) {
+    float best = 1e9f;
+    for (const auto& q : b.positions) best = std::min(best, (a.positions[i] - q).squaredNorm());
+    s += std::sqrt(best);
+  }
+  return s / std::max<size_t>(n, 1);
+}
+
+Mesh aligned(const Mesh& m, const Transition& t) {
+  Mesh o = m;
+  const Eigen::Matrix3f r = Eigen::AngleAxisf(static_cast<float>(t.yaw), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  for (auto& p : o.positions) p = r * p + t.translation.cast<float>();
+  return o;
+}
+
+TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
+  const MotionGraph g = MotionGraph::load(out("graph/graph.json"));
+  ASSERT_FALSE(g.transitions.empty());
+  std::vector<ClipReader> clips;
+  for (const GraphClip& c : g.clips) clips.emplace_back(out("graph/" + c.file));
+  // The original clips' frame-to-frame edge-length change, the yardstick for tearing.
+  double orig_change = 0;
+  size_t orig_n = 0;
+  for (auto& c : clips)
+    for (uint32_t f = 1; f < c.frameCount(); f += 5) {
+      orig_change += std::abs(meanEdge(c.read(f).mesh) - meanEdge(c.read(f - 1).mesh));
+      ++orig_n;
+    }
+  orig_change /= orig_n;
+  double worst_first = 0, worst_last = 0, worst_volume = 0, worst_edge_ratio = 0;
+  for (size_t i = 0; i < g.transitions.size(); ++i) {
+    const Transition& t = g.transitions[i];
+    ASSERT_FALSE(t.clip_file.empty()) << "transition " << i;
+    const ClipReader tc(out("graph/" + t.clip_file));
+    ASSERT_EQ(tc.frameCount(), t.length);
+    const Mesh src = clips[t.from_clip].read(t.from_frame).mesh;
+    const Mesh dst = aligned(clips[t.to_clip].read(t.to_frame).mesh, t);
+    const double v_mean = 0.5 * (src.signedVolume() + dst.signedVolume());
+    Mesh prev = src;
+    for (uint32_t k = 0; k < tc.frameCount(); ++k) {
+      const Mesh m = tc.read(k).mesh;
+      EXPECT_TRUE(m.isClosed()) << "transition " << i << " frame " << k;
+      EXPECT_EQ(m.connectedComponents(), 1) << "transition " << i << " frame " << k;
+      worst_volume = std::max(worst_volume, std::abs(m.signedVolume() / v_mean - 1));
+      worst_edge_ratio = std::max(worst_edge_ratio, std::abs(meanEdge(m) - meanEdge(prev)) / orig_change);
+      if (k == 0) worst_first = std::max(worst_first, meanVertexDistance(m, src));
+      if (k + 1 == tc.frameCount()) worst_last = std::max(worst_last, meanVertexDistance(m, dst));
+      prev = m;
+    }
+  }
+  std::printf("%zu transitions: first frame to source %.1f mm, last frame to target %.1f mm (worst), "
+              "volume off by %.1f %% (worst), edge-length change %.2f x the clips' (worst)\n",
+              g.transitions.size(), worst_first * 1000, worst_last * 1000, worst_volume * 100, worst_edge_ratio);
+  EXPECT_LE(worst_first, 0.005);
+  EXPECT_LE(worst_last, 0.005);
+  EXPECT_LE(worst_volume, 0.10);
+  EXPECT_LE(worst_edge_ratio, 3.0);
+}
+
+TEST_F(PipelineIntegration, HeadlessPlaybackShowsTheAvatar) {
+  int frames = 0;
+  for (const auto& e : fs::directory_iterator(out("playback/frames"))) {
+    const cv::Mat img = cv::imread(e.path().string());
+    ASSERT_FALSE(img.empty());
+    // Side by side: each eye shows the performer (bright, non-background pixels) in its middle.
+    for (int eye = 0; eye < 2; ++eye) {
+      const cv::Mat half = img(cv::Rect(eye * img.cols / 2, 0, img.cols / 2, img.rows));
+      const cv::Mat centre = half(cv::Rect(half.cols / 3, half.rows / 5, half.cols / 3, half.rows * 3 / 5));
+      cv::Mat grey;
+      cv::cvtColor(centre, grey, cv::COLOR_BGR2GRAY);
+      EXPECT_GT(cv::countNonZero(grey > 70), centre.total() / 20) << e.path() << " eye " << eye;
+    }
+    ++frames;
+  }
+  EXPECT_EQ(frames, 10);  // 300 frames, every 30th written
+  const auto report = readJsonFile(out("reports/runtime.json"));
+  EXPECT_EQ(report["display_frames"], 300);
+  EXPECT_GE(report["requests"], 1);
+}
+
+TEST_F(PipelineIntegration, InteractiveWaitsMatchTheGraphOnTheRealGraph) {
+  const MotionGraph g = MotionGraph::load(out("graph/graph.json"));
+  for (int target = 0; target < static_cast<int>(g.clips.size()); ++target) {
+    runtime::PlayerOptions opt;
+    opt.mode = runtime::PlayMode::kInteractive;
+    opt.start_clip = "idle";
+    runtime::Player p(g, opt);
+    for (int i = 0; i < 17 * (target + 1); ++i) p.advance();
+    while (p.current().clip < 0) p.advance();
+    const int32_t expected = p.paths().wait[p.current().clip][p.current().frame][target];
+    ASSERT_GE(expected, 0);
+    EXPECT_EQ(p.request(target), expected);
+    const uint64_t start = p.step();
+    while (p.current().clip != target) p.advance();
+    EXPECT_EQ(static_cast<int32_t>(p.step() - start), expected) << g.clips[target].name;
+    // The linker's stored wait table agrees with the runtime's.
+    if (!g.wait.empty()) EXPECT_EQ(g.wait, p.paths().wait);
+  }
+}
+
+}  // namespace
+}  // namespace mugen
