@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/import/import.h"
 #include "capture/studio/commands.h"
 #include "core/cli.h"
 
@@ -15,6 +16,7 @@ int programMain(int argc, char** argv) {
   // Subcommands are registered here as they are built.
   studio::addStudioCommands(app);
   studio::addStandaloneRecordCommand(app);
+  importer::addImportCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

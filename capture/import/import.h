@@ -1,0 +1,53 @@
+// `mugen-capture import`: existing multi-view footage (one video per camera, a background video
+// or image per camera, OpenCV FileStorage calibrations) turned into a take that every later
+// stage reads as if it had been recorded. docs/import.md describes the command.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/rig.h"
+
+namespace CLI {
+class App;
+}
+
+namespace mugen::importer {
+
+struct ImportCameraSpec {
+  std::string name;
+  std::string video;
+  std::string background;   // a video or an image; empty: no plate
+  std::string calibration;  // OpenCV FileStorage (XML/YAML)
+};
+
+struct ImportOptions {
+  std::vector<ImportCameraSpec> cameras;
+  double metres_per_unit = 1.0;  // of the calibration files' translations
+  std::string world_up = "+z";   // the calibration world's up axis
+  std::optional<std::pair<uint32_t, uint32_t>> frames;  // [A, B): source frames kept
+  double fps = 0;                                       // 0: from the first video (else 30)
+  CvCalibrationKeys keys;
+  std::string out_dir;
+  bool progress = true;
+};
+
+// "NAME=VIDEO[,background=FILE][,calibration=FILE]"; throws mugen::Error naming the text.
+ImportCameraSpec parseCameraSpec(const std::string& text);
+// "camera_matrix=K,distortion=D,...": each name is tried before the defaults.
+void applyKeyOverrides(const std::string& text, CvCalibrationKeys* keys);
+// "A:B" -> [A, B)
+std::pair<uint32_t, uint32_t> parseFrameRange(const std::string& text);
+
+// Imports into options.out_dir; returns the report. Throws mugen::Error naming the camera and
+// file for a video that cannot be opened or decoded, cameras of different lengths (without
+// --frames), a calibration whose size differs from its video, or missing calibration keys.
+nlohmann::json importFootage(const ImportOptions& options);
+
+void addImportCommand(CLI::App& app);
+
+}  // namespace mugen::importer
