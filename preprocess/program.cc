@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/cli.h"
+#include "preprocess/reconstruct/commands.h"
 
 namespace mugen::preprocess {
 
@@ -12,6 +13,8 @@ int programMain(int argc, char** argv) {
       "skeleton per frame) and links clips into a motion graph with transition clips."};
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
+  reconstruct::addReconstructCommand(app);
+  reconstruct::addExportCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

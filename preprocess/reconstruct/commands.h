@@ -1,0 +1,13 @@
+// `mugen-preprocess reconstruct` and `mugen-preprocess export` (docs/reconstruction.md).
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace mugen::reconstruct {
+
+void addReconstructCommand(CLI::App& app);
+void addExportCommand(CLI::App& app);
+
+}  // namespace mugen::reconstruct

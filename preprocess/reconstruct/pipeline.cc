@@ -1,0 +1,350 @@
+#include "preprocess/reconstruct/pipeline.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/report.h"
+#include "core/take.h"
+#include "preprocess/reconstruct/carve.h"
+#include "preprocess/reconstruct/colour.h"
+#include "preprocess/reconstruct/segment.h"
+#include "preprocess/reconstruct/surface.h"
+
+namespace mugen::reconstruct {
+namespace {
+
+std::string frameWhere(uint32_t frame) { return "frame " + std::to_string(frame); }
+std::string cameraWhere(uint32_t frame, const std::string& cam) {
+  return frameWhere(frame) + " camera " + cam;
+}
+
+// The take's cameras in the take's order, each with its calibration from the rig; every
+// disagreement between the two is an error naming the camera.
+Rig alignRig(const TakeReader& take) {
+  const Rig& rig = take.rig();
+  const TakeInfo& info = take.info();
+  const std::string where = take.dir() + "/rig.json";
+  MUGEN_CHECK(!info.cameras.empty(), take.dir() + "/take.json", "the take lists no cameras");
+  MUGEN_CHECK(rig.cameras.size() == info.cameras.size(), where,
+              "rig has " << rig.cameras.size() << " cameras, the take recorded "
+                         << info.cameras.size());
+  Rig out;
+  out.name = rig.name;
+  out.capture_volume = rig.capture_volume;
+  for (const TakeCamera& tc : info.cameras) {
+    const Camera* cam = rig.find(tc.name);
+    MUGEN_CHECK(cam, where + " camera " + tc.name, "recorded in the take but not in its rig");
+    MUGEN_CHECK(cam->width == tc.width && cam->height == tc.height, where + " camera " + tc.name,
+                "rig says " << cam->width << "x" << cam->height << ", the take recorded "
+                            << tc.width << "x" << tc.height);
+    out.cameras.push_back(*cam);
+  }
+  return out;
+}
+
+Image checkedRgb(const std::optional<Image>& img, const Camera& cam, const std::string& where) {
+  MUGEN_CHECK(img.has_value(), where, "image missing from the frame set");
+  MUGEN_CHECK(img->width == cam.width && img->height == cam.height, where,
+              "image is " << img->width << "x" << img->height << ", the rig's camera is "
+                          << cam.width << "x" << cam.height);
+  MUGEN_CHECK(img->data.size() == img->expectedSize(), where,
+              "image has " << img->data.size() << " bytes, " << img->expectedSize()
+                           << " expected for " << pixelFormatName(img->format));
+  return img->format == PixelFormat::kRgb8 ? *img : toRgb8(*img);
+}
+
+nlohmann::json boxJson(const Eigen::AlignedBox3d& b) {
+  return {{"min", {b.min().x(), b.min().y(), b.min().z()}},
+          {"max", {b.max().x(), b.max().y(), b.max().z()}}};
+}
+
+}  // namespace
+
+nlohmann::json FrameReport::toJson() const {
+  return {{"frame", frame},
+          {"timings_ms",
+           {{"segment", timings.segment_s * 1e3},
+            {"carve", timings.carve_s * 1e3},
+            {"surface", timings.surface_s * 1e3},
+            {"colour", timings.colour_s * 1e3},
+            {"skeleton", timings.skeleton_s * 1e3},
+            {"encode", timings.encode_s * 1e3}}},
+          {"foreground_px", foreground_px},
+          {"cells_tested", cells_tested},
+          {"voxels_tested", voxels_tested},
+          {"voxels", voxels},
+          {"vertices", vertices},
+          {"triangles", triangles},
+          {"components", components},
+          {"components_removed", components_removed},
+          {"closed", closed},
+          {"vertices_seen", vertices_seen},
+          {"vertices_filled", vertices_filled},
+          {"skeleton_valid", skeleton_valid}};
+}
+
+Eigen::AlignedBox3d captureVolume(const Rig& rig, const ReconstructConfig& config) {
+  if (config.carve.capture_volume) return *config.carve.capture_volume;
+  MUGEN_CHECK(rig.capture_volume.has_value(), "rig " + rig.name,
+              "no capture volume: the rig has none and the config sets no "
+              "carve.capture_volume");
+  return *rig.capture_volume;
+}
+
+void parseFrameRange(const std::string& text, uint32_t* first, std::optional<uint32_t>* end) {
+  auto number = [&](const std::string& s) -> uint32_t {
+    MUGEN_CHECK(!s.empty() && s.find_first_not_of("0123456789") == std::string::npos &&
+                    s.size() < 10,
+                "--frames", "expected A:B, A: or A with non-negative integers, got \"" << text
+                                                                                        << "\"");
+    return static_cast<uint32_t>(std::stoul(s));
+  };
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) {
+    *first = number(text);
+    *end = *first + 1;
+    return;
+  }
+  const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+  *first = a.empty() ? 0 : number(a);
+  if (b.empty()) {
+    end->reset();
+  } else {
+    *end = number(b);
+    MUGEN_CHECK(**end > *first, "--frames", "empty range \"" << text << "\"");
+  }
+}
+
+FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const ReconstructConfig& config,
+                             const Eigen::AlignedBox3d& volume, const SkeletonHook& skeleton) {
+  const size_t nc = rig.cameras.size();
+  MUGEN_CHECK(in.images.size() == nc && in.plates.size() == nc, frameWhere(in.frame),
+              nc << " cameras but " << in.images.size() << " images and " << in.plates.size()
+                 << " plates");
+  FrameOutput out;
+  FrameReport& rep = out.report;
+  rep.frame = in.frame;
+
+  Stopwatch sw;
+  out.silhouettes.resize(nc);
+  rep.foreground_px.assign(nc, 0);
+  tbb::parallel_for(size_t{0}, nc, [&](size_t c) {
+    const Camera& cam = rig.cameras[c];
+    const SegmentParams& sp = config.segmentFor(cam.name);
+    const Image* plate = in.plates[c].empty() ? nullptr : &in.plates[c];
+    SegmentStats ss;
+    out.silhouettes[c] = segment(in.images[c], plate, sp, cameraWhere(in.frame, cam.name), &ss);
+    rep.foreground_px[c] = ss.foreground_px;
+  });
+  rep.timings.segment_s = sw.seconds();
+
+  Stopwatch sw_carve;
+  CarveStats cs;
+  auto hull = carveHull(rig.cameras, out.silhouettes, volume, config.carve, &cs);
+  rep.cells_tested = cs.cells_tested;
+  rep.voxels_tested = cs.voxels_tested;
+  rep.voxels = cs.voxels_kept;
+  rep.timings.carve_s = sw_carve.seconds();
+
+  Stopwatch sw_surface;
+  SurfaceStats ss;
+  Mesh mesh = hullToMesh(*hull, config.surface, &ss);
+  rep.vertices = ss.vertices;
+  rep.triangles = ss.triangles;
+  rep.components = ss.components_found - ss.components_removed;
+  rep.components_removed = ss.components_removed;
+  rep.closed = ss.closed;
+  rep.timings.surface_s = sw_surface.seconds();
+
+  Stopwatch sw_colour;
+  ColourStats cols;
+  colourMesh(&mesh, rig.cameras, in.images, config.colour, config.carve.voxel_size, &cols);
+  rep.vertices_seen = cols.seen;
+  rep.vertices_filled = cols.filled;
+  rep.timings.colour_s = sw_colour.seconds();
+
+  Stopwatch sw_encode;
+  ClipFrame& cf = out.clip_frame;
+  cf.volume = hullToBytes(*hull);
+  cf.mesh = std::move(mesh);
+  cf.source_frame = in.frame;
+  cf.timestamp = in.timestamp;
+  rep.timings.encode_s = sw_encode.seconds();
+
+  Stopwatch sw_skel;
+  if (skeleton && hull->activeVoxelCount() > 0) {
+    cf.skeleton = skeleton(cf.volume, frameWhere(in.frame));
+  } else {
+    cf.skeleton = Skeleton{};
+    cf.skeleton.valid = false;
+  }
+  rep.skeleton_valid = cf.skeleton.valid;
+  rep.timings.skeleton_s = sw_skel.seconds();
+  return out;
+}
+
+nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructConfig& config_in,
+                               const SkeletonHook& skeleton) {
+  Stopwatch total;
+  ReconstructConfig config = config_in;
+  if (opt.voxel_size) {
+    MUGEN_CHECK(*opt.voxel_size > 0, "--voxel-size", "must be positive, is " << *opt.voxel_size);
+    config.carve.voxel_size = *opt.voxel_size;
+  }
+  MUGEN_CHECK(!opt.out_path.empty(), "--out", "no output clip given");
+  TakeReader take(opt.take_dir);
+  const Rig rig = alignRig(take);
+  const Eigen::AlignedBox3d volume = captureVolume(rig, config);
+  const uint32_t n_frames = take.frameCount();
+  const uint32_t first = opt.first_frame;
+  const uint32_t end = opt.end_frame ? *opt.end_frame : n_frames;
+  MUGEN_CHECK(first < end && end <= n_frames, "--frames",
+              "range " << first << ":" << end << " outside the take's " << n_frames << " frames");
+
+  // Plates once for the whole take; a camera whose method needs one and has none fails here.
+  std::vector<Image> plates(rig.cameras.size());
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const Camera& cam = rig.cameras[c];
+    const auto plate = take.background(c);
+    const bool needed =
+        config.segmentFor(cam.name).method == SegmentParams::Method::kBackground;
+    if (!plate) {
+      MUGEN_CHECK(!needed, take.dir() + "/background/" + cam.name + ".png",
+                  "camera " << cam.name << " has no background plate, which segmentation "
+                            "method \"background\" needs");
+      continue;
+    }
+    plates[c] = checkedRgb(plate, cam, "camera " + cam.name + " background plate");
+  }
+  if (!opt.masks_dir.empty()) std::filesystem::create_directories(opt.masks_dir);
+
+  ClipWriter writer(opt.out_path, std::filesystem::path(opt.take_dir).filename().string(),
+                    take.info().fps);
+  struct Item {
+    uint32_t frame = 0;
+    std::unique_ptr<FrameOutput> out;
+    std::string error;  // set when the frame failed
+  };
+  nlohmann::json frames = nlohmann::json::array(), skipped = nlohmann::json::array();
+  FrameTimings sum;
+  size_t closed_frames = 0, single_component_frames = 0;
+  const int threads = opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  std::unique_ptr<Progress> progress;
+  if (opt.progress) progress = std::make_unique<Progress>("reconstruct", end - first);
+
+  arena.execute([&] {
+    uint32_t next = first;
+    tbb::parallel_pipeline(
+        static_cast<size_t>(std::max(2, threads)),
+        tbb::make_filter<void, uint32_t>(tbb::filter_mode::serial_in_order,
+                                         [&](tbb::flow_control& fc) -> uint32_t {
+                                           if (next >= end) {
+                                             fc.stop();
+                                             return 0;
+                                           }
+                                           return next++;
+                                         }) &
+            tbb::make_filter<uint32_t, std::shared_ptr<Item>>(
+                tbb::filter_mode::parallel,
+                [&](uint32_t f) {
+                  auto item = std::make_shared<Item>();
+                  item->frame = f;
+                  try {
+                    FrameInput in;
+                    in.frame = f;
+                    in.timestamp = f / take.info().fps;
+                    const auto set = take.readSet(f);
+                    MUGEN_CHECK(set.size() == rig.cameras.size(), frameWhere(f),
+                                "frame set has " << set.size() << " images for "
+                                                 << rig.cameras.size() << " cameras");
+                    for (size_t c = 0; c < set.size(); ++c)
+                      in.images.push_back(
+                          checkedRgb(set[c], rig.cameras[c], cameraWhere(f, rig.cameras[c].name)));
+                    in.plates = plates;
+                    item->out = std::make_unique<FrameOutput>(
+                        reconstructFrame(rig, in, config, volume, skeleton));
+                    if (!opt.masks_dir.empty()) {
+                      char dir[32];
+                      std::snprintf(dir, sizeof dir, "frame_%06u", f);
+                      const auto d = std::filesystem::path(opt.masks_dir) / dir;
+                      std::filesystem::create_directories(d);
+                      for (size_t c = 0; c < rig.cameras.size(); ++c)
+                        writeMaskPng((d / (rig.cameras[c].name + ".png")).string(),
+                                     item->out->silhouettes[c]);
+                    }
+                  } catch (const Error& e) {
+                    // Takes' own errors already name frame and camera; ours do too.
+                    item->error = e.what();
+                    item->out.reset();
+                  } catch (const std::exception& e) {
+                    item->error = frameWhere(f) + ": " + e.what();
+                    item->out.reset();
+                  }
+                  return item;
+                }) &
+            tbb::make_filter<std::shared_ptr<Item>, void>(
+                tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Item> item) {
+                  if (progress) progress->tick();
+                  if (!item->error.empty()) {
+                    if (config.on_error == ReconstructConfig::OnError::kFail)
+                      throw Error(frameWhere(item->frame),
+                                  item->error + " (config on_error \"skip\" would skip it)");
+                    spdlog::warn("skipping {}: {}", frameWhere(item->frame), item->error);
+                    skipped.push_back({{"frame", item->frame}, {"error", item->error}});
+                    return;
+                  }
+                  const FrameReport& r = item->out->report;
+                  writer.append(item->out->clip_frame);
+                  frames.push_back(r.toJson());
+                  sum.segment_s += r.timings.segment_s;
+                  sum.carve_s += r.timings.carve_s;
+                  sum.surface_s += r.timings.surface_s;
+                  sum.colour_s += r.timings.colour_s;
+                  sum.skeleton_s += r.timings.skeleton_s;
+                  sum.encode_s += r.timings.encode_s;
+                  closed_frames += r.closed;
+                  single_component_frames += r.components == 1;
+                }));
+  });
+  if (progress) progress->finish();
+  MUGEN_CHECK(writer.framesWritten() > 0, opt.take_dir,
+              "no frame could be reconstructed (" << skipped.size() << " skipped)");
+  writer.finish();
+
+  const double n = static_cast<double>(writer.framesWritten());
+  nlohmann::json report = {
+      {"command", "reconstruct"},
+      {"take", opt.take_dir},
+      {"out", opt.out_path},
+      {"threads", threads},
+      {"voxel_size", config.carve.voxel_size},
+      {"capture_volume", boxJson(volume)},
+      {"cameras", rig.cameras.size()},
+      {"frames_requested", end - first},
+      {"frames_written", writer.framesWritten()},
+      {"frames_skipped", skipped.size()},
+      {"skipped", skipped},
+      {"frames_closed", closed_frames},
+      {"frames_single_component", single_component_frames},
+      {"mean_ms_per_frame",
+       {{"segment", sum.segment_s / n * 1e3},
+        {"carve", sum.carve_s / n * 1e3},
+        {"surface", sum.surface_s / n * 1e3},
+        {"colour", sum.colour_s / n * 1e3},
+        {"skeleton", sum.skeleton_s / n * 1e3},
+        {"encode", sum.encode_s / n * 1e3}}},
+      {"total_s", total.seconds()},
+      {"config", config.toJson()},
+      {"frames", frames}};
+  return report;
+}
+
+}  // namespace mugen::reconstruct

@@ -1,0 +1,174 @@
+#include "preprocess/reconstruct/surface.h"
+
+#include <openvdb/tools/TopologyToLevelSet.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "core/error.h"
+
+namespace mugen::reconstruct {
+namespace {
+
+// Vertex neighbours through triangle edges, compressed rows, each row sorted and unique so that
+// the smoothing is deterministic.
+struct Adjacency {
+  std::vector<uint32_t> offsets, neighbours;
+};
+
+Adjacency buildAdjacency(const Mesh& mesh) {
+  const size_t n = mesh.positions.size();
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  edges.reserve(mesh.triangles.size() * 6);
+  for (const Triangle& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      edges.emplace_back(t[k], t[(k + 1) % 3]);
+      edges.emplace_back(t[(k + 1) % 3], t[k]);
+    }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  Adjacency a;
+  a.offsets.assign(n + 1, 0);
+  for (const auto& e : edges) ++a.offsets[e.first + 1];
+  for (size_t i = 0; i < n; ++i) a.offsets[i + 1] += a.offsets[i];
+  a.neighbours.resize(edges.size());
+  for (size_t i = 0; i < edges.size(); ++i) a.neighbours[i] = edges[i].second;
+  return a;
+}
+
+void umbrellaStep(const Adjacency& a, double factor, std::vector<Eigen::Vector3f>* pos,
+                  std::vector<Eigen::Vector3f>* scratch) {
+  const auto& p = *pos;
+  auto& out = *scratch;
+  out.resize(p.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i < r.end(); ++i) {
+                        const uint32_t b = a.offsets[i], e = a.offsets[i + 1];
+                        if (b == e) {
+                          out[i] = p[i];
+                          continue;
+                        }
+                        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+                        for (uint32_t k = b; k < e; ++k) mean += p[a.neighbours[k]].cast<double>();
+                        mean /= static_cast<double>(e - b);
+                        out[i] = (p[i].cast<double>() + factor * (mean - p[i].cast<double>()))
+                                     .cast<float>();
+                      }
+                    });
+  pos->swap(out);
+}
+
+}  // namespace
+
+void taubinSmooth(Mesh* mesh, int iterations, double lambda, double mu) {
+  if (iterations <= 0 || mesh->positions.empty()) return;
+  const Adjacency a = buildAdjacency(*mesh);
+  std::vector<Eigen::Vector3f> scratch;
+  for (int it = 0; it < iterations; ++it) {
+    umbrellaStep(a, lambda, &mesh->positions, &scratch);
+    umbrellaStep(a, mu, &mesh->positions, &scratch);
+  }
+}
+
+int removeSmallComponents(Mesh* mesh, double min_fraction, int min_triangles,
+                          size_t* triangles_removed) {
+  if (triangles_removed) *triangles_removed = 0;
+  if (mesh->triangles.empty()) return 0;
+  std::vector<int> labels;
+  const int n = mesh->connectedComponents(&labels);
+  // Labels are not promised to be dense: count by label value.
+  std::vector<size_t> tri_count;
+  for (const Triangle& t : mesh->triangles) {
+    const int l = labels[t[0]];
+    if (l >= static_cast<int>(tri_count.size())) tri_count.resize(l + 1, 0);
+    ++tri_count[l];
+  }
+  const size_t largest = *std::max_element(tri_count.begin(), tri_count.end());
+  const double keep_from = std::max<double>(min_triangles, min_fraction * largest);
+  std::vector<uint8_t> keep(tri_count.size());
+  int removed = 0;
+  for (size_t l = 0; l < tri_count.size(); ++l) {
+    keep[l] = tri_count[l] >= keep_from;
+    if (tri_count[l] > 0 && !keep[l]) ++removed;
+  }
+  (void)n;
+  std::vector<Triangle> tris;
+  tris.reserve(mesh->triangles.size());
+  for (const Triangle& t : mesh->triangles)
+    if (keep[labels[t[0]]]) tris.push_back(t);
+  if (triangles_removed) *triangles_removed = mesh->triangles.size() - tris.size();
+  mesh->triangles.swap(tris);
+
+  // Drop the vertices no triangle uses any more, keeping the others' order.
+  std::vector<uint32_t> remap(mesh->positions.size(), UINT32_MAX);
+  for (const Triangle& t : mesh->triangles)
+    for (uint32_t v : t) remap[v] = 0;
+  uint32_t next = 0;
+  for (size_t i = 0; i < remap.size(); ++i)
+    if (remap[i] == 0) {
+      remap[i] = next;
+      mesh->positions[next] = mesh->positions[i];
+      if (!mesh->normals.empty()) mesh->normals[next] = mesh->normals[i];
+      if (!mesh->colors.empty()) mesh->colors[next] = mesh->colors[i];
+      ++next;
+    }
+  mesh->positions.resize(next);
+  if (!mesh->normals.empty()) mesh->normals.resize(next);
+  if (!mesh->colors.empty()) mesh->colors.resize(next);
+  for (Triangle& t : mesh->triangles)
+    for (uint32_t& v : t) v = remap[v];
+  return removed;
+}
+
+Mesh hullToMesh(const HullGrid& hull, const SurfaceParams& params, SurfaceStats* stats) {
+  SurfaceStats local;
+  SurfaceStats& st = stats ? *stats : local;
+  st = {};
+  Mesh mesh;
+  if (hull.activeVoxelCount() == 0) return mesh;
+
+  // The zero crossing lies halfway between kept and carved voxel centres.
+  auto sdf = openvdb::tools::topologyToLevelSet(hull, /*halfWidth=*/3, params.closing_steps,
+                                                /*dilation=*/0, params.levelset_smoothing);
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(*sdf, points, tris, quads, 0.0, params.adaptivity, true);
+  st.quads = quads.size();
+
+  mesh.positions.resize(points.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    mesh.positions[i] = Eigen::Vector3f(points[i].x(), points[i].y(), points[i].z());
+  mesh.triangles.reserve(tris.size() + 2 * quads.size());
+  // volumeToMesh winds its polygons clockwise seen from outside: every one is reversed.
+  for (const auto& t : tris) mesh.triangles.push_back({t[0], t[2], t[1]});
+  for (const auto& q : quads) {
+    // Reversed quad a d c b, split along its shorter diagonal.
+    const uint32_t a = q[0], b = q[1], c = q[2], d = q[3];
+    const float ac = (mesh.positions[a] - mesh.positions[c]).squaredNorm();
+    const float bd = (mesh.positions[b] - mesh.positions[d]).squaredNorm();
+    if (ac <= bd) {
+      mesh.triangles.push_back({a, d, c});
+      mesh.triangles.push_back({a, c, b});
+    } else {
+      mesh.triangles.push_back({a, d, b});
+      mesh.triangles.push_back({d, c, b});
+    }
+  }
+  std::vector<int> labels;
+  st.components_found = mesh.connectedComponents(&labels);
+  st.components_removed = removeSmallComponents(&mesh, params.min_component_fraction,
+                                                params.min_component_triangles,
+                                                &st.triangles_removed);
+  taubinSmooth(&mesh, params.smoothing_iterations, params.smoothing_lambda, params.smoothing_mu);
+  mesh.computeNormals();
+  st.vertices = mesh.positions.size();
+  st.triangles = mesh.triangles.size();
+  st.closed = mesh.isClosed();
+  return mesh;
+}
+
+}  // namespace mugen::reconstruct
