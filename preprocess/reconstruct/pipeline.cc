@@ -26,15 +26,13 @@ std::string cameraWhere(uint32_t frame, const std::string& cam) {
 }
 
 // The take's cameras in the take's order, each with its calibration from the rig; every
-// disagreement between the two is an error naming the camera.
+// disagreement between the two is an error naming the camera. Rig cameras the take did not
+// record are left out.
 Rig alignRig(const TakeReader& take) {
   const Rig& rig = take.rig();
   const TakeInfo& info = take.info();
   const std::string where = take.dir() + "/rig.json";
   MUGEN_CHECK(!info.cameras.empty(), take.dir() + "/take.json", "the take lists no cameras");
-  MUGEN_CHECK(rig.cameras.size() == info.cameras.size(), where,
-              "rig has " << rig.cameras.size() << " cameras, the take recorded "
-                         << info.cameras.size());
   Rig out;
   out.name = rig.name;
   out.capture_volume = rig.capture_volume;

@@ -7,7 +7,9 @@
 
 #include "core/error.h"
 #include "core/rig.h"
+#include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/segment.h"
+#include "preprocess/reconstruct/surface.h"
 #include "tests/preprocess/reconstruct/synthetic.h"
 #include "tests/support/test_support.h"
 
@@ -228,24 +230,35 @@ TEST(CarveMiddlebury, DinoHullReprojectsOntoTheSilhouettes) {
   CarveStats st;
   auto hull = carveHull(cams, masks, box, p, &st);
   ASSERT_GT(hull->activeVoxelCount(), 10000u);
-  double sum = 0, worst = 1;
+  // The reconstruction's surface (the level set halfway between kept and carved voxel centres)
+  // rendered into each view, and, for comparison, the voxel cubes themselves.
+  const Mesh mesh = hullToMesh(*hull, SurfaceParams{});
+  ASSERT_TRUE(mesh.isClosed());
+  double sum = 0, worst = 1, sum_cubes = 0;
   for (size_t i = 0; i < cams.size(); ++i) {
-    const Mask proj = projectHull(*hull, cams[i]);
+    const DepthMap depth = renderDepth(mesh, cams[i], 1.0);
+    Mask proj(cams[i].width, cams[i].height);
+    for (size_t k = 0; k < proj.data.size(); ++k)
+      proj.data[k] = std::isfinite(depth.depth[k]) ? 255 : 0;
     const double iou = maskIoU(masks[i], proj);
+    const double iou_cubes = maskIoU(masks[i], projectHull(*hull, cams[i]));
     size_t fp = 0, fn = 0;
     for (size_t k = 0; k < proj.data.size(); ++k) {
       fp += proj.data[k] && !masks[i].data[k];
       fn += !proj.data[k] && masks[i].data[k];
     }
-    std::printf("  %s: IoU %.4f, silhouette %zu px, hull-only %zu, silhouette-only %zu\n",
-                cams[i].name.c_str(), iou, masks[i].count(), fp, fn);
+    std::printf("  %s: IoU %.4f (voxel cubes %.4f), silhouette %zu px, hull-only %zu, "
+                "silhouette-only %zu\n",
+                cams[i].name.c_str(), iou, iou_cubes, masks[i].count(), fp, fn);
     sum += iou;
+    sum_cubes += iou_cubes;
     worst = std::min(worst, iou);
   }
   const double mean = sum / cams.size();
-  std::printf("dino: %zu voxels (lattice %dx%dx%d), mean IoU %.4f, worst %.4f\n",
-              hull->activeVoxelCount(), st.lattice.x(), st.lattice.y(), st.lattice.z(), mean,
-              worst);
+  std::printf("dino: %zu voxels (lattice %dx%dx%d), %zu triangles, mean IoU %.4f (worst %.4f), "
+              "voxel cubes %.4f\n",
+              hull->activeVoxelCount(), st.lattice.x(), st.lattice.y(), st.lattice.z(),
+              mesh.triangleCount(), mean, worst, sum_cubes / cams.size());
   RecordProperty("mean_iou", std::to_string(mean));
   EXPECT_GE(mean, 0.97);
 }

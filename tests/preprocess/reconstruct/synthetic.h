@@ -72,3 +72,54 @@ inline reconstruct::Mask sphereSilhouette(const Camera& cam, const std::vector<S
 }
 
 }  // namespace mugen::test
+
+namespace mugen::test {
+
+// A person-sized body (1.75 m, standing at the origin, arms down and out) as a union of balls
+// along limb segments: enough like a performer for carving speed and topology.
+inline std::vector<Sphere> syntheticPerson() {
+  std::vector<Sphere> balls;
+  auto limb = [&](Eigen::Vector3d a, Eigen::Vector3d b, double r) {
+    const int n = std::max(2, static_cast<int>(std::ceil((b - a).norm() / (r / 3))));
+    for (int i = 0; i <= n; ++i) balls.push_back({a + (b - a) * (double(i) / n), r});
+  };
+  for (double s : {-1.0, 1.0}) {
+    limb({s * 0.1, 0, 0.92}, {s * 0.12, 0, 0.1}, 0.07);                  // leg
+    limb({s * 0.12, -0.03, 0.05}, {s * 0.12, 0.15, 0.04}, 0.045);        // foot
+    limb({s * 0.2, 0, 1.42}, {s * 0.42, 0, 1.12}, 0.05);                 // upper arm
+    limb({s * 0.42, 0, 1.12}, {s * 0.52, 0.12, 0.88}, 0.04);             // forearm
+  }
+  limb({0, 0, 0.95}, {0, 0, 1.42}, 0.16);  // torso
+  limb({0, 0, 1.42}, {0, 0, 1.55}, 0.06);  // neck
+  balls.push_back({{0, 0, 1.65}, 0.11});   // head
+  return balls;
+}
+
+// The same as sphereSilhouette, visiting only each ball's projected box: fast for many balls.
+inline reconstruct::Mask ballsSilhouette(const Camera& cam, const std::vector<Sphere>& balls) {
+  reconstruct::Mask m(cam.width, cam.height);
+  const Eigen::Vector3d o = cam.center();
+  for (const Sphere& s : balls) {
+    const Eigen::Vector3d c = cam.cam_from_world * s.centre;
+    if (c.z() <= s.radius) continue;
+    Eigen::Vector2d px;
+    cam.project(s.centre, &px);
+    const double rpx = std::max(cam.fx, cam.fy) * s.radius / std::sqrt(c.z() * c.z() - s.radius * s.radius);
+    const int x0 = std::max(0, static_cast<int>(px.x() - 1.3 * rpx - 2));
+    const int x1 = std::min(cam.width - 1, static_cast<int>(px.x() + 1.3 * rpx + 2));
+    const int y0 = std::max(0, static_cast<int>(px.y() - 1.3 * rpx - 2));
+    const int y1 = std::min(cam.height - 1, static_cast<int>(px.y() + 1.3 * rpx + 2));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        uint8_t& v = m.data[static_cast<size_t>(y) * cam.width + x];
+        if (v) continue;
+        const Eigen::Vector3d d = cam.unprojectRay(Eigen::Vector2d(x, y));
+        const Eigen::Vector3d oc = s.centre - o;
+        const double t = oc.dot(d);
+        if (t > 0 && (oc - t * d).squaredNorm() <= s.radius * s.radius) v = 255;
+      }
+  }
+  return m;
+}
+
+}  // namespace mugen::test
