@@ -19,6 +19,7 @@
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/pipeline.h"
 #include "preprocess/reconstruct/segment.h"
+#include "preprocess/skeleton/skeleton_from_volume.h"
 
 namespace mugen::reconstruct {
 namespace {
@@ -30,7 +31,12 @@ void runOrExit(const std::function<int()>& body) {
   if (rc != 0) throw CLI::RuntimeError(rc);
 }
 
-SkeletonHook skeletonHook() { return nullptr; }
+// Every frame's voxel grid is thinned by the skeleton stage as it is reconstructed.
+SkeletonHook skeletonHook() {
+  return [](const std::vector<uint8_t>& volume, const std::string& where) {
+    return skeleton::skeletonFromVdbStream(volume, skeleton::SkeletonOptions{}, nullptr, where);
+  };
+}
 
 void writeVdbAtomic(const std::string& path, const HullGrid& hull) {
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());

@@ -178,7 +178,14 @@ FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const Reconst
 
   Stopwatch sw_skel;
   if (skeleton && hull->activeVoxelCount() > 0) {
-    cf.skeleton = skeleton(cf.volume, frameWhere(in.frame));
+    try {
+      cf.skeleton = skeleton(cf.volume, frameWhere(in.frame));
+    } catch (const Error& e) {
+      // A frame whose thinning fails still has its mesh; it just cannot be linked.
+      spdlog::warn("{}: no skeleton: {}", frameWhere(in.frame), e.what());
+      cf.skeleton = Skeleton{};
+      cf.skeleton.valid = false;
+    }
   } else {
     cf.skeleton = Skeleton{};
     cf.skeleton.valid = false;

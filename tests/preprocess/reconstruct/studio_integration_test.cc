@@ -76,7 +76,7 @@ TEST(ReconstructStudioIntegration, SoldierWalkMatchesTheGroundTruthSurface) {
     EXPECT_TRUE(f.mesh.isClosed()) << "frame " << i;
     EXPECT_EQ(f.mesh.connectedComponents(), 1) << "frame " << i;
     const Mesh gt = readPly(take.groundTruthMeshPath(f.source_frame));
-    const NearestSurface rec_surface(f.mesh, 0.02), gt_surface(gt, 0.02);
+    const test::NearestSurface rec_surface(f.mesh, 0.02), gt_surface(gt, 0.02);
     for (const auto& p : test::sampleSurface(gt, 20000))
       gt_to_rec.push_back(rec_surface.query(p).distance);
     for (const auto& p : test::sampleSurface(f.mesh, 20000))
@@ -113,7 +113,7 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   const ClipFrame f = ClipReader(dir.str("builtin.clip")).read(0);
   const Mesh gt = readPly(take.groundTruthMeshPath(f.source_frame));
   ASSERT_EQ(gt.colors.size(), gt.vertexCount()) << "ground truth without colours";
-  const NearestSurface gt_surface(gt, 0.02);
+  const test::NearestSurface gt_surface(gt, 0.02);
 
   // Where at least one camera sees the true surface: its depth maps from the ground truth.
   std::vector<DepthMap> depths;
@@ -121,7 +121,7 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   std::vector<double> err_abs, err_euclid;
   size_t unseen = 0;
   for (size_t v = 0; v < f.mesh.vertexCount(); ++v) {
-    const SurfacePoint s = gt_surface.query(f.mesh.positions[v].cast<double>());
+    const test::SurfacePoint s = gt_surface.query(f.mesh.positions[v].cast<double>());
     const auto& tri = gt.triangles[s.triangle];
     const Eigen::Vector3d q = s.bary.x() * gt.positions[tri[0]].cast<double>() +
                               s.bary.y() * gt.positions[tri[1]].cast<double>() +
