@@ -5,6 +5,7 @@
 #include "core/cli.h"
 #include "preprocess/link/link_command.h"
 #include "preprocess/reconstruct/commands.h"
+#include "preprocess/skeleton/skeleton_command.h"
 
 namespace mugen::preprocess {
 
@@ -17,6 +18,7 @@ int programMain(int argc, char** argv) {
   link::addLinkCommand(app);
   reconstruct::addReconstructCommand(app);
   reconstruct::addExportCommand(app);
+  skeleton::addSkeletonCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
