@@ -252,7 +252,7 @@ TEST(Pipeline, RigThatDoesNotMatchTheTakeNamesTheCamera) {
   EXPECT_NE(err.find("cam3"), std::string::npos) << err;
 
   other = take.rig;
-  other.cameras[1].width = 320;
+  other.cameras[1].width = 640;
   other.save(dir.str("take/rig.json"));
   err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("cam1"), std::string::npos) << err;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 
 #include "core/clip.h"
@@ -18,7 +19,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string captureBin() { return test::binDir() + "/capture/mugen-capture"; }
+// MUGEN_CAPTURE_BIN overrides the recorder (a developer's build elsewhere).
+std::string captureBin() {
+  if (const char* env = std::getenv("MUGEN_CAPTURE_BIN")) return env;
+  return test::binDir() + "/capture/mugen-capture";
+}
 
 // The virtual studio's recorder, or a skip when this build has none yet.
 bool haveStudio() {
@@ -101,7 +106,7 @@ TEST(ReconstructStudioIntegration, SoldierWalkMatchesTheGroundTruthSurface) {
 TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   test::TempDir dir;
-  recordTake(dir, "--actor builtin", 1);
+  recordTake(dir, "--actor builtin --motion wave --start 0.5", 1);
   if (HasFatalFailure()) return;
   ReconstructOptions opt;
   opt.take_dir = dir.str("take");
