@@ -34,7 +34,9 @@ struct ActorMaterial {
 // The actor at one instant, in the studio's world frame (metres, +Z up, floor at z = 0).
 struct PosedActor {
   Mesh mesh;  // world-space positions, normals, per-vertex colours (texture sampled at the uvs)
-  std::vector<Eigen::Vector2f> uvs;            // one per vertex, or empty
+  // One per vertex, or empty. glTF's convention: u to the right, v downwards, (0, 0) the top-left
+  // corner of the texture's first row (Image rows are stored top first); wrap by repeating.
+  std::vector<Eigen::Vector2f> uvs;
   std::vector<int> triangle_material;          // one per triangle (index into materials), or empty
   std::vector<ActorMaterial> materials;        // may be empty
   std::vector<JointInfo> joints;               // names and parents

@@ -84,21 +84,22 @@ TEST(BuiltinActor, EveryMotionGivesAClosedSingleComponentMeshInEveryFrame) {
 
 TEST(BuiltinActor, MotionsDifferFromEachOther) {
   const auto motions = actor().motions();
+  // Joint positions of every motion at ten instants of one second.
+  const int kTimes = 10;
+  std::vector<std::vector<std::vector<Eigen::Vector3d>>> joints(motions.size());
+  for (size_t m = 0; m < motions.size(); ++m)
+    for (int k = 0; k < kTimes; ++k)
+      joints[m].push_back(actor().pose(motions[m].name, 0.05 + k * 0.1).joint_positions);
   double smallest = 1e9;
   std::string closest;
   for (size_t a = 0; a < motions.size(); ++a)
     for (size_t b = a + 1; b < motions.size(); ++b) {
-      // Mean joint displacement, averaged over ten instants of one second.
+      // Mean joint displacement, averaged over the instants.
       double sum = 0;
-      const int kTimes = 10;
       for (int k = 0; k < kTimes; ++k) {
-        const double t = 0.05 + k * 0.1;
-        const PosedActor pa = actor().pose(motions[a].name, t);
-        const PosedActor pb = actor().pose(motions[b].name, t);
         double d = 0;
-        for (size_t j = 0; j < pa.joint_positions.size(); ++j)
-          d += (pa.joint_positions[j] - pb.joint_positions[j]).norm();
-        sum += d / pa.joint_positions.size();
+        for (size_t j = 0; j < joints[a][k].size(); ++j) d += (joints[a][k][j] - joints[b][k][j]).norm();
+        sum += d / joints[a][k].size();
       }
       const double mean = sum / kTimes;
       if (mean < smallest) {
