@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/import/import.h"
 #include "capture/studio/commands.h"
 #include "core/cli.h"
 
@@ -19,6 +20,7 @@ int programMain(int argc, char** argv) {
   //   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
   // placed before addCaptureCommands(app): two `record` subcommands cannot coexist.
   studio::addStandaloneRecordCommand(app);
+  importer::addImportCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
