@@ -304,6 +304,9 @@ HullGrid::Ptr mergeTrees(tbb::enumerable_thread_specific<BoolTree>& trees, doubl
   auto grid = HullGrid::create(false);
   for (auto& t : trees) grid->tree().topologyUnion(t);
   grid->tree().voxelizeActiveTiles();
+  // topologyUnion copies only which voxels are active, not their values: mark every active
+  // voxel inside (true), so that readers that look at values (the skeleton stage) see the hull.
+  for (auto it = grid->tree().beginValueOn(); it; ++it) it.setValue(true);
   openvdb::tools::pruneInactive(grid->tree());
   grid->setTransform(openvdb::math::Transform::createLinearTransform(vs));
   grid->setName("hull");

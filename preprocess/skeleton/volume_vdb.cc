@@ -76,8 +76,10 @@ VoxelVolume volumeFromVdbStream(const std::vector<uint8_t>& bytes, const std::st
   }
   MUGEN_CHECK(grids && !grids->empty(), where, "the OpenVDB stream holds no grid");
   const openvdb::GridBase::Ptr base = grids->front();
+  // A bool hull's active voxels are its inside, whatever value they hold (OpenVDB's topology
+  // operations leave the background value in voxels they activate).
   if (auto g = openvdb::gridPtrCast<openvdb::BoolGrid>(base))
-    return denseFromActive(*g, [](bool b) { return b; }, where);
+    return denseFromActive(*g, [](bool) { return true; }, where);
   if (auto g = openvdb::gridPtrCast<openvdb::MaskGrid>(base))
     return denseFromActive(*g, [](bool) { return true; }, where);
   if (auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) return fromScalar(*g, where);
