@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/cli/commands.h"
 #include "core/cli.h"
 
 namespace mugen::capture {
@@ -12,6 +13,7 @@ int programMain(int argc, char** argv) {
       "or the virtual studio), calibrates rigs and imports existing footage."};
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
+  addCaptureCommands(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -499,7 +499,8 @@ TakeWriter::TakeWriter(const std::string& dir, const Rig& rig, const TakeInfo& i
   m.info.error.clear();
   if (m.info.created.empty()) m.info.created = nowIso8601();
   for (auto& c : m.info.cameras) c.frames_recorded = c.dropped = c.incomplete = 0;
-  rig.save((fs::path(dir) / "rig.json").string());
+  // A studio that is not calibrated yet records without rig.json; calibration adds it later.
+  if (!rig.cameras.empty()) rig.save((fs::path(dir) / "rig.json").string());
 
   for (size_t i = 0; i < info.cameras.size(); ++i) {
     const std::string path = framesPath(dir, info.cameras[i].name);
@@ -701,7 +702,7 @@ TakeReader::TakeReader(const std::string& dir) : impl_(std::make_unique<Impl>())
   MUGEN_CHECK(m.info.status == "complete" || m.info.status == "aborted" || m.info.status == "recovered",
               tj + ": field \"status\"", "unknown status \"" << m.info.status << "\"");
   const std::string rp = (fs::path(dir) / "rig.json").string();
-  m.rig = Rig::load(rp);
+  if (fs::exists(rp)) m.rig = Rig::load(rp);
   if (!m.rig.cameras.empty()) {
     for (const auto& c : m.info.cameras) {
       const Camera* rc = m.rig.find(c.name);

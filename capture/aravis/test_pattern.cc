@@ -1,0 +1,75 @@
+#include "capture/aravis/test_pattern.h"
+
+#include <arv.h>
+
+#include <atomic>
+#include <cstring>
+
+namespace mugen::capture::aravis {
+
+namespace {
+constexpr uint32_t kMagic = 0x5453474D;  // "MGST"
+
+struct PatternState {
+  uint32_t camera;
+  std::atomic<uint64_t> next{0};
+};
+
+void fillCallback(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat) {
+  auto* st = static_cast<PatternState*>(data);
+  size_t size = 0;
+  auto* p = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &size)));
+  // With a custom fill callback Aravis reports size 0 here: the image region tells the size.
+  const int w = arv_buffer_get_image_width(buffer);
+  const int h = arv_buffer_get_image_height(buffer);
+  const size_t bytes = static_cast<size_t>(w) * h *
+                       ARV_PIXEL_FORMAT_BIT_PER_PIXEL(arv_buffer_get_image_pixel_format(buffer)) / 8;
+  if (!p || bytes == 0) return;
+  fillStamped(p, bytes, bytes / h, {st->camera, st->next.fetch_add(1)});
+}
+}  // namespace
+
+void fillStamped(uint8_t* data, size_t size, size_t row_bytes, const Stamp& s) {
+  const uint8_t base = static_cast<uint8_t>(37 * s.camera + 11 * s.frame);
+  const size_t stride = row_bytes > 0 ? row_bytes : size;
+  for (size_t row = 0; row * stride < size; ++row) {
+    uint8_t* r = data + row * stride;
+    const size_t n = std::min(stride, size - row * stride);
+    const uint8_t rb = static_cast<uint8_t>(base + 3 * row);
+    for (size_t x = 0; x < n; ++x) r[x] = static_cast<uint8_t>(rb + x);
+  }
+  if (size >= 16) {
+    std::memcpy(data, &kMagic, 4);
+    std::memcpy(data + 4, &s.camera, 4);
+    std::memcpy(data + 8, &s.frame, 8);
+  }
+}
+
+std::string checkStamped(const Image& img, Stamp* stamp) {
+  if (img.data.size() < 16) return "image too small for a stamp";
+  uint32_t magic;
+  std::memcpy(&magic, img.data.data(), 4);
+  if (magic != kMagic) return "no stamp";
+  std::memcpy(&stamp->camera, img.data.data() + 4, 4);
+  std::memcpy(&stamp->frame, img.data.data() + 8, 8);
+  const size_t row_bytes = static_cast<size_t>(img.width) * bytesPerPixel(img.format);
+  const uint8_t base = static_cast<uint8_t>(37 * stamp->camera + 11 * stamp->frame);
+  for (size_t i = 16; i < img.data.size(); ++i) {
+    const size_t row = i / row_bytes, x = i % row_bytes;
+    const uint8_t want = static_cast<uint8_t>(base + 3 * row + x);
+    if (img.data[i] != want)
+      return "byte " + std::to_string(i) + " is " + std::to_string(img.data[i]) + ", the stamp says " +
+             std::to_string(want);
+  }
+  return "";
+}
+
+void installStampPattern(void* fake_camera, uint32_t camera) {
+  // Leaked on purpose: the fake camera may call back until the process ends.
+  auto* st = new PatternState{camera};
+  auto* cam = static_cast<ArvFakeCamera*>(fake_camera);
+  arv_fake_camera_set_fill_pattern(cam, fillCallback, st);
+
+}
+
+}  // namespace mugen::capture::aravis

@@ -1,0 +1,28 @@
+// A fill pattern for Aravis fake cameras that makes every recorded pixel checkable: the first
+// 16 bytes carry a magic, the camera id and the frame number; every other byte is a function of
+// its position, the camera and the frame. Tests and the benchmark verify recordings with it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "core/image.h"
+
+namespace mugen::capture::aravis {
+
+struct Stamp {
+  uint32_t camera = 0;
+  uint64_t frame = 0;
+};
+
+void fillStamped(uint8_t* data, size_t size, size_t row_bytes, const Stamp& s);
+// Reads the stamp and checks every byte; returns "" when the image is exactly what
+// fillStamped(camera, frame) produced, else why not.
+std::string checkStamped(const Image& img, Stamp* stamp);
+
+// Installs the pattern on an in-process fake camera (ArvFakeCamera*), stamping `camera`.
+// Frames are numbered from 0 in the order the fake camera produces them.
+void installStampPattern(void* arv_fake_camera, uint32_t camera);
+
+}  // namespace mugen::capture::aravis

@@ -1,0 +1,513 @@
+#include "capture/recorder/recorder.h"
+
+#include <spdlog/spdlog.h>
+#include <sys/statvfs.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "capture/camera/open_camera.h"
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace mugen::capture {
+
+namespace {
+void sleepFor(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+constexpr double kPatienceS = 0.5;  // how long a set waits for a late camera
+}  // namespace
+
+struct Recorder::Slot {
+  size_t index = 0;
+  std::mutex mutex;  // guards cam (replaced on reconnect) and error
+  std::unique_ptr<CameraSource> cam;
+  std::atomic<bool> connected{false};
+  std::string error;
+  std::thread thread;
+  double last_attempt = -1e9;
+  // Remembered from the last time the camera was open, so a take can name it while it is away.
+  int width = 0, height = 0;
+  PixelFormat format = PixelFormat::kMono8;
+  std::string serial;
+  std::atomic<uint64_t> frames{0};
+  uint64_t reconnects = 0;
+  // Frame rate over the last second.
+  std::mutex rate_mutex;
+  double rate_window_start = 0;
+  uint64_t rate_window_frames = 0;
+  double fps = 0;
+  CameraStats last_stats;
+};
+
+Recorder::Recorder(StudioConfig config, Rig rig, CameraOpener opener)
+    : config_(std::move(config)), rig_(std::move(rig)), opener_(std::move(opener)) {
+  if (!opener_) opener_ = [](const StudioConfig& s, size_t i) { return openCamera(s, i); };
+  for (size_t i = 0; i < config_.cameras.size(); ++i) {
+    auto s = std::make_unique<Slot>();
+    s->index = i;
+    s->width = config_.cameras[i].width;
+    s->height = config_.cameras[i].height;
+    s->format = config_.cameras[i].pixel_format;
+    const auto& c = config_.cameras[i];
+    s->serial = !c.address.empty() ? c.address : !c.serial.empty() ? c.serial : !c.device_id.empty() ? c.device_id : c.device;
+    slots_.push_back(std::move(s));
+  }
+  backgrounds_.resize(slots_.size());
+  bg_frames_.resize(slots_.size());
+  // Plates captured earlier for this studio.
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    const fs::path p = fs::path(config_.takes_dir) / "background" / (config_.cameras[i].name + ".png");
+    (void)p;  // loaded lazily by captureBackground(); takes get plates captured in this session
+  }
+}
+
+Recorder::~Recorder() { shutdown(); }
+
+void Recorder::start(bool require_all) {
+  if (running_) return;
+  for (auto& s : slots_) {
+    try {
+      auto cam = opener_(config_, s->index);
+      cam->start();
+      s->width = cam->width();
+      s->height = cam->height();
+      s->format = cam->format();
+      s->serial = cam->serial();
+      s->cam = std::move(cam);
+      s->connected = true;
+    } catch (const Error& e) {
+      if (require_all) {
+        for (auto& o : slots_) o->cam.reset();
+        throw;
+      }
+      spdlog::warn("{} (will retry every {} s)", e.what(), config_.reconnect_interval_s);
+      s->error = e.what();
+      s->last_attempt = steadySeconds();
+    }
+  }
+  running_ = true;
+  for (auto& s : slots_) s->thread = std::thread([this, i = s->index] { grabLoop(i); });
+  bool any_soft = false;
+  for (const auto& c : config_.cameras) any_soft = any_soft || c.trigger == Trigger::kSoftware;
+  if (any_soft) trigger_thread_ = std::thread([this] { triggerLoop(); });
+  assemble_thread_ = std::thread([this] { assembleLoop(); });
+}
+
+void Recorder::shutdown() {
+  if (!running_) return;
+  stopTake();
+  running_ = false;
+  bg_cv_.notify_all();
+  if (trigger_thread_.joinable()) trigger_thread_.join();
+  if (assemble_thread_.joinable()) assemble_thread_.join();
+  for (auto& s : slots_) {
+    if (s->thread.joinable()) s->thread.join();
+    std::lock_guard<std::mutex> lock(s->mutex);
+    if (s->cam) {
+      try {
+        s->cam->stop();
+      } catch (const Error& e) {
+        spdlog::warn("{}", e.what());
+      }
+      s->cam.reset();
+    }
+  }
+}
+
+void Recorder::grabLoop(size_t i) {
+  Slot& s = *slots_[i];
+  while (running_) {
+    if (!s.connected) {
+      const double now = steadySeconds();
+      if (now - s.last_attempt < config_.reconnect_interval_s) {
+        sleepFor(0.05);
+        continue;
+      }
+      s.last_attempt = now;
+      try {
+        auto cam = opener_(config_, i);
+        cam->start();
+        std::lock_guard<std::mutex> lock(s.mutex);
+        s.width = cam->width();
+        s.height = cam->height();
+        s.format = cam->format();
+        s.cam = std::move(cam);
+        s.error.clear();
+        s.connected = true;
+        ++s.reconnects;
+        spdlog::info("camera {} is back", config_.cameras[i].name);
+      } catch (const Error& e) {
+        std::lock_guard<std::mutex> lock(s.mutex);
+        s.error = e.what();
+      }
+      continue;
+    }
+    try {
+      auto f = s.cam->grab(0.2);
+      if (!f) continue;
+      ++s.frames;
+      {
+        std::lock_guard<std::mutex> lock(s.rate_mutex);
+        ++s.rate_window_frames;
+        const double now = f->host_time_s;
+        if (s.rate_window_start == 0) s.rate_window_start = now;
+        if (now - s.rate_window_start >= 1.0) {
+          s.fps = s.rate_window_frames / (now - s.rate_window_start);
+          s.rate_window_start = now;
+          s.rate_window_frames = 0;
+        }
+      }
+      {
+        std::lock_guard<std::mutex> lock(bg_mutex_);
+        if (bg_wanted_ > 0 && static_cast<int>(bg_frames_[i].size()) < bg_wanted_) {
+          bg_frames_[i].push_back(f->image);
+          bg_cv_.notify_all();
+        }
+      }
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (sync_) sync_->push(i, std::move(*f));
+    } catch (const Error& e) {
+      spdlog::warn("{}: reconnecting", e.what());
+      std::lock_guard<std::mutex> lock(s.mutex);
+      s.error = e.what();
+      s.connected = false;
+      s.last_attempt = steadySeconds();
+      try {
+        s.cam->stop();
+      } catch (...) {
+      }
+      s.cam.reset();
+    }
+  }
+}
+
+void Recorder::triggerLoop() {
+  const double period = 1.0 / config_.fps;
+  double next = steadySeconds();
+  while (running_) {
+    next += period;
+    const double now = steadySeconds();
+    if (next > now) sleepFor(next - now);
+    else if (now - next > period) next = now;  // fell behind (machine stalled): do not burst
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (sync_) sync_->addTrigger(trigger_index_++, steadySeconds());
+    }
+    for (auto& s : slots_) {
+      if (!s->connected) continue;
+      std::lock_guard<std::mutex> lock(s->mutex);
+      if (!s->cam || !s->cam->softwareTriggered()) continue;
+      try {
+        s->cam->softwareTrigger();
+      } catch (const Error& e) {
+        spdlog::warn("{}", e.what());
+      }
+    }
+  }
+}
+
+void Recorder::writeSets(std::vector<FrameSet>& sets) {
+  // Called with write_mutex_ held.
+  if (!writer_) return;
+  for (auto& set : sets) {
+    if (max_sets_ && set.index >= max_sets_) break;
+    std::vector<std::optional<Image>> images(slots_.size());
+    const auto& cams = writer_->info().cameras;
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      if (!set.frames[i]) continue;
+      Image& img = set.frames[i]->image;
+      if (img.width != cams[i].width || img.height != cams[i].height || img.format != cams[i].format) {
+        writer_->countDropped(i, 1);  // a camera that came back with other settings
+        continue;
+      }
+      images[i] = std::move(img);
+    }
+    try {
+      writer_->writeSet(set.index, set.time_s - take_start_s_, images);
+      ++sets_written_;
+    } catch (const Error& e) {
+      spdlog::error("take {} ends: {}", take_dir_, e.what());
+      endTakeLocked("aborted", e.what());
+      return;
+    }
+    if (max_sets_ && sets_written_ >= max_sets_) {
+      endTakeLocked("complete", "");
+      return;
+    }
+  }
+}
+
+void Recorder::assembleLoop() {
+  while (running_) {
+    sleepFor(0.005);
+    std::lock_guard<std::mutex> wl(write_mutex_);
+    std::vector<FrameSet> sets;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!sync_) continue;
+      sets = sync_->poll(steadySeconds());
+    }
+    writeSets(sets);
+  }
+}
+
+void Recorder::endTakeLocked(const std::string& status, const std::string& error) {
+  if (!writer_) return;
+  std::unique_ptr<FrameSync> sync;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    sync = std::move(sync_);
+  }
+  if (sync) {
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      uint64_t lost = sync->dropped(i);
+      std::lock_guard<std::mutex> lock(slots_[i]->mutex);
+      if (slots_[i]->cam) {
+        const CameraStats now = slots_[i]->cam->stats();
+        const CameraStats& was = stats_at_start_[i];
+        lost += (now.failures - std::min(now.failures, was.failures)) +
+                (now.underruns - std::min(now.underruns, was.underruns));
+      }
+      writer_->countDropped(i, lost);
+    }
+  }
+  try {
+    writer_->finish(status, error);
+  } catch (const Error& e) {
+    // take.json could not be written (disk full, folder gone): the frames stay recoverable.
+    last_error_ = std::string(e.what()) + " (run `mugen-capture recover " + take_dir_ + "`)";
+  }
+  last_take_ = writer_->info();
+  if (!error.empty()) last_error_ = error;
+  writer_.reset();
+  take_cv_.notify_all();
+}
+
+void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
+  std::lock_guard<std::mutex> wl(write_mutex_);
+  MUGEN_CHECK(!writer_, dir, "a take is already being recorded (" << take_dir_ << ")");
+  MUGEN_CHECK(!fs::exists(fs::path(dir) / "take.json") && !fs::exists(fs::path(dir) / "frames"), dir,
+              "already holds a take");
+  TakeInfo info;
+  info.source = config_.cameras[0].backend;
+  info.fps = config_.fps;
+  stats_at_start_.assign(slots_.size(), {});
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    Slot& s = *slots_[i];
+    std::lock_guard<std::mutex> sl(s.mutex);
+    MUGEN_CHECK(s.width > 0 && s.height > 0, "camera " + config_.cameras[i].name,
+                "is not connected and its image size is not in the studio config: " << s.error);
+    TakeCamera c;
+    c.name = config_.cameras[i].name;
+    c.serial = s.serial;
+    c.width = s.width;
+    c.height = s.height;
+    c.format = s.format;
+    info.cameras.push_back(c);
+    if (s.cam) stats_at_start_[i] = s.cam->stats();
+  }
+  TakeWriterOptions opt;
+  opt.fsync_interval_s = config_.fsync_interval_s;
+  writer_ = std::make_unique<TakeWriter>(dir, rig_, info, opt);
+  for (size_t i = 0; i < slots_.size(); ++i)
+    if (backgrounds_[i] && backgrounds_[i]->width == info.cameras[i].width &&
+        backgrounds_[i]->height == info.cameras[i].height && backgrounds_[i]->format == info.cameras[i].format)
+      writer_->writeBackground(i, *backgrounds_[i]);
+  take_start_s_ = steadySeconds();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    sync_ = std::make_unique<FrameSync>(slots_.size(), config_.sync, config_.fps, config_.tolerance(), kPatienceS);
+    trigger_index_ = 0;
+  }
+  take_dir_ = dir;
+  max_sets_ = max_sets;
+  sets_written_ = 0;
+  last_error_.clear();
+  last_take_.reset();
+  spdlog::info("take {} started ({} cameras)", dir, slots_.size());
+}
+
+std::optional<TakeInfo> Recorder::stopTake() {
+  std::lock_guard<std::mutex> wl(write_mutex_);
+  std::vector<FrameSet> sets;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (sync_) sets = sync_->flush();
+  }
+  if (writer_) writeSets(sets);
+  if (writer_) endTakeLocked("complete", "");
+  return last_take_;
+}
+
+bool Recorder::waitTakeEnded(double timeout_s) {
+  std::unique_lock<std::mutex> lock(write_mutex_);
+  return take_cv_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !writer_; });
+}
+
+bool Recorder::recording() const {
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  return writer_ != nullptr;
+}
+
+bool Recorder::waitStreaming(int frames, double timeout_s) {
+  std::vector<uint64_t> base;
+  for (auto& s : slots_) base.push_back(s->frames.load());
+  const double deadline = steadySeconds() + timeout_s;
+  while (steadySeconds() < deadline) {
+    bool all = true;
+    for (size_t i = 0; i < slots_.size(); ++i) all = all && slots_[i]->frames.load() >= base[i] + frames;
+    if (all) return true;
+    sleepFor(0.01);
+  }
+  return false;
+}
+
+std::vector<std::optional<Image>> Recorder::captureBackground(int n, double timeout_s) {
+  MUGEN_CHECK(n >= 1 && n <= 1000, "background", "frame count must be 1..1000, got " << n);
+  {
+    std::lock_guard<std::mutex> lock(bg_mutex_);
+    for (auto& v : bg_frames_) v.clear();
+    bg_wanted_ = n;
+  }
+  const double deadline = steadySeconds() + timeout_s;
+  std::unique_lock<std::mutex> lock(bg_mutex_);
+  bg_cv_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] {
+    if (!running_) return true;
+    for (size_t i = 0; i < slots_.size(); ++i)
+      if (slots_[i]->connected && static_cast<int>(bg_frames_[i].size()) < n) return false;
+    return true;
+  });
+  (void)deadline;
+  bg_wanted_ = 0;
+  std::vector<std::optional<Image>> out(slots_.size());
+  for (size_t i = 0; i < slots_.size(); ++i)
+    if (static_cast<int>(bg_frames_[i].size()) >= n) out[i] = medianImage(bg_frames_[i]);
+  for (auto& v : bg_frames_) v.clear();
+  lock.unlock();
+  std::error_code ec;
+  fs::create_directories(fs::path(config_.takes_dir) / "background", ec);
+  {
+    std::lock_guard<std::mutex> tl(write_mutex_);
+    for (size_t i = 0; i < out.size(); ++i)
+      if (out[i]) backgrounds_[i] = out[i];
+  }
+  return out;
+}
+
+Image medianImage(const std::vector<Image>& frames) {
+  MUGEN_CHECK(!frames.empty(), "background", "no frames");
+  const Image& f0 = frames[0];
+  for (const auto& f : frames)
+    MUGEN_CHECK(f.width == f0.width && f.height == f0.height && f.format == f0.format &&
+                    f.data.size() == f0.data.size(),
+                "background", "frames differ in size or format");
+  Image out = f0;
+  const size_t n = frames.size();
+  if (f0.format == PixelFormat::kMono16) {
+    std::vector<uint16_t> v(n);
+    for (size_t p = 0; p + 1 < f0.data.size(); p += 2) {
+      for (size_t k = 0; k < n; ++k) v[k] = static_cast<uint16_t>(frames[k].data[p] | (frames[k].data[p + 1] << 8));
+      std::nth_element(v.begin(), v.begin() + n / 2, v.end());
+      out.data[p] = static_cast<uint8_t>(v[n / 2] & 0xFF);
+      out.data[p + 1] = static_cast<uint8_t>(v[n / 2] >> 8);
+    }
+    return out;
+  }
+  std::vector<uint8_t> v(n);
+  for (size_t p = 0; p < f0.data.size(); ++p) {
+    for (size_t k = 0; k < n; ++k) v[k] = frames[k].data[p];
+    std::nth_element(v.begin(), v.begin() + n / 2, v.end());
+    out.data[p] = v[n / 2];
+  }
+  return out;
+}
+
+nlohmann::json Recorder::cameras() {
+  nlohmann::json arr = nlohmann::json::array();
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    Slot& s = *slots_[i];
+    std::lock_guard<std::mutex> lock(s.mutex);
+    arr.push_back({{"name", config_.cameras[i].name},
+                   {"backend", config_.cameras[i].backend},
+                   {"serial", s.serial},
+                   {"connected", s.connected.load()},
+                   {"width", s.width},
+                   {"height", s.height},
+                   {"pixel_format", pixelFormatName(s.format)},
+                   {"error", s.error}});
+  }
+  return arr;
+}
+
+nlohmann::json Recorder::status() {
+  nlohmann::json j;
+  nlohmann::json cams = nlohmann::json::array();
+  uint64_t bytes_per_set = 0;
+  {
+    std::lock_guard<std::mutex> wl(write_mutex_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    j["recording"] = writer_ != nullptr;
+    j["take"] = writer_ ? take_dir_ : std::string();
+    j["sets_written"] = sets_written_;
+    j["error"] = last_error_;
+    if (last_take_) {
+      j["last_take"] = {{"status", last_take_->status},
+                        {"error", last_take_->error},
+                        {"frame_count", last_take_->frame_count},
+                        {"dropped_sets", last_take_->dropped_sets},
+                        {"incomplete_sets", last_take_->incomplete_sets.size()}};
+    }
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      Slot& s = *slots_[i];
+      nlohmann::json c;
+      c["name"] = config_.cameras[i].name;
+      c["serial"] = s.serial;
+      c["connected"] = s.connected.load();
+      {
+        std::lock_guard<std::mutex> rl(s.rate_mutex);
+        const double since = steadySeconds() - s.rate_window_start;
+        c["fps"] = since > 2.0 ? 0.0 : s.fps;  // a silent camera has no rate
+      }
+      c["frames"] = s.frames.load();
+      uint64_t dropped = sync_ ? sync_->dropped(i) : 0;
+      {
+        std::lock_guard<std::mutex> sl(s.mutex);
+        if (s.cam) {
+          const CameraStats st = s.cam->stats();
+          c["stream_failures"] = st.failures;
+          c["stream_underruns"] = st.underruns;
+          if (writer_ && i < stats_at_start_.size())
+            dropped += (st.failures - std::min(st.failures, stats_at_start_[i].failures)) +
+                       (st.underruns - std::min(st.underruns, stats_at_start_[i].underruns));
+          if (std::isfinite(st.temperature_c)) c["temperature_c"] = st.temperature_c;
+        }
+        c["error"] = s.error;
+        c["reconnects"] = s.reconnects;
+      }
+      if (writer_) {
+        const auto& tc = writer_->info().cameras[i];
+        c["take_frames"] = tc.frames_recorded;
+        c["take_incomplete"] = tc.incomplete;
+        c["take_dropped"] = tc.dropped + dropped;
+      }
+      bytes_per_set += static_cast<uint64_t>(s.width) * s.height * bytesPerPixel(s.format);
+      cams.push_back(c);
+    }
+  }
+  j["cameras"] = cams;
+  std::error_code ec;
+  fs::path dir = config_.takes_dir;
+  while (!dir.empty() && !fs::exists(dir, ec)) dir = dir.parent_path();
+  struct statvfs vfs {};
+  if (!dir.empty() && ::statvfs(dir.c_str(), &vfs) == 0) {
+    const double free_bytes = static_cast<double>(vfs.f_bavail) * vfs.f_frsize;
+    j["free_disk_bytes"] = free_bytes;
+    const double rate = bytes_per_set * config_.fps;
+    j["recording_minutes_left"] = rate > 0 ? free_bytes / rate / 60.0 : 0.0;
+  }
+  return j;
+}
+
+}  // namespace mugen::capture

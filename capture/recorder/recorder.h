@@ -1,0 +1,100 @@
+// The recorder: keeps every camera of a studio streaming (reopening one that disconnects while
+// the others go on), fires software triggers, assembles frame sets (FrameSync) and, during a
+// take, streams them to disk through TakeWriter. A write error ends the take cleanly ("aborted",
+// the error in status and take.json) and keeps what was written.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "capture/camera/camera.h"
+#include "capture/config/studio_config.h"
+#include "capture/sync/frame_sync.h"
+#include "core/rig.h"
+#include "core/take.h"
+
+namespace mugen::capture {
+
+// Opens camera i of the studio; replaceable so tests and the benchmark can inject cameras.
+using CameraOpener = std::function<std::unique_ptr<CameraSource>(const StudioConfig&, size_t)>;
+
+class Recorder {
+ public:
+  Recorder(StudioConfig config, Rig rig, CameraOpener opener = {});
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  // Opens the cameras and starts streaming. Cameras that cannot be opened are reported
+  // disconnected and retried; with require_all, the first failure is thrown instead.
+  void start(bool require_all);
+  void shutdown();  // ends a take in progress, stops every thread and camera
+
+  // Starts a take in `dir` (must not exist yet). max_sets 0: until stopTake().
+  void startTake(const std::string& dir, uint32_t max_sets = 0);
+  // Ends the take (if one runs) and returns its final info.
+  std::optional<TakeInfo> stopTake();
+  // Waits until a take ends by itself (max_sets reached or an error); false on timeout.
+  bool waitTakeEnded(double timeout_s);
+  bool recording() const;
+  // Waits until every camera has delivered `frames` frames since start(); false on timeout.
+  bool waitStreaming(int frames, double timeout_s);
+
+  // Per-pixel median of the next n frames of every connected camera; stored for later takes
+  // under takes_dir/background/ and written into every take that starts afterwards.
+  std::vector<std::optional<Image>> captureBackground(int n_frames, double timeout_s);
+
+  nlohmann::json status();
+  nlohmann::json cameras();
+  const StudioConfig& config() const { return config_; }
+
+ private:
+  struct Slot;
+  void grabLoop(size_t i);
+  void triggerLoop();
+  void assembleLoop();
+  void endTakeLocked(const std::string& status, const std::string& error);
+  void writeSets(std::vector<FrameSet>& sets);
+
+  StudioConfig config_;
+  Rig rig_;
+  CameraOpener opener_;
+  std::vector<std::unique_ptr<Slot>> slots_;
+  std::atomic<bool> running_{false};
+  std::thread trigger_thread_, assemble_thread_;
+
+  // Lock order: write_mutex_ before mutex_. Grab threads take only mutex_, so a slow write or
+  // fsync never holds up the cameras.
+  mutable std::mutex write_mutex_;  // guards writer_ and the take state
+  mutable std::mutex mutex_;        // guards sync_ and trigger_index_
+  std::condition_variable take_cv_;
+  std::unique_ptr<FrameSync> sync_;
+  std::unique_ptr<TakeWriter> writer_;
+  std::string take_dir_;
+  uint32_t max_sets_ = 0;
+  uint32_t trigger_index_ = 0;
+  double take_start_s_ = 0;
+  uint64_t sets_written_ = 0;
+  std::string last_error_;
+  std::optional<TakeInfo> last_take_;
+  std::vector<CameraStats> stats_at_start_;
+  std::vector<std::optional<Image>> backgrounds_;
+
+  // Background capture: frames collected per camera.
+  std::mutex bg_mutex_;
+  std::condition_variable bg_cv_;
+  int bg_wanted_ = 0;
+  std::vector<std::vector<Image>> bg_frames_;
+};
+
+// Per-pixel median over frames of one camera (same size and format); mono16 sample-wise.
+Image medianImage(const std::vector<Image>& frames);
+
+}  // namespace mugen::capture

@@ -1,0 +1,177 @@
+#include "capture/sync/frame_sync.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+
+#include "core/error.h"
+
+namespace mugen::capture {
+
+FrameSync::FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance_s, double patience_s)
+    : n_(cameras),
+      mode_(mode),
+      period_(1.0 / fps),
+      tolerance_(tolerance_s),
+      patience_(patience_s),
+      first_id_(cameras),
+      last_raw_(cameras),
+      unwrapped_(cameras, 0),
+      latency_(cameras),
+      dropped_(cameras, 0),
+      newest_(cameras, -1) {
+  MUGEN_CHECK(cameras > 0 && fps > 0 && tolerance_s >= 0 && tolerance_s < 1.0 / fps, "sync",
+              "invalid sync parameters (cameras " << cameras << ", fps " << fps << ", tolerance "
+                                                  << tolerance_s << " s)");
+}
+
+void FrameSync::addTrigger(uint32_t index, double time_s) { triggers_[index] = time_s; }
+
+double FrameSync::nominal(uint32_t index) const {
+  if (!triggers_.empty()) {
+    auto it = triggers_.find(index);
+    if (it != triggers_.end()) return it->second;
+    // Between or beyond known triggers: step at the nominal rate from the nearest one before.
+    auto after = triggers_.lower_bound(index);
+    if (after == triggers_.begin()) return after->second - (after->first - index) * period_;
+    auto before = std::prev(after);
+    return before->second + (index - before->first) * period_;
+  }
+  return grid_origin_.value_or(0.0) + index * period_;
+}
+
+FrameSet FrameSync::emptySet(uint32_t index) const {
+  FrameSet s;
+  s.index = index;
+  s.time_s = nominal(index);
+  s.frames.resize(n_);
+  return s;
+}
+
+std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
+  if (mode_ == SyncMode::kHardware) {
+    // Trigger order from the device counters; host time only aligns each camera's first frame
+    // with the first frame of the take, so a camera that missed the first pulse starts at set 1.
+    if (!grid_origin_) grid_origin_ = f.host_time_s;
+    // GigE Vision 1.x block ids are 16 bits and skip 0: unwrap them into a running counter.
+    uint64_t id = f.frame_id;
+    if (last_raw_[c]) {
+      const uint64_t last = *last_raw_[c];
+      if (id < last && last - id > 32768) id = unwrapped_[c] + (f.frame_id + 65535 - last);
+      else if (id < last) return std::nullopt;
+      else id = unwrapped_[c] + (f.frame_id - last);
+    }
+    last_raw_[c] = f.frame_id;
+    unwrapped_[c] = id;
+    if (!first_id_[c]) {
+      const double steps = std::max(0.0, std::round((f.host_time_s - *grid_origin_) / period_));
+      if (static_cast<double>(id) < steps) return std::nullopt;
+      first_id_[c] = id - static_cast<uint64_t>(steps);
+    }
+    if (id < *first_id_[c]) return std::nullopt;
+    const uint64_t k = id - *first_id_[c];
+    if (k > UINT32_MAX) return std::nullopt;
+    return static_cast<uint32_t>(k);
+  }
+  const bool triggered = !triggers_.empty();
+  if (!triggered && !grid_origin_) grid_origin_ = f.host_time_s;
+  // Frames that answer a trigger from before the take began are not the take's.
+  if (triggered && f.host_time_s < triggers_.begin()->second && triggers_.begin()->first == 0) {
+    before_start_ = true;
+    return std::nullopt;
+  }
+  // Frames only ever come late (transfer, scheduling), never early, so the window around a
+  // set's nominal time is lopsided: a little early slack, most of the period late. Each
+  // camera's latency is tracked as a lower envelope (it drops at once to an earlier arrival and
+  // creeps up slowly), so one late frame does not drag the estimate.
+  if (!latency_[c])
+    latency_[c] = triggered ? std::clamp(f.host_time_s - triggers_.begin()->second, 0.0, tolerance_) : 0.0;
+  const double early = std::min(0.25 * period_, period_ - tolerance_);
+  const double t = f.host_time_s - *latency_[c];
+  const double k = std::floor((t - nominal(0) + early) / period_);
+  if (k < 0 || k > UINT32_MAX) return std::nullopt;
+  const uint32_t idx = static_cast<uint32_t>(k);
+  const double err = t - nominal(idx);
+  if (err < -early || err > tolerance_) return std::nullopt;
+  if (triggered) {
+    *latency_[c] = std::clamp(err < 0 ? *latency_[c] + err : *latency_[c] + 0.02 * err, 0.0, tolerance_);
+  } else if (err < 0) {
+    *grid_origin_ += err;  // the grid's first frame was itself late
+  }
+  return idx;
+}
+
+void FrameSync::push(size_t c, CameraFrame f) {
+  MUGEN_CHECK(c < n_, "sync", "camera index " << c << " out of range");
+  before_start_ = false;
+  const auto idx = place(c, f);
+  if (before_start_) return;
+  if (!idx || *idx < next_emit_) {
+    ++dropped_[c];
+    return;
+  }
+  auto it = pending_.find(*idx);
+  if (it == pending_.end()) {
+    it = pending_.emplace(*idx, emptySet(*idx)).first;
+    first_arrival_[*idx] = f.host_time_s;
+  }
+  if (it->second.frames[c]) {
+    ++dropped_[c];
+    return;
+  }
+  it->second.frames[c] = std::move(f);
+  newest_[c] = std::max<int64_t>(newest_[c], *idx);
+}
+
+std::vector<FrameSet> FrameSync::poll(double now) {
+  std::vector<FrameSet> out;
+  for (;;) {
+    const uint32_t k = next_emit_;
+    auto it = pending_.find(k);
+    const bool later_exists = !pending_.empty() && pending_.rbegin()->first > k;
+    bool ready = it != pending_.end() && it->second.complete();
+    if (!ready) {
+      if (mode_ == SyncMode::kHardware) {
+        bool all_past = true;
+        for (size_t c = 0; c < n_; ++c) all_past = all_past && newest_[c] > static_cast<int64_t>(k);
+        const auto fa = first_arrival_.find(k);
+        ready = all_past || (fa != first_arrival_.end() && now > fa->second + patience_) ||
+                (it == pending_.end() && later_exists && now > first_arrival_.begin()->second + patience_);
+      } else {
+        const bool exists = it != pending_.end() || triggers_.count(k) || later_exists;
+        const bool started = !triggers_.empty() || grid_origin_;
+        ready = started && exists && now > nominal(k) + patience_;
+      }
+    }
+    if (!ready) break;
+    if (it == pending_.end()) {
+      out.push_back(emptySet(k));
+    } else {
+      out.push_back(std::move(it->second));
+      pending_.erase(it);
+    }
+    first_arrival_.erase(k);
+    triggers_.erase(triggers_.begin(), triggers_.lower_bound(k > 0 ? k - 1 : 0));
+    ++next_emit_;
+  }
+  return out;
+}
+
+std::vector<FrameSet> FrameSync::flush() {
+  std::vector<FrameSet> out;
+  if (pending_.empty()) return out;
+  const uint32_t last = pending_.rbegin()->first;
+  for (uint32_t k = next_emit_; k <= last; ++k) {
+    auto it = pending_.find(k);
+    if (it != pending_.end())
+      out.push_back(std::move(it->second));
+    else
+      out.push_back(emptySet(k));
+  }
+  pending_.clear();
+  first_arrival_.clear();
+  next_emit_ = last + 1;
+  return out;
+}
+
+}  // namespace mugen::capture

@@ -1,0 +1,74 @@
+// Assembles frame sets from per-camera frame streams.
+//
+// Hardware-trigger mode: every camera sees every trigger pulse, so a camera's n-th frame since
+// the start (by its device frame counter, where a gap is a lost frame) belongs to set n.
+// Software mode: each set has a nominal time (the moment its software trigger fired, or a
+// regular grid for free-running cameras); a frame joins the set whose nominal time, plus the
+// camera's learned transfer latency, it follows by at most the tolerance (frames are never
+// early; a quarter period of early slack absorbs clock noise).
+// In both modes a set that lacks a camera is emitted as incomplete; a frame is never moved to
+// another set to fill a gap. Frames that fit nowhere (outside the tolerance, too late, twice
+// for one set) are counted as dropped per camera.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "capture/camera/camera.h"
+#include "capture/config/studio_config.h"
+
+namespace mugen::capture {
+
+struct FrameSet {
+  uint32_t index = 0;
+  double time_s = 0;  // nominal time on the steady clock
+  std::vector<std::optional<CameraFrame>> frames;
+  bool complete() const {
+    for (const auto& f : frames)
+      if (!f) return false;
+    return true;
+  }
+};
+
+class FrameSync {
+ public:
+  // `patience_s`: how long after its nominal time a set waits for missing cameras.
+  FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance_s, double patience_s);
+
+  // Software mode: set `index` was triggered at `time_s` (steady clock). Without triggers
+  // (free-running cameras) the grid starts at the first frame.
+  void addTrigger(uint32_t index, double time_s);
+  void push(size_t camera, CameraFrame frame);
+  // Sets that are final (complete, or past their patience) in index order.
+  std::vector<FrameSet> poll(double now_s);
+  // Everything still pending (at the end of a take), in index order.
+  std::vector<FrameSet> flush();
+
+  uint64_t dropped(size_t camera) const { return dropped_[camera]; }
+  uint32_t nextIndex() const { return next_emit_; }
+
+ private:
+  std::optional<uint32_t> place(size_t camera, const CameraFrame& f);
+  double nominal(uint32_t index) const;
+  FrameSet emptySet(uint32_t index) const;
+
+  size_t n_;
+  SyncMode mode_;
+  double period_, tolerance_, patience_;
+  std::map<uint32_t, double> triggers_;
+  std::optional<double> grid_origin_;
+  std::vector<std::optional<uint64_t>> first_id_;
+  std::vector<std::optional<uint64_t>> last_raw_;
+  std::vector<uint64_t> unwrapped_;
+  std::vector<std::optional<double>> latency_;
+  std::vector<uint64_t> dropped_;
+  std::map<uint32_t, FrameSet> pending_;
+  std::map<uint32_t, double> first_arrival_;  // hardware mode: when a set's first frame came
+  uint32_t next_emit_ = 0;
+  bool before_start_ = false;
+  std::vector<int64_t> newest_;  // newest set index per camera
+};
+
+}  // namespace mugen::capture

@@ -1,0 +1,64 @@
+#include "capture/v4l2/convert.h"
+
+#include <algorithm>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+
+namespace mugen::capture::v4l2 {
+
+namespace {
+
+uint8_t clamp8(int v) { return static_cast<uint8_t>(std::clamp(v, 0, 255)); }
+
+// YUYV 4:2:2 (Y0 U Y1 V per pixel pair), BT.601 studio range as UVC cameras send it, in
+// 16.16 fixed point.
+Image yuyv(const uint8_t* d, size_t size, int w, int h, const std::string& where) {
+  MUGEN_CHECK(w % 2 == 0, where, "YUYV needs an even width, got " << w);
+  const size_t need = static_cast<size_t>(w) * h * 2;
+  MUGEN_CHECK(size >= need, where, "YUYV buffer has " << size << " bytes, " << w << "x" << h << " needs " << need);
+  Image out{w, h, PixelFormat::kRgb8, std::vector<uint8_t>(static_cast<size_t>(w) * h * 3)};
+  uint8_t* o = out.data.data();
+  for (size_t i = 0; i < static_cast<size_t>(w) * h / 2; ++i) {
+    const int y0 = d[4 * i] - 16, u = d[4 * i + 1] - 128, y1 = d[4 * i + 2] - 16, v = d[4 * i + 3] - 128;
+    const int rv = 104597 * v, gu = -25675 * u, gv = -53279 * v, bu = 132201 * u;
+    for (int y : {y0, y1}) {
+      const int c = 76309 * y;
+      *o++ = clamp8((c + rv + 32768) >> 16);
+      *o++ = clamp8((c + gu + gv + 32768) >> 16);
+      *o++ = clamp8((c + bu + 32768) >> 16);
+    }
+  }
+  return out;
+}
+
+Image mjpeg(const uint8_t* d, size_t size, int w, int h, const std::string& where) {
+  MUGEN_CHECK(size >= 4 && d[0] == 0xFF && d[1] == 0xD8, where, "MJPEG frame does not start with a JPEG SOI marker");
+  const cv::Mat buf(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(d));
+  cv::Mat bgr;
+  try {
+    bgr = cv::imdecode(buf, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    throw Error(where, std::string("MJPEG frame cannot be decoded: ") + e.what());
+  }
+  MUGEN_CHECK(!bgr.empty(), where, "MJPEG frame cannot be decoded (" << size << " bytes)");
+  MUGEN_CHECK(bgr.cols == w && bgr.rows == h, where,
+              "MJPEG frame is " << bgr.cols << "x" << bgr.rows << ", negotiated " << w << "x" << h);
+  Image out{w, h, PixelFormat::kRgb8, std::vector<uint8_t>(static_cast<size_t>(w) * h * 3)};
+  cv::Mat rgb(h, w, CV_8UC3, out.data.data());
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return out;
+}
+
+}  // namespace
+
+Image toRgb(WireFormat format, const uint8_t* data, size_t size, int width, int height,
+            const std::string& where) {
+  MUGEN_CHECK(width > 0 && height > 0, where, "invalid frame size " << width << "x" << height);
+  MUGEN_CHECK(data || size == 0, where, "no frame data");
+  return format == WireFormat::kYuyv ? yuyv(data, size, width, height, where)
+                                     : mjpeg(data, size, width, height, where);
+}
+
+}  // namespace mugen::capture::v4l2

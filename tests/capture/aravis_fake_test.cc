@@ -1,0 +1,62 @@
+// The recorder through Aravis's in-process Fake interface (no network at all): every recorded
+// pixel is checked against what the fake camera sent (camera id and frame number stamped in).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "capture/aravis/test_pattern.h"
+#include "capture/config/studio_config.h"
+#include "capture/recorder/recorder.h"
+#include "core/take.h"
+#include "tests/capture/netns.h"
+
+using namespace mugen;
+using namespace mugen::capture;
+
+namespace {
+
+StudioConfig fakeStudio(int cameras, int w, int h, double fps, const std::string& takes) {
+  nlohmann::json j = {{"name", "fake"}, {"fps", fps}, {"takes_dir", takes},
+                      {"aravis", {{"discovery", false}, {"interfaces", {"Fake"}}}}};
+  for (int i = 0; i < cameras; ++i)
+    j["cameras"].push_back({{"name", "cam" + std::to_string(i)}, {"device_id", "Fake_1"}, {"width", w},
+                            {"height", h}, {"test_stamp", true}, {"trigger", "free"}});
+  return StudioConfig::parse(j.dump(), "fake-studio.json");
+}
+
+}  // namespace
+
+TEST(AravisFake, RecordsStampedFramesInSync) {
+  if (!test::enterPrivateNetns()) return;
+  test::TempDir tmp;
+  const int kCams = 4, kSets = 60;
+  auto cfg = fakeStudio(kCams, 640, 480, 30, tmp.str("takes"));
+  Recorder rec(cfg, Rig{});
+  rec.start(true);
+  ASSERT_TRUE(rec.waitStreaming(3, 10));
+  rec.startTake(tmp.str("take"), kSets);
+  ASSERT_TRUE(rec.waitTakeEnded(30));
+  auto info = rec.stopTake();
+  rec.shutdown();
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->status, "complete") << info->error;
+  TakeReader r(tmp.str("take"));
+  ASSERT_EQ(r.frameCount(), static_cast<uint32_t>(kSets));
+  EXPECT_TRUE(r.info().incomplete_sets.empty()) << r.info().incomplete_sets.size() << " incomplete sets";
+  std::vector<int64_t> first(kCams, -1);
+  for (uint32_t s = 0; s < r.frameCount(); ++s) {
+    const auto set = r.readSet(s);
+    for (int c = 0; c < kCams; ++c) {
+      if (!set[c]) continue;
+      aravis::Stamp st;
+      const std::string why = aravis::checkStamped(*set[c], &st);
+      ASSERT_EQ(why, "") << "set " << s << " camera " << c;
+      EXPECT_EQ(st.camera, static_cast<uint32_t>(c));
+      if (first[c] < 0) first[c] = static_cast<int64_t>(st.frame) - s;
+      // Consecutive frames of each camera land in consecutive sets: nothing shifted or lost.
+      EXPECT_EQ(static_cast<int64_t>(st.frame), first[c] + s) << "set " << s << " camera " << c;
+    }
+  }
+  for (const auto& c : r.info().cameras) EXPECT_EQ(c.dropped, 0u) << c.name;
+}

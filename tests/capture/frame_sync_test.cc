@@ -1,0 +1,94 @@
+#include "capture/sync/frame_sync.h"
+
+#include <gtest/gtest.h>
+
+using namespace mugen::capture;
+
+namespace {
+CameraFrame frame(uint64_t id, double t, uint8_t tag) {
+  CameraFrame f;
+  f.frame_id = id;
+  f.host_time_s = t;
+  f.image.width = 1;
+  f.image.height = 1;
+  f.image.format = mugen::PixelFormat::kMono8;
+  f.image.data = {tag};
+  return f;
+}
+uint8_t tagOf(const FrameSet& s, size_t c) { return s.frames[c]->image.data[0]; }
+}  // namespace
+
+TEST(FrameSync, HardwareOrderLeavesALostFrameOutInsteadOfShifting) {
+  const double p = 1.0 / 30;
+  FrameSync sync(2, SyncMode::kHardware, 30, 0.7 * p, 0.5);
+  for (uint64_t k = 0; k < 6; ++k) {
+    sync.push(0, frame(100 + k, 10 + k * p, static_cast<uint8_t>(k)));
+    if (k != 2) sync.push(1, frame(7 + k, 10 + k * p + 0.003, static_cast<uint8_t>(k)));  // cam1 loses #2
+  }
+  auto sets = sync.poll(10 + 6 * p);
+  auto rest = sync.flush();
+  sets.insert(sets.end(), rest.begin(), rest.end());
+  ASSERT_EQ(sets.size(), 6u);
+  for (uint32_t k = 0; k < 6; ++k) {
+    EXPECT_EQ(sets[k].index, k);
+    EXPECT_EQ(tagOf(sets[k], 0), k);
+    if (k == 2) {
+      EXPECT_FALSE(sets[k].frames[1].has_value());
+    } else {
+      ASSERT_TRUE(sets[k].frames[1].has_value()) << k;
+      EXPECT_EQ(tagOf(sets[k], 1), k);  // not shifted onto set 2
+    }
+  }
+}
+
+TEST(FrameSync, HardwareOrderUnwraps16BitBlockIds) {
+  const double p = 1.0 / 30;
+  FrameSync sync(1, SyncMode::kHardware, 30, 0.7 * p, 0.5);
+  const uint64_t ids[] = {65533, 65534, 65535, 1, 2};
+  for (int k = 0; k < 5; ++k) sync.push(0, frame(ids[k], k * p, static_cast<uint8_t>(k)));
+  auto sets = sync.flush();
+  ASSERT_EQ(sets.size(), 5u);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(tagOf(sets[k], 0), k);
+}
+
+TEST(FrameSync, SoftwareModeMatchesByTimestampWithLatencyAndJitter) {
+  const double p = 1.0 / 30;
+  FrameSync sync(3, SyncMode::kSoftware, 30, 0.7 * p, 0.3);
+  const double t0 = 100;
+  for (uint32_t k = 0; k < 10; ++k) sync.addTrigger(k, t0 + k * p + (k % 3) * 0.001);
+  for (uint32_t k = 0; k < 10; ++k) {
+    const double tk = t0 + k * p + (k % 3) * 0.001;
+    sync.push(0, frame(k, tk + 0.004, static_cast<uint8_t>(k)));
+    // Camera 1 has a steady 12 ms transfer and one frame 20 ms later than that.
+    sync.push(1, frame(k, tk + 0.012 + (k == 5 ? 0.020 : 0.0), static_cast<uint8_t>(k)));
+    if (k != 7) sync.push(2, frame(k, tk + 0.002, static_cast<uint8_t>(k)));  // camera 2 misses 7
+  }
+  auto sets = sync.poll(t0 + 10 * p + 1);
+  ASSERT_EQ(sets.size(), 10u);
+  for (uint32_t k = 0; k < 10; ++k) {
+    EXPECT_EQ(tagOf(sets[k], 0), k);
+    EXPECT_EQ(tagOf(sets[k], 1), k) << "set " << k;
+    if (k == 7)
+      EXPECT_FALSE(sets[k].frames[2].has_value());
+    else
+      EXPECT_EQ(tagOf(sets[k], 2), k);
+  }
+  EXPECT_EQ(sync.dropped(0) + sync.dropped(1) + sync.dropped(2), 0u);
+}
+
+TEST(FrameSync, SoftwareModeCountsFramesOutsideTheTolerance) {
+  const double p = 1.0 / 30;
+  FrameSync sync(2, SyncMode::kSoftware, 30, 0.005, 0.1);
+  sync.addTrigger(0, 0);
+  sync.addTrigger(1, p);
+  sync.push(0, frame(0, 0.001, 0));
+  sync.push(1, frame(0, 0.002, 0));
+  sync.push(0, frame(1, p + 0.001, 1));
+  sync.push(1, frame(1, p + 0.015, 1));  // 13 ms late against a 5 ms tolerance
+  sync.push(1, frame(1, p + 0.003, 1));  // a second frame for the same set
+  auto sets = sync.poll(1);
+  ASSERT_EQ(sets.size(), 2u);
+  EXPECT_TRUE(sets[0].complete());
+  EXPECT_TRUE(sets[1].frames[1].has_value());
+  EXPECT_EQ(sync.dropped(1), 1u);
+}
