@@ -133,7 +133,19 @@ class AravisCamera final : public CameraSource {
       const double now_steady = steadySeconds();
       const double now_real = static_cast<double>(g_get_real_time()) * 1e-6;
       const guint64 sys_ns = arv_buffer_get_system_timestamp(buf);
-      f.host_time_s = sys_ns ? now_steady - (now_real - static_cast<double>(sys_ns) * 1e-9) : now_steady;
+      const double received = sys_ns ? now_steady - (now_real - static_cast<double>(sys_ns) * 1e-9) : now_steady;
+      f.host_time_s = received;
+      const guint64 dev_ns = arv_buffer_get_timestamp(buf);
+      if (dev_ns) {
+        // The device's own timestamp, mapped onto the host clock by the smallest offset seen
+        // (a frame that came through fastest), is free of the host's receive jitter. The
+        // offset may creep up 60 us/s so clock drift cannot pin it.
+        const double dev = static_cast<double>(dev_ns) * 1e-9;
+        const double o = received - dev;
+        clock_offset_ = have_offset_ ? std::min(clock_offset_ + 2e-6, o) : o;
+        have_offset_ = true;
+        f.host_time_s = dev + clock_offset_;
+      }
       f.frame_id = arv_buffer_get_frame_id(buf);
       f.device_time_s = static_cast<double>(arv_buffer_get_timestamp(buf)) * 1e-9;
       f.image.width = width_;
@@ -305,6 +317,8 @@ class AravisCamera final : public CameraSource {
   gulong lost_handler_ = 0;
   std::atomic<bool> lost_{false};
   int width_ = 0, height_ = 0;
+  bool have_offset_ = false;
+  double clock_offset_ = 0;
   std::atomic<uint64_t> delivered_{0};
   std::mutex stats_mutex_;
   CameraStats stats_;

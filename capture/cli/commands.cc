@@ -114,9 +114,12 @@ void addCaptureCommands(CLI::App& app) {
   serve->add_option("--report", o->report, "write a JSON summary here");
   serve->callback([o] {
     const int rc = runMain("capture", [&] {
+      Stopwatch sw;
       auto cfg = StudioConfig::load(o->config);
       const std::string sock = o->socket != daemon::kDefaultSocket ? o->socket : cfg.socket;
-      return daemon::serve(cfg, sock);
+      const int rc = daemon::serve(cfg, sock);
+      writeReport(o->report, {{"socket", sock}, {"cameras", cfg.cameras.size()}, {"seconds", sw.seconds()}});
+      return rc;
     });
     if (rc) throw CLI::RuntimeError(rc);
   });

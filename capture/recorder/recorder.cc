@@ -88,10 +88,15 @@ void Recorder::start(bool require_all) {
     }
   }
   running_ = true;
+  tick_origin_ = steadySeconds();
   for (auto& s : slots_) s->thread = std::thread([this, i = s->index] { grabLoop(i); });
   bool any_soft = false;
-  for (const auto& c : config_.cameras) any_soft = any_soft || c.trigger == Trigger::kSoftware;
-  if (any_soft) trigger_thread_ = std::thread([this] { triggerLoop(); });
+  for (size_t i = 0; i < config_.cameras.size(); ++i)
+    if (config_.cameras[i].trigger == Trigger::kSoftware) {
+      any_soft = true;
+      camera_trigger_threads_.emplace_back([this, i] { cameraTriggerLoop(i); });
+    }
+  if (any_soft) trigger_thread_ = std::thread([this] { tickLoop(); });
   assemble_thread_ = std::thread([this] { assembleLoop(); });
 }
 
@@ -101,6 +106,8 @@ void Recorder::shutdown() {
   running_ = false;
   bg_cv_.notify_all();
   if (trigger_thread_.joinable()) trigger_thread_.join();
+  for (auto& t : camera_trigger_threads_) t.join();
+  camera_trigger_threads_.clear();
   if (assemble_thread_.joinable()) assemble_thread_.join();
   for (auto& s : slots_) {
     if (s->thread.joinable()) s->thread.join();
@@ -183,28 +190,59 @@ void Recorder::grabLoop(size_t i) {
   }
 }
 
-void Recorder::triggerLoop() {
-  const double period = 1.0 / config_.fps;
-  double next = steadySeconds();
-  while (running_) {
-    next += period;
+namespace {
+// Sleeps until tick g of the schedule; returns false when the recorder stops meanwhile. A tick
+// that is already more than a period late is skipped (the machine stalled): no bursts.
+bool waitTick(const std::atomic<bool>& running, double origin, double period, uint64_t* g) {
+  for (;;) {
+    if (!running) return false;
+    const double when = origin + static_cast<double>(*g) * period;
     const double now = steadySeconds();
-    if (next > now) sleepFor(next - now);
-    else if (now - next > period) next = now;  // fell behind (machine stalled): do not burst
+    if (now - when > period) {
+      *g = static_cast<uint64_t>((now - origin) / period) + 1;
+      continue;
+    }
+    if (when > now) sleepFor(std::min(when - now, 0.1));
+    if (steadySeconds() >= when) return true;
+  }
+}
+}  // namespace
+
+void Recorder::tickLoop() {
+  const double period = 1.0 / config_.fps;
+  uint64_t g = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period) + 1;
+  while (waitTick(running_, tick_origin_, period, &g)) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (sync_) sync_->addTrigger(trigger_index_++, steadySeconds());
+      if (sync_ && g >= take_first_tick_)
+        sync_->addTrigger(static_cast<uint32_t>(g - take_first_tick_), tick_origin_ + g * period);
     }
-    for (auto& s : slots_) {
-      if (!s->connected) continue;
-      std::lock_guard<std::mutex> lock(s->mutex);
-      if (!s->cam || !s->cam->softwareTriggered()) continue;
-      try {
-        s->cam->softwareTrigger();
-      } catch (const Error& e) {
-        spdlog::warn("{}", e.what());
+    ++g;
+  }
+}
+
+void Recorder::cameraTriggerLoop(size_t i) {
+  const double period = 1.0 / config_.fps;
+  Slot& s = *slots_[i];
+  uint64_t g = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period) + 1;
+  while (waitTick(running_, tick_origin_, period, &g)) {
+    if (s.connected && config_.cameras[i].trigger == Trigger::kSoftware) {
+      // Registered before firing: a fast camera's frame can arrive before the call returns.
+      {
+        std::lock_guard<std::mutex> sl(mutex_);
+        if (sync_ && g >= take_first_tick_)
+          sync_->addCameraTrigger(i, static_cast<uint32_t>(g - take_first_tick_), steadySeconds());
+      }
+      std::lock_guard<std::mutex> lock(s.mutex);
+      if (s.cam) {
+        try {
+          s.cam->softwareTrigger();
+        } catch (const Error& e) {
+          spdlog::warn("{}", e.what());
+        }
       }
     }
+    ++g;
   }
 }
 
@@ -319,7 +357,8 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     sync_ = std::make_unique<FrameSync>(slots_.size(), config_.sync, config_.fps, config_.tolerance(), kPatienceS);
-    trigger_index_ = 0;
+    // Set 0 is the next tick but one, so no camera thread is already past it.
+    take_first_tick_ = static_cast<uint64_t>((take_start_s_ - tick_origin_) * config_.fps) + 2;
   }
   take_dir_ = dir;
   max_sets_ = max_sets;
@@ -330,6 +369,29 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
 }
 
 std::optional<TakeInfo> Recorder::stopTake() {
+  // The take ends at the current tick; the sets in flight get the usual patience to complete
+  // before the rest is flushed, so a stop does not leave a tail of incomplete sets.
+  bool wait = false;
+  {
+    std::lock_guard<std::mutex> wl(write_mutex_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (writer_ && sync_) {
+      const double period = 1.0 / config_.fps;
+      const auto tick = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period);
+      uint32_t last = tick > take_first_tick_ ? static_cast<uint32_t>(tick - take_first_tick_) : 0;
+      if (max_sets_) last = std::min(last, max_sets_ - 1);
+      sync_->setLast(last);
+      wait = true;
+    }
+  }
+  const double until = steadySeconds() + kPatienceS + 0.1;
+  while (wait && steadySeconds() < until) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!sync_ || sync_->done()) break;
+    }
+    sleepFor(0.01);
+  }
   std::lock_guard<std::mutex> wl(write_mutex_);
   std::vector<FrameSet> sets;
   {

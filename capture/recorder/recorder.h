@@ -58,7 +58,11 @@ class Recorder {
  private:
   struct Slot;
   void grabLoop(size_t i);
-  void triggerLoop();
+  // The tick schedule: tick g fires at tick_origin_ + g / fps. Camera threads fire their
+  // camera's software trigger on every tick (in parallel: a GigE trigger is a round trip);
+  // the tick thread gives the sync each set's nominal time.
+  void tickLoop();
+  void cameraTriggerLoop(size_t i);
   void assembleLoop();
   void endTakeLocked(const std::string& status, const std::string& error);
   void writeSets(std::vector<FrameSet>& sets);
@@ -69,17 +73,19 @@ class Recorder {
   std::vector<std::unique_ptr<Slot>> slots_;
   std::atomic<bool> running_{false};
   std::thread trigger_thread_, assemble_thread_;
+  std::vector<std::thread> camera_trigger_threads_;
+  double tick_origin_ = 0;
+  uint64_t take_first_tick_ = 0;  // guarded by mutex_
 
   // Lock order: write_mutex_ before mutex_. Grab threads take only mutex_, so a slow write or
   // fsync never holds up the cameras.
   mutable std::mutex write_mutex_;  // guards writer_ and the take state
-  mutable std::mutex mutex_;        // guards sync_ and trigger_index_
+  mutable std::mutex mutex_;        // guards sync_ and take_first_tick_
   std::condition_variable take_cv_;
   std::unique_ptr<FrameSync> sync_;
   std::unique_ptr<TakeWriter> writer_;
   std::string take_dir_;
   uint32_t max_sets_ = 0;
-  uint32_t trigger_index_ = 0;
   double take_start_s_ = 0;
   uint64_t sets_written_ = 0;
   std::string last_error_;

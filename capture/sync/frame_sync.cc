@@ -14,6 +14,7 @@ FrameSync::FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance
       period_(1.0 / fps),
       tolerance_(tolerance_s),
       patience_(patience_s),
+      cam_triggers_(cameras),
       first_id_(cameras),
       last_raw_(cameras),
       unwrapped_(cameras, 0),
@@ -26,6 +27,11 @@ FrameSync::FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance
 }
 
 void FrameSync::addTrigger(uint32_t index, double time_s) { triggers_[index] = time_s; }
+
+void FrameSync::addCameraTrigger(size_t camera, uint32_t index, double time_s) {
+  MUGEN_CHECK(camera < n_, "sync", "camera index " << camera << " out of range");
+  cam_triggers_[camera][index] = time_s;
+}
 
 double FrameSync::nominal(uint32_t index) const {
   if (!triggers_.empty()) {
@@ -73,25 +79,36 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
     if (k > UINT32_MAX) return std::nullopt;
     return static_cast<uint32_t>(k);
   }
-  const bool triggered = !triggers_.empty();
+  const auto& own = cam_triggers_[c];
+  const bool triggered = !triggers_.empty() || !own.empty();
   if (!triggered && !grid_origin_) grid_origin_ = f.host_time_s;
+  const double first_trigger =
+      !own.empty() && own.begin()->first == 0 ? own.begin()->second
+      : !triggers_.empty() && triggers_.begin()->first == 0 ? triggers_.begin()->second : -1;
   // Frames that answer a trigger from before the take began are not the take's.
-  if (triggered && f.host_time_s < triggers_.begin()->second && triggers_.begin()->first == 0) {
+  if (first_trigger >= 0 && f.host_time_s < first_trigger) {
     before_start_ = true;
     return std::nullopt;
   }
-  // Frames only ever come late (transfer, scheduling), never early, so the window around a
-  // set's nominal time is lopsided: a little early slack, most of the period late. Each
-  // camera's latency is tracked as a lower envelope (it drops at once to an earlier arrival and
-  // creeps up slowly), so one late frame does not drag the estimate.
   if (!latency_[c])
-    latency_[c] = triggered ? std::clamp(f.host_time_s - triggers_.begin()->second, 0.0, tolerance_) : 0.0;
+    latency_[c] = first_trigger >= 0 ? std::clamp(f.host_time_s - first_trigger, 0.0, tolerance_) : 0.0;
   const double early = std::min(0.25 * period_, period_ - tolerance_);
   const double t = f.host_time_s - *latency_[c];
-  const double k = std::floor((t - nominal(0) + early) / period_);
-  if (k < 0 || k > UINT32_MAX) return std::nullopt;
-  const uint32_t idx = static_cast<uint32_t>(k);
-  const double err = t - nominal(idx);
+  uint32_t idx = 0;
+  double err = 0;
+  if (!own.empty()) {
+    // The newest of this camera's triggers that the frame can answer.
+    auto it = own.rbegin();
+    while (it != own.rend() && it->second > t + early) ++it;
+    if (it == own.rend()) return std::nullopt;
+    idx = it->first;
+    err = t - it->second;
+  } else {
+    const double k = std::floor((t - nominal(0) + early) / period_);
+    if (k < 0 || k > UINT32_MAX) return std::nullopt;
+    idx = static_cast<uint32_t>(k);
+    err = t - nominal(idx);
+  }
   if (err < -early || err > tolerance_) return std::nullopt;
   if (triggered) {
     *latency_[c] = std::clamp(err < 0 ? *latency_[c] + err : *latency_[c] + 0.02 * err, 0.0, tolerance_);
@@ -105,7 +122,7 @@ void FrameSync::push(size_t c, CameraFrame f) {
   MUGEN_CHECK(c < n_, "sync", "camera index " << c << " out of range");
   before_start_ = false;
   const auto idx = place(c, f);
-  if (before_start_) return;
+  if (before_start_ || (idx && last_ && *idx > *last_)) return;
   if (!idx || *idx < next_emit_) {
     ++dropped_[c];
     return;
@@ -127,6 +144,7 @@ std::vector<FrameSet> FrameSync::poll(double now) {
   std::vector<FrameSet> out;
   for (;;) {
     const uint32_t k = next_emit_;
+    if (last_ && k > *last_) break;
     auto it = pending_.find(k);
     const bool later_exists = !pending_.empty() && pending_.rbegin()->first > k;
     bool ready = it != pending_.end() && it->second.complete();
@@ -152,6 +170,7 @@ std::vector<FrameSet> FrameSync::poll(double now) {
     }
     first_arrival_.erase(k);
     triggers_.erase(triggers_.begin(), triggers_.lower_bound(k > 0 ? k - 1 : 0));
+    for (auto& own : cam_triggers_) own.erase(own.begin(), own.lower_bound(k > 0 ? k - 1 : 0));
     ++next_emit_;
   }
   return out;
@@ -159,8 +178,10 @@ std::vector<FrameSet> FrameSync::poll(double now) {
 
 std::vector<FrameSet> FrameSync::flush() {
   std::vector<FrameSet> out;
-  if (pending_.empty()) return out;
-  const uint32_t last = pending_.rbegin()->first;
+  if (pending_.empty() && !last_) return out;
+  uint32_t last = pending_.empty() ? 0 : pending_.rbegin()->first;
+  if (last_) last = *last_;
+  if (pending_.empty() && next_emit_ > last) return out;
   for (uint32_t k = next_emit_; k <= last; ++k) {
     auto it = pending_.find(k);
     if (it != pending_.end())

@@ -40,9 +40,15 @@ class FrameSync {
   // Software mode: set `index` was triggered at `time_s` (steady clock). Without triggers
   // (free-running cameras) the grid starts at the first frame.
   void addTrigger(uint32_t index, double time_s);
+  // Software triggers are fired per camera (a GigE trigger is a round trip to each camera), so
+  // each camera's own firing time is its frames' reference when known.
+  void addCameraTrigger(size_t camera, uint32_t index, double time_s);
   void push(size_t camera, CameraFrame frame);
   // Sets that are final (complete, or past their patience) in index order.
   std::vector<FrameSet> poll(double now_s);
+  // Ends the take at set `last`: later frames are not the take's (ignored, not counted).
+  void setLast(uint32_t last) { last_ = last; }
+  bool done() const { return last_ && next_emit_ > *last_; }
   // Everything still pending (at the end of a take), in index order.
   std::vector<FrameSet> flush();
 
@@ -58,6 +64,7 @@ class FrameSync {
   SyncMode mode_;
   double period_, tolerance_, patience_;
   std::map<uint32_t, double> triggers_;
+  std::vector<std::map<uint32_t, double>> cam_triggers_;
   std::optional<double> grid_origin_;
   std::vector<std::optional<uint64_t>> first_id_;
   std::vector<std::optional<uint64_t>> last_raw_;
@@ -68,6 +75,7 @@ class FrameSync {
   std::map<uint32_t, double> first_arrival_;  // hardware mode: when a set's first frame came
   uint32_t next_emit_ = 0;
   bool before_start_ = false;
+  std::optional<uint32_t> last_;
   std::vector<int64_t> newest_;  // newest set index per camera
 };
 

@@ -1,0 +1,68 @@
+// Fake GigE Vision cameras in the calling process (Aravis ArvGvFakeCamera), one per loopback
+// address 127.0.0.11.., each stamping its index and frame number into every image
+// (capture/aravis/test_pattern.h). Run inside a private network namespace where those
+// addresses exist. Shared by the GigE integration test and the capture benchmark.
+#pragma once
+
+#include <arv.h>
+
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "capture/aravis/test_pattern.h"
+
+namespace mugen::test {
+
+inline std::string fakeGigeAddress(int i) { return "127.0.0." + std::to_string(11 + i); }
+
+// `ip` commands that give loopback the cameras' addresses (for enterPrivateNetns).
+inline std::string fakeGigeSetup(int n) {
+  std::string s;
+  for (int i = 0; i < n; ++i) s += std::string(i ? " && " : "") + "ip addr add " + fakeGigeAddress(i) + "/8 dev lo";
+  return s;
+}
+
+class FakeGigeCameras {
+ public:
+  explicit FakeGigeCameras(int n) {
+    for (int i = 0; i < n; ++i) {
+      const std::string serial = "MUGEN" + std::to_string(i);
+      ArvGvFakeCamera* cam = arv_gv_fake_camera_new(fakeGigeAddress(i).c_str(), serial.c_str());
+      if (!cam || !arv_gv_fake_camera_is_running(cam))
+        throw std::runtime_error("fake GigE camera on " + fakeGigeAddress(i) + " did not start");
+      ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(cam);
+      capture::aravis::installStampPattern(fake, static_cast<uint32_t>(i));
+      // The fake looks for a software trigger once per trigger period; a real camera answers
+      // at once, so look every millisecond.
+      arv_fake_camera_set_trigger_frequency(fake, 1000.0);
+      cams_.push_back(cam);
+    }
+  }
+  ~FakeGigeCameras() {
+    for (auto* c : cams_) g_object_unref(c);
+  }
+  FakeGigeCameras(const FakeGigeCameras&) = delete;
+  FakeGigeCameras& operator=(const FakeGigeCameras&) = delete;
+
+ private:
+  std::vector<ArvGvFakeCamera*> cams_;
+};
+
+// A studio of n GigE cameras named by address (no discovery), software-triggered.
+// sync "hardware": frames matched in trigger order (the software trigger is the trigger);
+// "software": matched by timestamp.
+inline nlohmann::json fakeGigeStudio(int n, int w, int h, double fps, const std::string& takes,
+                                     const std::string& socket, const std::string& sync = "hardware") {
+  nlohmann::json j = {{"name", "fake-gige"}, {"fps", fps}, {"takes_dir", takes}, {"socket", socket},
+                      {"aravis", {{"discovery", false}}}, {"sync", {{"mode", sync}}}};
+  for (int i = 0; i < n; ++i)
+    j["cameras"].push_back({{"name", "cam" + std::to_string(i + 1)}, {"address", fakeGigeAddress(i)},
+                            {"width", w}, {"height", h}, {"pixel_format", "Mono8"},
+                            {"packet_size", 8000}, {"trigger", "software"}, {"buffers", 32},
+                            {"exposure_us", 1000}, {"gain_db", 0}});
+  return j;
+}
+
+}  // namespace mugen::test
