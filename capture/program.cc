@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "capture/cli/commands.h"
+#include "capture/studio/commands.h"
 #include "core/cli.h"
 
 namespace mugen::capture {
@@ -13,6 +14,9 @@ int programMain(int argc, char** argv) {
       "or the virtual studio), calibrates rigs and imports existing footage."};
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
+  studio::addStudioCommands(app);
+  // `record --backend sim` (the virtual studio) rides on capture's `record --config`.
+  registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
   addCaptureCommands(app);
   CLI11_PARSE(app, argc, argv);
   return 0;

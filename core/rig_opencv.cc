@@ -55,6 +55,21 @@ cv::Mat readMatrix(const cv::FileNode& n, const std::string& path, const std::st
     return cv::Mat(v, true);
   }
   MUGEN_CHECK(n.isMap(), path, "key " << key << ": expected a matrix, got a scalar or string");
+  // Check the header before OpenCV allocates rows x cols: a corrupted "rows: 3" can ask for
+  // gigabytes. Calibration matrices are at most 14 elements per side.
+  const cv::FileNode rows = n["rows"], cols = n["cols"], dt = n["dt"], data = n["data"];
+  MUGEN_CHECK(rows.isInt() && cols.isInt() && dt.isString() && data.isSeq(), path,
+              "key " << key << ": not a complete opencv-matrix (needs integer rows and cols, dt "
+                               "and a data sequence)");
+  const int r = static_cast<int>(rows), c = static_cast<int>(cols);
+  MUGEN_CHECK(r >= 1 && r <= 14 && c >= 1 && c <= 14, path,
+              "key " << key << ": " << r << "x" << c << " is not a calibration matrix size");
+  const std::string type = static_cast<std::string>(dt);
+  MUGEN_CHECK(type.size() == 1 && std::string("ucwsifd").find(type[0]) != std::string::npos,
+              path, "key " << key << ": dt '" << type << "' is not a single-channel number type");
+  MUGEN_CHECK(data.size() == static_cast<size_t>(r) * c, path,
+              "key " << key << ": " << r << "x" << c << " needs " << r * c << " data values (rows*cols), has "
+                     << data.size());
   try {
     n >> m;
   } catch (const cv::Exception& e) {
@@ -97,7 +112,22 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
   // Read it ourselves first: a missing file and an empty file get a plain message rather than
   // OpenCV's.
   const std::string text = readFileText(path);
-  MUGEN_CHECK(text.find_first_not_of(" \t\r\n") != std::string::npos, path, "empty file");
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  MUGEN_CHECK(first != std::string::npos, path, "empty file");
+  // OpenCV 4.6's XML parser reads past the end of its buffer when the text stops (or has a NUL)
+  // right after an attribute's '=': it crashes on exactly the truncated files we must report.
+  // Neither can occur in a complete text file, so catch both before OpenCV sees the text.
+  const size_t nul = text.find('\0');
+  MUGEN_CHECK(nul == std::string::npos, atOffset(path, nul),
+              "NUL byte: a binary or corrupted file, not OpenCV XML or YAML");
+  if (text[first] == '<') {
+    static const std::string kClose = "</opencv_storage>";
+    const size_t last = text.find_last_not_of(" \t\r\n");
+    MUGEN_CHECK(last + 1 >= kClose.size() &&
+                    text.compare(last + 1 - kClose.size(), kClose.size(), kClose) == 0,
+                atOffset(path, last + 1),
+                "truncated XML: the file does not end with " << kClose);
+  }
 
   cv::FileStorage fs;
   try {
