@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "capture/cli/commands.h"
+#include "capture/import/import.h"
 #include "capture/studio/commands.h"
 #include "core/cli.h"
 
@@ -18,6 +19,7 @@ int programMain(int argc, char** argv) {
   // `record --backend sim` (the virtual studio) rides on capture's `record --config`.
   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
   addCaptureCommands(app);
+  importer::addImportCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
