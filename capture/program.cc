@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/cli/commands.h"
 #include "capture/import/import.h"
 #include "capture/studio/commands.h"
 #include "core/cli.h"
@@ -15,11 +16,9 @@ int programMain(int argc, char** argv) {
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
   studio::addStudioCommands(app);
-  // The virtual studio's `record --backend sim`. Once capture's own `record` (--config, with
-  // registerRecordBackend) is registered here, replace this line by
-  //   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
-  // placed before addCaptureCommands(app): two `record` subcommands cannot coexist.
-  studio::addStandaloneRecordCommand(app);
+  // `record --backend sim` (the virtual studio) rides on capture's `record --config`.
+  registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
+  addCaptureCommands(app);
   importer::addImportCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
