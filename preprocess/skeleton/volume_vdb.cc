@@ -126,9 +126,19 @@ VoxelVolume voxelizeMesh(const Mesh& mesh, double voxel_size, const std::string&
                                            << " vertices)");
     tris.emplace_back(t[0], t[1], t[2]);
   }
-  auto sdf = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, tris, 3.0f);
-  auto mask = openvdb::tools::sdfInteriorMask(*sdf, 0.0f);
-  return denseFromActive(*mask, [](bool b) { return b; }, where);
+  // Skinned character meshes are rarely watertight (open seams, separate shells, overlaps), so
+  // the level set's sign is not trusted: voxels within 0.75 voxel of the surface are the
+  // surface, and everything the outside cannot reach through face steps is inside.
+  auto sdf = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, tris, 2.0f);
+  auto band = openvdb::BoolGrid::create(false);
+  band->setTransform(xform->copy());
+  auto acc = band->getAccessor();
+  const float limit = float(0.75 * voxel_size);
+  for (auto it = sdf->cbeginValueOn(); it; ++it)
+    if (std::abs(*it) <= limit) acc.setValueOn(it.getCoord(), true);
+  VoxelVolume v = padded(denseFromActive(*band, [](bool b) { return b; }, where), 1);
+  fillCavities(v);
+  return v;
 }
 
 }  // namespace mugen::skeleton
