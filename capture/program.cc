@@ -2,6 +2,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/import/import.h"
+#include "capture/studio/commands.h"
 #include "core/cli.h"
 
 namespace mugen::capture {
@@ -12,6 +14,13 @@ int programMain(int argc, char** argv) {
       "or the virtual studio), calibrates rigs and imports existing footage."};
   app.require_subcommand(1);
   // Subcommands are registered here as they are built.
+  studio::addStudioCommands(app);
+  // The virtual studio's `record --backend sim`. Once capture's own `record` (--config, with
+  // registerRecordBackend) is registered here, replace this line by
+  //   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
+  // placed before addCaptureCommands(app): two `record` subcommands cannot coexist.
+  studio::addStandaloneRecordCommand(app);
+  importer::addImportCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
