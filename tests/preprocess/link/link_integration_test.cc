@@ -112,7 +112,10 @@ TEST(LinkIntegration, BuiltinActorVoxelisedAndThinned) {
   EXPECT_FALSE(g.transitions.empty());
 }
 
-TEST(LinkIntegration, StudioPipeline) {
+// The same bar through the real cameras-to-clips pipeline runs once, for every stage, in
+// tests/runtime/pipeline_integration_test.cc (PipelineIntegration), which runs tools/demo.sh;
+// this copy would record and reconstruct the five takes a second time.
+TEST(LinkIntegration, DISABLED_StudioPipeline) {
   const std::string capture = test::binDir() + "/capture/mugen-capture";
   const std::string pre = test::binDir() + "/preprocess/mugen-preprocess";
   std::string help_c, help_p;
