@@ -2,7 +2,10 @@
 // `make demo` runs) records the built-in actor's five motions (50 frames each), reconstructs,
 // links (with transition clips) and plays headless. The tests then check the bars of linking,
 // transition clips and the runtime on what it wrote.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -24,31 +27,56 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// CTest runs every test case as its own process, so the pipeline's output is kept in the build
+// tree and shared: the first case to get the lock runs tools/demo.sh, the others reuse what it
+// wrote as long as the programs have not been rebuilt since (their modification times are the
+// key). The takes (raw frames, the bulk of it) are removed once the clips exist.
 class PipelineIntegration : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new test::TempDir();
-    const std::string cfg = dir_->str("runtime.json");
-    std::ofstream(cfg) << R"({"display": {"eye_width": 320, "eye_height": 360, "hz": 30},
-      "player": {"mode": "random", "start_clip": "idle", "seed": 5},
-      "script": [{"at_s": 3.0, "clip": "wave"}]})";
-    const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_RIG=config/rig-studio4.json " +
-                            "MUGEN_DEMO_PLAY_FRAMES=300 MUGEN_DEMO_RUNTIME_CONFIG=" + cfg + " " +
-                            "tools/demo.sh " + test::binDir() + " " + dir_->str("demo");
-    rc_ = test::runCommand(cmd, &log_);
-  }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
+    const fs::path root = fs::path(test::binDir()) / "pipeline-integration";
+    fs::create_directories(root);
+    const int lock = ::open((root / "lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ::flock(lock, LOCK_EX);
+    std::string key;
+    for (const char* prog : {"capture/mugen-capture", "preprocess/mugen-preprocess", "runtime/mugen-runtime"}) {
+      std::error_code ec;
+      const auto t = fs::last_write_time(fs::path(test::binDir()) / prog, ec);
+      key += std::to_string(t.time_since_epoch().count()) + " ";
+    }
+    const fs::path marker = root / "done";
+    std::string done;
+    if (fs::exists(marker)) done = readFileText(marker.string());
+    if (done.rfind(key, 0) == 0) {
+      rc_ = std::stoi(done.substr(key.size()));
+      log_ = fs::exists(root / "log.txt") ? readFileText((root / "log.txt").string()) : "";
+    } else {
+      fs::remove_all(root / "demo");
+      const std::string cfg = (root / "runtime.json").string();
+      std::ofstream(cfg) << R"({"display": {"eye_width": 320, "eye_height": 360, "hz": 30},
+        "player": {"mode": "random", "start_clip": "idle", "seed": 5},
+        "script": [{"at_s": 3.0, "clip": "wave"}]})";
+      const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_RIG=config/rig-studio4.json " +
+                              "MUGEN_DEMO_PLAY_FRAMES=300 MUGEN_DEMO_RUNTIME_CONFIG=" + cfg + " " +
+                              "tools/demo.sh " + test::binDir() + " " + (root / "demo").string();
+      log_.clear();
+      rc_ = test::runCommand(cmd, &log_);
+      fs::remove_all(root / "demo" / "takes");
+      std::ofstream(root / "log.txt") << log_;
+      std::ofstream(marker) << key << rc_;
+    }
+    ::flock(lock, LOCK_UN);
+    ::close(lock);
+    root_ = root.string();
   }
   void SetUp() override { ASSERT_EQ(rc_, 0) << "the pipeline failed:\n" << log_; }
-  static std::string out(const std::string& rel) { return dir_->str("demo/" + rel); }
+  static std::string out(const std::string& rel) { return root_ + "/demo/" + rel; }
 
-  static test::TempDir* dir_;
+  static std::string root_;
   static int rc_;
   static std::string log_;
 };
-test::TempDir* PipelineIntegration::dir_ = nullptr;
+std::string PipelineIntegration::root_;
 int PipelineIntegration::rc_ = -1;
 std::string PipelineIntegration::log_;
 
