@@ -33,6 +33,12 @@ Playback::Playback(const PlaybackOptions& options) : options_(options) {
   PlayerOptions po;
   po.mode = parsePlayMode(options.mode.empty() ? options.config.mode : options.mode);
   po.start_clip = options.config.start_clip;
+  if (!po.start_clip.empty() && graph_.clipIndex(po.start_clip) < 0) {
+    // Linking may prune a clip that never joined the others: play what the graph has.
+    spdlog::warn("{}: the graph has no clip '{}' to start with (pruned when linking?); starting "
+                 "with '{}'", graph_path, po.start_clip, graph_.clips.front().name);
+    po.start_clip.clear();
+  }
   po.weights = options.config.weights;
   po.seed = options.config.seed;
   player_ = std::make_unique<Player>(graph_, po);
@@ -132,7 +138,13 @@ const DisplayFrame& Playback::step() {
   display_.content_time_s = static_cast<double>(tick.content_index) / fps_;
   while (script_next_ < options_.config.script.size() &&
          options_.config.script[script_next_].at_s <= display_.content_time_s) {
-    requestMotion(options_.config.script[script_next_].clip, "script");
+    const std::string& clip = options_.config.script[script_next_].clip;
+    if (graph_.clipIndex(clip) >= 0) {
+      requestMotion(clip, "script");
+    } else {
+      spdlog::warn("script: the graph has no motion '{}'; request skipped", clip);
+      log_->write(display_.content_time_s, "request_skipped", {{"clip", clip}, {"source", "script"}});
+    }
     ++script_next_;
   }
   display_.index = clock_->displayFrames() - 1;
