@@ -12,6 +12,13 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
+# ccache where the machine has it (developers' worktrees share one cache; CI has none).
+find_program(MUGEN_CCACHE ccache)
+if(MUGEN_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${MUGEN_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${MUGEN_CCACHE})
+endif()
+
 option(MUGEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MUGEN_BUILD_TESTS "Build the tests" ON)
 option(MUGEN_BUILD_BENCH "Build the benchmarks" ON)
