@@ -2,8 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+
 #include "core/error.h"
 #include "core/report.h"
+#include "preprocess/skeleton/morphology.h"
 #include "preprocess/skeleton/volume_vdb.h"
 
 namespace mugen::skeleton {
@@ -11,6 +14,7 @@ namespace mugen::skeleton {
 nlohmann::json toJson(const SkeletonStats& s) {
   return {{"volume_voxels", s.volume_voxels},
           {"dropped_voxels", s.dropped_voxels},
+          {"opened_voxels", s.opened_voxels},
           {"skeleton_voxels", s.skeleton_voxels},
           {"parts", s.parts},
           {"endpoints", s.endpoints},
@@ -20,6 +24,7 @@ nlohmann::json toJson(const SkeletonStats& s) {
           {"pruned_spurs", s.graph.pruned_spurs},
           {"merged_junctions", s.graph.merged_junctions},
           {"dropped_loops", s.graph.dropped_loops},
+          {"broken_loops", s.graph.broken_loops},
           {"thin_ms", s.thin_ms},
           {"graph_ms", s.graph_ms}};
 }
@@ -56,9 +61,21 @@ Skeleton skeletonFromVolume(const VoxelVolume& volume, const SkeletonOptions& op
   Stopwatch thin_clock;
   const VoxelVolume* input = &volume;
   VoxelVolume kept;
-  if (options.min_component_fraction > 0) {
-    kept = volume;
+  const int factor = options.working_voxel > 0
+                         ? int(std::floor(options.working_voxel / volume.voxel_size + 1e-6))
+                         : 1;
+  if (factor > 1) {
+    kept = downsampled(volume, factor);
+    input = &kept;
+  }
+  if (options.min_component_fraction > 0 || options.open_radius > 0) {
+    if (input != &kept) kept = volume;
     stats.dropped_voxels = dropSmallComponents(kept, options.min_component_fraction);
+    if (options.open_radius > 0) {
+      stats.opened_voxels = openByBall(kept, options.open_radius / kept.voxel_size);
+      // The opening can cut thin necks; what it cuts off small is dropped like a ghost.
+      stats.dropped_voxels += dropSmallComponents(kept, options.min_component_fraction);
+    }
     input = &kept;
   }
   const ThinResult t = thin(*input, options.thin, where);

@@ -13,17 +13,41 @@
 
 namespace mugen::skeleton {
 
+// The defaults are for a performer's visual hull (what `mugen-preprocess reconstruct` thins):
+// the hull is opened before thinning and the graph's loops are cut, so that a human gives one
+// tree with its five ends. faithful() keeps whatever topology the volume has.
 struct SkeletonOptions {
   ThinOptions thin;
   GraphOptions graph;
   // Components of the volume with fewer voxels than this fraction of the largest are dropped
   // before thinning (carving leaves small ghosts where views disagree).
   double min_component_fraction = 0.02;
+  // Morphological opening by a ball of this radius (metres) before thinning; 0: none. 2.5 cm
+  // rounds off the wedges and ridges a visual hull grows where few cameras see the body (each
+  // would leave a spur), and is thinner than a wrist.
+  double open_radius = 0.025;
+
+  // Volumes finer than this (metres) are thinned at the nearest integer multiple of their voxel
+  // size at or below it (0: at their own). A performer's skeleton needs no finer voxels than
+  // 1 cm (its bars are in centimetres), and the skeleton then does not depend on the voxel size
+  // the hull was carved at; thinning 2.5 mm voxels costs 64 times as much.
+  double working_voxel = 0.01;
+
+  // No opening, loops kept, the volume's own voxels: the skeleton has exactly the volume's
+  // components and loops.
+  static SkeletonOptions faithful() {
+    SkeletonOptions o;
+    o.open_radius = 0;
+    o.working_voxel = 0;
+    o.graph.break_loops = false;
+    return o;
+  }
 };
 
 struct SkeletonStats {
   size_t volume_voxels = 0;     // inside voxels given
   size_t dropped_voxels = 0;    // in components below min_component_fraction
+  size_t opened_voxels = 0;     // removed by the opening
   size_t skeleton_voxels = 0;   // after thinning
   GraphStats graph;
   int parts = 0, endpoints = 0, junctions = 0;

@@ -22,6 +22,8 @@ struct GEdge {
   int a = -1, b = -1;
   std::vector<Eigen::Vector3f> inner;  // points strictly between a and b, in order a -> b
   bool alive = true;
+  // Metres: the body's radius at the thinnest inner point (infinity without inner points).
+  float min_radius = std::numeric_limits<float>::infinity();
 };
 
 class Graph {
@@ -70,6 +72,7 @@ class Graph {
     }
     x.inner.push_back(nodes[n].pos);
     x.inner.insert(x.inner.end(), y.inner.begin(), y.inner.end());
+    x.min_radius = std::min({x.min_radius, y.min_radius, nodes[n].radius});
     x.b = y.b;
     y.alive = false;
     nodes[n].alive = false;
@@ -150,6 +153,7 @@ Graph traceVoxels(const ThinResult& t, GraphStats& stats) {
     while (node_of[cur] < 0) {
       visited[cur] = 1;
       e.inner.push_back(pos[cur]);
+      e.min_radius = std::min(e.min_radius, radius[cur]);
       const auto& nb = nbrs[cur];
       const int next = nb[0] == prev ? nb[1] : nb[0];
       if (node_of[next] < 0 && visited[next]) return;  // closed on itself: cannot happen
@@ -182,6 +186,29 @@ Graph traceVoxels(const ThinResult& t, GraphStats& stats) {
   return g;
 }
 
+// Length of the shortest path from a to b over live parts other than `skip` (Dijkstra; the
+// graphs have tens of nodes). Infinity when there is none.
+float shortestPathAvoiding(const Graph& g, int a, int b, int skip) {
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> dist(g.nodes.size(), inf);
+  std::vector<uint8_t> done(g.nodes.size(), 0);
+  dist[a] = 0;
+  while (true) {
+    int u = -1;
+    for (int i = 0; i < int(dist.size()); ++i)
+      if (!done[i] && dist[i] < inf && (u < 0 || dist[i] < dist[u])) u = i;
+    if (u < 0 || u == b) break;
+    done[u] = 1;
+    for (int i = 0; i < int(g.edges.size()); ++i) {
+      const GEdge& e = g.edges[i];
+      if (!e.alive || i == skip || e.a == e.b || (e.a != u && e.b != u)) continue;
+      const int w = e.a == u ? e.b : e.a;
+      dist[w] = std::min(dist[w], dist[u] + g.length(e));
+    }
+  }
+  return dist[b];
+}
+
 void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
   g.joinAllDegreeTwo();
   while (true) {
@@ -206,7 +233,14 @@ void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
         if (deg[junction] >= 3 && len < limit) best = i, kind = 1, best_len = len;
       } else if (!a_tip && !b_tip) {
         const float r = std::max(g.nodes[e.a].radius, g.nodes[e.b].radius);
-        if (len < o.merge_ratio * r) best = i, kind = 2, best_len = len;
+        if (len < o.merge_ratio * r) {
+          best = i, kind = 2, best_len = len;
+        } else if (len < o.loop_ratio * r) {
+          // A small cycle through two or more junctions (a tunnel of the hull): the part closing
+          // it is dropped, which keeps everything connected.
+          const float cycle = len + shortestPathAvoiding(g, e.a, e.b, i);
+          if (cycle < o.loop_ratio * r) best = i, kind = 4, best_len = len;
+        }
       }
     }
     if (best < 0) break;
@@ -231,10 +265,33 @@ void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
       }
       ++stats.merged_junctions;
     } else {
-      ++stats.dropped_loops;
+      ++stats.dropped_loops;  // kind 3 (a junction's own loop) or 4 (a part closing a cycle)
     }
     g.joinAllDegreeTwo();
   }
+}
+
+// A human body has no loops: where the hull fuses a limb with the body (an arm hanging against
+// the hip, thighs against the belly in a crouch) the cycle is cut where it is thinnest, i.e. the
+// part with the smallest body radius along it among the parts that lie on a cycle. Returns
+// false when the graph has no cycle left.
+bool breakThinnestCycle(Graph& g, GraphStats& stats) {
+  int best = -1;
+  float best_r = std::numeric_limits<float>::infinity();
+  for (int i = 0; i < int(g.edges.size()); ++i) {
+    const GEdge& e = g.edges[i];
+    if (!e.alive) continue;
+    const float r = e.inner.empty() ? std::min(g.nodes[e.a].radius, g.nodes[e.b].radius)
+                                    : e.min_radius;
+    if (best >= 0 && r >= best_r) continue;
+    const bool on_cycle = e.a == e.b || std::isfinite(shortestPathAvoiding(g, e.a, e.b, i));
+    if (on_cycle) best = i, best_r = r;
+  }
+  if (best < 0) return false;
+  g.edges[best].alive = false;
+  ++stats.broken_loops;
+  g.joinAllDegreeTwo();
+  return true;
 }
 
 std::vector<Eigen::Vector3f> smooth(std::vector<Eigen::Vector3f> pts, int passes) {
@@ -290,7 +347,12 @@ int skeletonLoops(const Skeleton& s) {
 Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, GraphStats* out) {
   GraphStats stats;
   Graph g = traceVoxels(thinned, stats);
+  // Spurs are pruned before cycles are cut (what a cut leaves is pruned after it): measured on
+  // studio hulls, cutting first keeps more bumps that later look like limbs. The price: a hand
+  // that hangs less than a spur's length below a bridge to the hip is pruned with the spur.
   simplify(g, options, stats);
+  if (options.break_loops)
+    while (breakThinnestCycle(g, stats)) simplify(g, options, stats);
   const auto deg = g.degrees();
   Skeleton s;
   std::vector<int> new_index(g.nodes.size(), -1);

@@ -1,7 +1,9 @@
 // Skeletons: ms per frame of skeletonFromVolume (thinning + graph) on a body-shaped volume at
 // 5 mm and 2.5 mm voxels, against scikit-image's skeletonize_3d (Lee 1994, Debian's
 // python3-skimage) on the very same voxel box in the same run. The bar: at least 10x faster,
-// with no more endpoints than skimage's skeleton has.
+// with no more endpoints than skimage's skeleton has. With the defaults the volume is thinned
+// at 1 cm working voxels (SkeletonOptions::working_voxel, what the pipeline does); the /50/0 run
+// thins the 5 mm voxels themselves, for the cost of the thinning at that resolution.
 //
 // skimage runs once per voxel size in a child python3 (only the skeletonize_3d call is timed,
 // inside python); its skeleton comes back as raw bytes and its endpoints (voxels with one
@@ -107,10 +109,14 @@ void BM_Skeleton(benchmark::State& state) {
   const sk::VoxelVolume v = sk::padded(sk::test::mannequin(voxel), 1);
   sk::SkeletonStats stats;
   mugen::Skeleton s;
+  // Second argument 0: thinned at the volume's own voxels instead of the 1 cm working voxels
+  // (what the thinning itself costs at that resolution).
+  sk::SkeletonOptions options;
+  if (state.range(1) == 0) options.working_voxel = 0;
   double cpu_ms = 0, wall_ms = 0;
   for (auto _ : state) {
     const double c0 = processCpuMs(), w0 = wallMs();
-    s = sk::skeletonFromVolume(v, {}, &stats, "bench");
+    s = sk::skeletonFromVolume(v, options, &stats, "bench");
     cpu_ms += processCpuMs() - c0;
     wall_ms += wallMs() - w0;
     benchmark::DoNotOptimize(s);
@@ -122,6 +128,7 @@ void BM_Skeleton(benchmark::State& state) {
   if (!skimage.count(state.range(0))) skimage[state.range(0)] = runSkimage(v);
   const SkimageResult& ref = skimage[state.range(0)];
   state.counters["voxel_mm"] = voxel * 1e3;
+  state.counters["working_voxel_mm"] = std::max(options.working_voxel, voxel) * 1e3;
   state.counters["inside_voxels"] = double(stats.volume_voxels);
   state.counters["ms_per_frame"] = cpu_ms;
   state.counters["wall_ms_per_frame"] = wall_ms;
@@ -157,6 +164,11 @@ void BM_SkeletonStages(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_SkeletonStages)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(2);
-BENCHMARK(BM_Skeleton)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Skeleton)
+    ->Args({50, 1})
+    ->Args({25, 1})
+    ->Args({50, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 BENCHMARK_MAIN();

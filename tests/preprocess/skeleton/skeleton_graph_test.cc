@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "preprocess/skeleton/morphology.h"
 #include "preprocess/skeleton/skeleton_from_volume.h"
 #include "preprocess/skeleton/volume_vdb.h"
 #include "tests/preprocess/skeleton/shapes.h"
@@ -38,7 +39,7 @@ void expectConsistent(const Skeleton& s) {
 }
 
 Skeleton skeletonOf(const VoxelVolume& v, SkeletonStats* stats = nullptr) {
-  return skeletonFromVolume(v, {}, stats, "synthetic");
+  return skeletonFromVolume(v, SkeletonOptions::faithful(), stats, "synthetic");
 }
 
 TEST(SkeletonGraph, TorusIsOneLoopWithoutEndpoints) {
@@ -135,6 +136,74 @@ TEST(SkeletonGraph, SmallGhostComponentsAreDropped) {
   EXPECT_GT(stats.dropped_voxels, 0u);
 }
 
+// A tunnel through a thick tube (a hole in one camera's silhouette carves one): faithful() keeps
+// its loop, the performer defaults cut it, leaving the tube's one curve.
+TEST(SkeletonGraph, PerformerDefaultsCutATunnel) {
+  VoxelVolume v(40, 40, 100, 0.01);
+  drawCapsule(v, {20, 20, 10}, {20, 20, 90}, 9);
+  drawCapsule(v, {0, 20, 50}, {40, 20, 50}, 2, 0);
+  EXPECT_EQ(skeletonLoops(skeletonOf(v)), 1);
+  SkeletonStats stats;
+  const Skeleton s = skeletonFromVolume(v, {}, &stats, "synthetic");
+  expectConsistent(s);
+  EXPECT_EQ(skeletonLoops(s), 0);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_EQ(endpoints(s), 2);
+  EXPECT_EQ(s.parts.size(), 1u);
+  EXPECT_GE(stats.graph.broken_loops, 1);
+}
+
+// An arm whose hand touches the hip through a thin bridge (a hull fuses them where no camera
+// sees between): kept as a loop by faithful(), cut at the bridge by the performer defaults, so
+// the arm keeps its hand end.
+TEST(SkeletonGraph, PerformerDefaultsCutALoopAtItsThinnestPart) {
+  VoxelVolume v(70, 30, 110, 0.01);
+  drawCapsule(v, {20, 15, 10}, {20, 15, 100}, 9);  // trunk, 9 cm
+  drawCapsule(v, {20, 15, 65}, {48, 15, 60}, 4);   // upper arm
+  drawCapsule(v, {48, 15, 60}, {50, 15, 12}, 4);   // lower arm down to the hand
+  drawCapsule(v, {49, 15, 28}, {26, 15, 28}, 1.5);  // the bridge to the hip
+  const Skeleton kept = skeletonOf(v);
+  EXPECT_EQ(skeletonLoops(kept), 1);
+  SkeletonOptions performer;
+  performer.open_radius = 0;  // the bridge would not survive the opening; this is the graph's cut
+  SkeletonStats stats;
+  const Skeleton cut = skeletonFromVolume(v, performer, &stats, "synthetic");
+  expectConsistent(cut);
+  EXPECT_EQ(skeletonLoops(cut), 0);
+  EXPECT_EQ(skeletonComponents(cut), 1);
+  EXPECT_EQ(stats.graph.broken_loops, 1);
+  EXPECT_EQ(endpoints(cut), 3);  // trunk's two ends and the hand
+
+  bool hand = false;
+  for (const auto& n : cut.nodes)
+    hand |= n.kind == SkeletonNode::Kind::kEndpoint && n.position.z() < 0.22f &&
+            n.position.x() > 0.45f;
+  EXPECT_TRUE(hand) << "the arm lost its hand end";
+}
+
+// The opening removes what a ball of its radius cannot reach (a thin rod, a ridge) and leaves
+// the body, also where the body touches the box's edge.
+TEST(SkeletonMorphology, OpeningRemovesThinRodsKeepsTheBody) {
+  VoxelVolume v(60, 40, 40, 0.005);
+  drawCapsule(v, {0, 20, 20}, {30, 20, 20}, 10);  // touches the box's x = 0 face
+  drawCapsule(v, {30, 20, 20}, {58, 20, 20}, 1.5);
+  const size_t before = v.insideCount();
+  VoxelVolume opened = v;
+  const size_t removed = openByBall(opened, 3.0);
+  EXPECT_EQ(opened.insideCount() + removed, before);
+  EXPECT_EQ(opened.at(55, 20, 20), 0) << "the rod survived";
+  EXPECT_EQ(opened.at(0, 20, 20), 1) << "the body was cut at the box's edge";
+  EXPECT_EQ(opened.at(15, 20, 20), 1);
+  // Only the rod and the body's discretisation roughness go.
+  EXPECT_LT(removed, size_t(3.14159 * 2.5 * 2.5 * 32 + 0.05 * before));
+  // Nothing as thick as the ball: left as it is.
+  VoxelVolume thin_only(30, 30, 30, 0.005);
+  drawCapsule(thin_only, {5, 15, 15}, {25, 15, 15}, 2);
+  const size_t n = thin_only.insideCount();
+  EXPECT_EQ(openByBall(thin_only, 3.0), 0u);
+  EXPECT_EQ(thin_only.insideCount(), n);
+}
+
 TEST(SkeletonGraph, EmptyVolumeGivesInvalidSkeleton) {
   const Skeleton s = skeletonOf(VoxelVolume(8, 8, 8, 0.005));
   EXPECT_FALSE(s.valid);
@@ -157,7 +226,7 @@ TEST(SkeletonVdb, StreamRoundTripAndWorldPositions) {
                 k = int(ijk.z()) - v.origin_ijk[2];
       ASSERT_EQ(v.at(i, j, k), 1);
     }
-  const Skeleton a = skeletonFromVdbStream(bytes, {}, nullptr, "frame 0");
+  const Skeleton a = skeletonFromVdbStream(bytes, SkeletonOptions::faithful(), nullptr, "frame 0");
   EXPECT_EQ(endpoints(a), 5);
   // The world position of the root tip: near voxel (60,20,5) + origin, times 5 mm.
   float lowest = 1e9f;

@@ -1,0 +1,22 @@
+// Morphological opening of a voxel volume by a ball, through two exact distance transforms:
+// the erosion keeps the voxels deeper than the radius, the dilation grows them back by the
+// radius. What the opening removes is everything a ball of that radius cannot reach: the ridges
+// and wedges a visual hull grows where few cameras see the body, and bumps thinner than the
+// ball. Those are what would otherwise leave spurs in the skeleton.
+#pragma once
+
+#include <cstddef>
+
+#include "preprocess/skeleton/voxel_volume.h"
+
+namespace mugen::skeleton {
+
+// Opens `v` in place by a ball of `radius_voxels` (<= 0: nothing). Returns the voxels removed.
+size_t openByBall(VoxelVolume& v, double radius_voxels);
+
+// The volume at `factor` times the voxel size: a coarse voxel is inside when at least half of
+// its factor^3 fine voxels are (so the surface neither grows nor shrinks on average). World
+// positions are kept: a coarse voxel's centre is the centre of its block.
+VoxelVolume downsampled(const VoxelVolume& v, int factor);
+
+}  // namespace mugen::skeleton
