@@ -179,6 +179,16 @@ MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
     m.y[i] = d.y();
     m.z[i] = d.z();
   }
+  // Every fourth point (an even spread over the whole body), farthest from the axis first.
+  std::vector<int> order;
+  for (int i = 0; i < m.size; i += 4) order.push_back(i);
+  const auto radius2 = [&](int i) { return m.x[i] * m.x[i] + m.y[i] * m.y[i]; };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return radius2(a) > radius2(b); });
+  for (int i : order) {
+    m.cx.push_back(m.x[i]);
+    m.cy.push_back(m.y[i]);
+    m.cz.push_back(m.z[i]);
+  }
   return m;
 }
 
@@ -206,7 +216,38 @@ __attribute__((target_clones("avx2", "default"))) double costStrided(const Match
   return sum;
 }
 
+// The coarse pass: the same sum over the source's coarse points only.
+__attribute__((target_clones("avx2", "default"))) double coarseCost(const MatchSkeleton& source,
+                                                                   const MatchSkeleton& target,
+                                                                   double yaw, double bail) {
+  const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
+  const int m = static_cast<int>(target.x.size());
+  const float* X = target.x.data();
+  const float* Y = target.y.data();
+  const float* Z = target.z.data();
+  double sum = 0;
+  const int n = static_cast<int>(source.cx.size());
+  for (int i = 0; i < n; ++i) {
+    const float ax = c * source.cx[i] + s * source.cy[i];
+    const float ay = -s * source.cx[i] + c * source.cy[i];
+    sum += std::sqrt(nearestSquared(ax, ay, source.cz[i], X, Y, Z, m));
+    if (sum > bail) return sum;
+  }
+  return sum;
+}
+
 }  // namespace
+
+double predictedYaw(const MatchSkeleton& source, const MatchSkeleton& target) {
+  if (!matchable(source, target) || source.part_begin != target.part_begin)
+    return std::numeric_limits<double>::quiet_NaN();
+  double sn = 0, cs = 0;
+  for (int i = 0; i < source.size; ++i) {
+    sn += target.x[i] * source.y[i] - target.y[i] * source.x[i];
+    cs += target.x[i] * source.x[i] + target.y[i] * source.y[i];
+  }
+  return std::atan2(sn, cs);
+}
 
 double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
                  double bail) {
@@ -223,10 +264,19 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   constexpr double kSecondBasin = 1.05;
   std::vector<double> f(K);
   double best = std::numeric_limits<double>::infinity();
-  // The coarse pass only picks basins, so every fourth source point is enough for it.
-  constexpr int kCoarseStride = 4;
-  for (int k = 0; k < K; ++k) {
-    f[k] = costStrided(source, target, k * step, best * kSecondBasin, kCoarseStride);
+  // The coarse pass only picks basins, so the quarter of the points that tell yaws apart is
+  // enough for it. A sample that exceeds the running best by the basin margin stops early; its
+  // partial sum is then above the final best's margin too, so neither whether it is a candidate
+  // nor whether it is below a neighbour depends on the order of the samples. The order can
+  // therefore start at the yaw that index correspondence predicts (when the part structures
+  // agree), which makes the running best good at once and the others stop after a few points.
+  const double predicted = predictedYaw(source, target);
+  const int k0 = std::isfinite(predicted)
+                     ? static_cast<int>(std::lround(wrapAngle(predicted) / step) % K + K) % K
+                     : 0;
+  for (int o = 0; o < K; ++o) {
+    const int k = (k0 + ((o & 1) ? (o + 1) / 2 : K - o / 2)) % K;
+    f[k] = coarseCost(source, target, k * step, best * kSecondBasin);
     best = std::min(best, f[k]);
   }
   std::vector<int> candidates;
@@ -273,7 +323,9 @@ SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchS
 // ---- CylinderBound ----------------------------------------------------------------------------
 
 void CylinderBound::build(const MatchSkeleton& target) {
-  table_.assign(static_cast<size_t>(kRadiusCells) * kHeightCells, kCap);
+  constexpr uint8_t kCapUnits = static_cast<uint8_t>(kCap / kUnit);
+  static_assert(kCap / kUnit <= 255);
+  table_.assign(static_cast<size_t>(kRadiusCells) * kHeightCells, kCapUnits);
   const int reach = static_cast<int>(std::ceil(kCap / kCell));
   for (int j = 0; j < target.size; ++j) {
     const float r = std::hypot(target.x[j], target.y[j]);
@@ -282,10 +334,12 @@ void CylinderBound::build(const MatchSkeleton& target) {
     const int ih = static_cast<int>(std::floor(h / kCell)) + kHeightCells / 2;
     for (int ph = std::max(0, ih - reach); ph <= std::min(kHeightCells - 1, ih + reach); ++ph) {
       const float dh = (ph - kHeightCells / 2 + 0.5f) * kCell - h;
-      float* row = table_.data() + static_cast<size_t>(ph) * kRadiusCells;
+      uint8_t* row = table_.data() + static_cast<size_t>(ph) * kRadiusCells;
       for (int pr = std::max(0, ir - reach); pr <= std::min(kRadiusCells - 1, ir + reach); ++pr) {
         const float dr = (pr + 0.5f) * kCell - r;
-        const float d = std::sqrt(dr * dr + dh * dh);
+        // Rounded down, and a little below that, so that float rounding never lifts it.
+        const float units = std::sqrt(dr * dr + dh * dh) / kUnit - 1e-2f;
+        const uint8_t d = units <= 0 ? 0 : static_cast<uint8_t>(std::min<float>(units, kCapUnits));
         if (d < row[pr]) row[pr] = d;
       }
     }
@@ -305,20 +359,26 @@ CylinderBound::Source CylinderBound::locate(const MatchSkeleton& source) {
     const float dr = r - (ir + 0.5f) * kCell;
     const float dh = h - (ih - kHeightCells / 2 + 0.5f) * kCell;
     s.cell[i] = static_cast<uint16_t>(ih * kRadiusCells + ir);
-    // A little slack keeps float rounding from lifting the bound above the exact cost.
-    s.offset[i] = std::sqrt(dr * dr + dh * dh) + 1e-5f;
+    // Rounded up, with a little slack for float rounding (a point clamped to the table's edge
+    // can be far from its cell; its offset then saturates and it adds nothing to the bound).
+    const float units = std::ceil(std::sqrt(dr * dr + dh * dh) / kUnit + 1e-2f);
+    s.offset[i] = static_cast<uint8_t>(std::min(units, 255.0f));
   }
   return s;
 }
 
 double CylinderBound::bound(const Source& source) const {
-  float sum = 0;
+  // Integer sums: exact, so the bound is the same whatever the order or vector width.
+  int sum = 0;
   const size_t n = source.cell.size();
+  const uint16_t* cell = source.cell.data();
+  const uint8_t* off = source.offset.data();
+  const uint8_t* table = table_.data();
   for (size_t i = 0; i < n; ++i) {
-    const float v = table_[source.cell[i]] - source.offset[i];
+    const int v = static_cast<int>(table[cell[i]]) - static_cast<int>(off[i]);
     sum += v > 0 ? v : 0;
   }
-  return sum;
+  return sum * static_cast<double>(kUnit);
 }
 
 // ---- part correspondence -----------------------------------------------------------------------

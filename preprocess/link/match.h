@@ -39,6 +39,10 @@ struct MatchSkeleton {
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
   std::vector<float> x, y, z;  // centred coordinates, padded
   std::vector<int> part_begin;  // part k is [part_begin[k], part_begin[k+1])
+  // The coarse yaw pass's points: every fourth point, those farthest from the vertical through
+  // the centroid first (they move most when turned), so that a bad yaw exceeds the running best,
+  // and stops, after few points.
+  std::vector<float> cx, cy, cz;
 };
 
 MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params);
@@ -68,6 +72,12 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
 SkeletonMatch matchSkeletons(const Skeleton& source, const Skeleton& target,
                              const MatchParams& params);
 
+// The yaw that best turns the target onto the source when point i of one corresponds to point i
+// of the other (2D Procrustes, closed form); only meaningful when both have the same parts with
+// the same resampled counts, and only used to order the coarse pass (which does not change its
+// result). NaN when the part structures differ.
+double predictedYaw(const MatchSkeleton& source, const MatchSkeleton& target);
+
 // The brute-force baseline: every `step` radians over the full turn, no refinement.
 SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchSkeleton& target,
                                        double step);
@@ -83,6 +93,10 @@ class CylinderBound {
   static constexpr int kRadiusCells = 128;
   static constexpr int kHeightCells = 256;  // centred on the centroid's height
   static constexpr float kCap = 0.10f;  // distances are tabulated up to this, then capped
+  // Distances are stored in whole units of kUnit, rounded down (table) or up (the source
+  // point's offset from its cell centre), so that the table is 32 KiB, stays in the L1 cache
+  // while every source frame is bounded against it, and the bound stays a bound.
+  static constexpr float kUnit = 0.0005f;
 
   // Builds the table for a target skeleton (reuses this object's memory).
   void build(const MatchSkeleton& target);
@@ -90,7 +104,7 @@ class CylinderBound {
   // Per source skeleton: each point's cell and its distance from the cell's centre.
   struct Source {
     std::vector<uint16_t> cell;
-    std::vector<float> offset;
+    std::vector<uint8_t> offset;  // kUnit, rounded up
   };
   static Source locate(const MatchSkeleton& source);
 
@@ -98,7 +112,7 @@ class CylinderBound {
   double bound(const Source& source) const;
 
  private:
-  std::vector<float> table_;
+  std::vector<uint8_t> table_;  // kUnit, rounded down
 };
 
 // Part correspondence for interpolation (issue 9): for skeletons with equal part counts, after the

@@ -14,7 +14,7 @@ namespace mugen::link {
 namespace {
 
 // Per frame-pair state while searching.
-enum PairState : uint8_t { kBound = 0, kNeeded = 1, kExact = 2 };
+enum PairState : uint8_t { kBound = 0, kExact = 2 };
 
 struct Resolved {
   int window, min_pairs, self_jump, radius;
@@ -58,9 +58,15 @@ float windowCost(const PairResult& p, const std::vector<uint8_t>& state, const i
 }  // namespace
 
 size_t searchWorkUnits(const std::vector<ClipSkeletons>& clips) {
-  size_t f = 0;
+  // One per target frame (bounds), one per diagonal of every clip pair's matrix (exact matches).
+  size_t f = 0, diagonals = 0;
   for (const auto& c : clips) f += c.frames.size();
-  return 2 * f;
+  for (const auto& a : clips)
+    for (const auto& b : clips) {
+      const size_t n = a.frames.size() + b.frames.size();
+      diagonals += n > 0 ? n - 1 : 0;
+    }
+  return f + diagonals;
 }
 
 SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const SearchParams& params,
@@ -131,55 +137,57 @@ SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const Se
           state[a * C + b][k] = kExact;
         }
       }
-      if (progress) progress(params.prune ? 1 : 2);
+      if (progress) progress(1);
     }
   });
   for (const auto& p : res.pairs)
     for (float v : p.pair_cost) res.stats.matchable_pairs += std::isfinite(v) ? 1 : 0;
   res.stats.seconds_bound = sw_bound.seconds();
 
-  // 3. Pairs inside a window whose bound passes the threshold are needed exactly.
+  // 3. Exact similarities where a window could still pass. Every window lies on one diagonal of
+  // its clip pair's matrix, so each diagonal is walked on its own, in order: a pair is matched
+  // exactly only if some window containing it is still at or under the threshold with the values
+  // known so far (exact where computed, the bound elsewhere). Exact values are never below the
+  // bound, so a window over the threshold stays over it, and a window that ends under it had all
+  // of its pairs matched exactly. The walk's order is fixed, so the result does not depend on the
+  // thread count.
   Stopwatch sw_exact;
   if (params.prune) {
-    std::vector<std::vector<int>> needed_by_target(F);  // source frames (global), ascending
-    tbb::parallel_for(tbb::blocked_range<int>(0, C * C, 1), [&](const tbb::blocked_range<int>& rg) {
-      for (int pi = rg.begin(); pi < rg.end(); ++pi) {
+    struct Diagonal {
+      int pair, d;
+    };
+    std::vector<Diagonal> diagonals;
+    for (int pi = 0; pi < C * C; ++pi)
+      for (int d = -(res.pairs[pi].rows - 1); d < res.pairs[pi].cols; ++d) diagonals.push_back({pi, d});
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, diagonals.size(), 16), [&](const tbb::blocked_range<size_t>& rg) {
+      for (size_t di = rg.begin(); di < rg.end(); ++di) {
+        const int pi = diagonals[di].pair, d = diagonals[di].d;
         PairResult& p = res.pairs[pi];
         auto& st = state[pi];
-        bool unused;
-        for (int i = 0; i < p.rows; ++i)
-          for (int j = 0; j < p.cols; ++j) {
-            if (p.excluded(i, j)) continue;
-            if (windowCost(p, st, points.data() + offset[p.from_clip], i, j, R, &unused) > T) continue;
-            for (int t = -R.window; t <= R.window; ++t) {
-              const int a = i + t, b = j + t;
-              if (a < 0 || b < 0 || a >= p.rows || b >= p.cols) continue;
-              const size_t k = static_cast<size_t>(a) * p.cols + b;
-              if (std::isfinite(p.pair_cost[k])) st[k] = kNeeded;
-            }
-          }
-      }
-    });
-    for (int pi = 0; pi < C * C; ++pi) {
-      const PairResult& p = res.pairs[pi];
-      for (int i = 0; i < p.rows; ++i)
-        for (int j = 0; j < p.cols; ++j)
-          if (state[pi][static_cast<size_t>(i) * p.cols + j] == kNeeded)
-            needed_by_target[offset[p.to_clip] + j].push_back(offset[p.from_clip] + i);
-    }
-    tbb::parallel_for(tbb::blocked_range<int>(0, F, 1), [&](const tbb::blocked_range<int>& rg) {
-      for (int gj = rg.begin(); gj < rg.end(); ++gj) {
-        const int b = clip_of[gj], j = gj - offset[b];
-        for (int gi : needed_by_target[gj]) {
-          const int a = clip_of[gi], i = gi - offset[a];
-          PairResult& p = res.pairs[a * C + b];
+        const int* pts = points.data() + offset[p.from_clip];
+        const int i0 = std::max(0, -d), j0 = i0 + d;
+        const int L = std::min(p.rows - i0, p.cols - j0);
+        for (int t = 0; t < L; ++t) {
+          const int i = i0 + t, j = j0 + t;
           const size_t k = static_cast<size_t>(i) * p.cols + j;
+          if (!std::isfinite(p.pair_cost[k])) continue;
+          bool needed = false, unused;
+          for (int w = std::max(0, t - R.window); w <= std::min(L - 1, t + R.window) && !needed; ++w) {
+            if (p.excluded(i0 + w, j0 + w)) continue;
+            needed = windowCost(p, st, pts, i0 + w, j0 + w, R, &unused) <= T;
+          }
+          if (!needed) continue;
+          const int gi = offset[p.from_clip] + i, gj = offset[p.to_clip] + j;
           p.pair_cost[k] = static_cast<float>(matchSkeletons(prep[gi], prep[gj], params.match).meanCost());
-          state[a * C + b][k] = kExact;
+          st[k] = kExact;
         }
-        if (progress) progress(1);
       }
+      if (progress) progress(rg.size());
     });
+  } else if (progress) {
+    size_t diagonals = 0;
+    for (const auto& p : res.pairs) diagonals += p.rows + p.cols > 0 ? p.rows + p.cols - 1 : 0;
+    progress(diagonals);
   }
   for (const auto& st : state)
     for (uint8_t s : st) res.stats.exact_pairs += s == kExact ? 1 : 0;

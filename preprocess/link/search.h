@@ -5,10 +5,12 @@
 // is a physical length.
 //
 // Each frame pair's similarity is computed once and reused by every window on its diagonal.
-// Most pairs never need their exact similarity: a cheap lower bound (CylinderBound) is evaluated
-// for every pair first, and only pairs inside a window whose bound passes the threshold are
-// matched exactly. Windows decided by the bound keep the bound as their (reported) cost; the
-// transitionable frames and transitions are the same as with exact costs everywhere.
+// Many pairs never need their exact similarity: a cheap lower bound (CylinderBound) is evaluated
+// for every pair first, and a pair is matched exactly only while some window containing it can
+// still pass the threshold (exact values where known, bounds elsewhere). Windows decided over the
+// threshold keep that mix as their (reported) cost, a lower bound of the exact one; windows at or
+// under the threshold are exact, so the transitionable frames and transitions are the same as
+// with exact costs everywhere.
 #pragma once
 
 #include <Eigen/Core>

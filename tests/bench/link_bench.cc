@@ -78,6 +78,14 @@ void BM_LinkAllPairs(benchmark::State& state) {
   for (const auto& p : r.pairs)
     if (p.from_clip != p.to_clip) pct += 100.0 * p.transitionable_count / p.rows, ++n;
   state.counters["transitionable_pct"] = pct / n;
+  // Windows under the threshold must have exact similarities for all their pairs: no bound can
+  // spare them, so they set the floor on the exact work.
+  size_t under = 0;
+  for (const auto& p : r.pairs)
+    for (size_t k = 0; k < p.window.size(); ++k) under += p.exact[k] && p.window[k] <= params().threshold;
+  state.counters["windows_under_threshold"] = static_cast<double>(under);
+  state.counters["windows_under_fraction"] = static_cast<double>(under) / r.stats.frame_pairs;
+  state.counters["us_per_exact_pair_2cores"] = 1e6 * r.stats.seconds_exact / std::max<size_t>(1, r.stats.exact_pairs);
 }
 BENCHMARK(BM_LinkAllPairs)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 

@@ -169,6 +169,60 @@ TEST(LinkSearch, WindowCostAgreesWithBruteForce) {
   }
 }
 
+// The fast path against the brute force (1-degree yaw steps, every pair of the window matched
+// anew, no bound) on a subset of windows, half of them under the threshold: every window under the
+// threshold is exact and agrees with the brute force to within its step, and every window the
+// bound decided is over the threshold for the brute force too.
+TEST(LinkSearch, PrunedSearchAgreesWithBruteForceOnASubset) {
+  std::vector<ClipSkeletons> clips;
+  const Motion motions[] = {Motion::kIdle, Motion::kWalk, Motion::kJump};
+  for (int c = 0; c < 3; ++c) {
+    StickParams p;
+    p.motion = motions[c];
+    p.yaw = 1.1 * c;
+    p.noise = 0.003;
+    p.seed = c + 7;
+    clips.push_back(test::stickClip(test::motionName(motions[c]), p, 24));
+  }
+  SearchParams sp;
+  sp.threshold = 0.05;
+  const SearchResult r = searchTransitions(clips, sp);
+  struct W {
+    int a, b, i, j;
+  };
+  std::vector<W> under, over;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      const PairResult& p = r.pair(a, b);
+      for (int i = 0; i < p.rows; ++i)
+        for (int j = 0; j < p.cols; ++j) {
+          if (p.excluded(i, j) || !std::isfinite(p.windowAt(i, j))) continue;
+          (p.windowAt(i, j) <= sp.threshold ? under : over).push_back({a, b, i, j});
+        }
+    }
+  ASSERT_GT(under.size(), 20u);
+  ASSERT_GT(over.size(), 20u);
+  int decided_by_bound = 0;
+  for (const auto* set : {&under, &over})
+    for (size_t k = 0; k < 12; ++k) {
+      const W& w = (*set)[k * 7919 % set->size()];
+      const PairResult& p = r.pair(w.a, w.b);
+      const size_t c = static_cast<size_t>(w.i) * p.cols + w.j;
+      const double fast = p.window[c], brute = bruteForceWindowCost(clips[w.a], clips[w.b], w.i, w.j, sp, kDeg);
+      if (p.exact[c]) {
+        EXPECT_LE(fast, brute * (1 + 1e-3) + 1e-6) << w.a << "->" << w.b << " " << w.i << "," << w.j;
+        EXPECT_NEAR(fast, brute, 3e-3 * brute + 1e-5) << w.a << "->" << w.b << " " << w.i << "," << w.j;
+      } else {
+        ++decided_by_bound;
+        EXPECT_GT(fast, sp.threshold);
+        EXPECT_LE(fast, brute + 1e-6);  // a lower bound of the exact cost
+        EXPECT_GT(brute, sp.threshold) << w.a << "->" << w.b << " " << w.i << "," << w.j;
+      }
+      if (fast <= sp.threshold) EXPECT_TRUE(p.exact[c]);
+    }
+  EXPECT_GT(decided_by_bound, 0) << "the subset should include windows the bound decided";
+}
+
 TEST(LinkSearch, BadParametersAreRejected) {
   SearchParams sp;
   sp.threshold = -1;
