@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "capture/calibrate/commands.h"
 #include "capture/cli/commands.h"
 #include "capture/import/import.h"
 #include "capture/studio/commands.h"
@@ -20,6 +21,7 @@ int programMain(int argc, char** argv) {
   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
   addCaptureCommands(app);
   importer::addImportCommand(app);
+  calib::addCalibrateCommands(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -1,0 +1,47 @@
+// Synthetic calibration data for the calibration tests: a studio ring rig, board poses the
+// virtual studio would use, and the corners every camera would detect (projected exactly, plus
+// Gaussian noise).
+#pragma once
+
+#include <random>
+#include <vector>
+
+#include "capture/calibrate/extrinsics.h"
+#include "capture/studio/calib_record.h"
+#include "capture/studio/rig_builder.h"
+
+namespace mugen::calib::test {
+
+inline Rig ringRig(int cameras = 8, int width = 1024, int height = 768) {
+  studio::RingRigSpec spec;
+  spec.cameras = cameras;
+  spec.width = width;
+  spec.height = height;
+  return studio::makeRingRig(spec);
+}
+
+// Corners of every fully visible board, with noise of `sigma` px.
+inline std::vector<RigObservation> observe(const Rig& rig, const BoardSpec& board,
+                                           const std::vector<Eigen::Isometry3d>& world_from_board,
+                                           double sigma, uint32_t seed = 7) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0, sigma);
+  std::vector<RigObservation> out;
+  for (uint32_t f = 0; f < world_from_board.size(); ++f)
+    for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
+      const Camera& cam = rig.cameras[c];
+      if (!studio::boardFullyVisible(cam, board, world_from_board[f])) continue;
+      RigObservation o{c, f, {}};
+      for (const auto& p : board.objectPoints())
+        o.corners.push_back(cam.project(world_from_board[f] * p) +
+                            Eigen::Vector2d(noise(rng), noise(rng)));
+      out.push_back(std::move(o));
+    }
+  return out;
+}
+
+inline double rotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle() * 180 / M_PI;
+}
+
+}  // namespace mugen::calib::test
