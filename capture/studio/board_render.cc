@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 
 #include "core/error.h"
 
@@ -173,10 +172,26 @@ void BoardRenderer::draw(const calib::BoardSpec& board, const Eigen::Isometry3d&
 
 void addSensorNoise(Image& image, double sigma, uint64_t seed) {
   if (sigma <= 0) return;
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, sigma);
-  for (uint8_t& v : image.data)
-    v = static_cast<uint8_t>(std::clamp(std::lround(v + noise(rng)), 0L, 255L));
+  // One generator per row (splitmix64 seeded by row), Box-Muller pairs: the same picture for a
+  // seed whatever the thread count.
+  const size_t row = image.data.size() / std::max(1, image.height);
+  tbb::parallel_for(0, image.height, [&](int y) {
+    uint64_t state = seed ^ (0x9e3779b97f4a7c15ull * (static_cast<uint64_t>(y) + 1));
+    auto next = [&state] {
+      uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+      z ^= z >> 31;
+      return (static_cast<double>(z >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    };
+    uint8_t* p = image.data.data() + static_cast<size_t>(y) * row;
+    for (size_t i = 0; i < row; i += 2) {
+      const double r = sigma * std::sqrt(-2 * std::log(next())), a = 2 * M_PI * next();
+      p[i] = static_cast<uint8_t>(std::clamp(std::lround(p[i] + r * std::cos(a)), 0L, 255L));
+      if (i + 1 < row)
+        p[i + 1] = static_cast<uint8_t>(std::clamp(std::lround(p[i + 1] + r * std::sin(a)), 0L, 255L));
+    }
+  });
 }
 
 }  // namespace mugen::studio

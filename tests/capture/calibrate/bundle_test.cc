@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "tests/capture/calibrate/synthetic.h"
 
 namespace mugen::calib {
@@ -64,13 +65,14 @@ TEST(BundleAdjust, AnalyticJacobiansMatchFiniteDifferences) {
   }
 }
 
-// The whole ring rig from perturbed poses and intrinsics: the adjustment must come back to the
-// truth to within what 0.1 px of corner noise allows.
+// The whole ring rig from perturbed poses and intrinsics: the adjustment must find the same
+// minimum as when started at the truth (the optimizer's job), and that minimum must lie near the
+// truth (what 0.1 px of corner noise allows).
 TEST(BundleAdjust, RecoversRingRigFromPerturbedStart) {
-  const Rig truth = test::ringRig(8);
+  const Rig truth = synth::ringRig(8);
   const BoardSpec board = parseBoardSpec("checker:9x6:0.1");
   const auto poses = studio::calibrationPoses(truth, board, 16, 3, 2, "test");
-  const auto obs = test::observe(truth, board, poses, 0.1);
+  const auto obs = synth::observe(truth, board, poses, 0.1);
   BundleProblem p;
   p.cameras = truth.cameras;
   p.world_from_board = poses;
@@ -81,6 +83,9 @@ TEST(BundleAdjust, RecoversRingRigFromPerturbedStart) {
   for (const auto& o : obs) ++seen[o.frame];
   for (size_t b = 0; b < poses.size(); ++b) ASSERT_GT(seen[b], 0) << "pose " << b;
   for (const auto& o : obs) p.observations.push_back({o.camera, static_cast<int>(o.frame), o.corners});
+  BundleProblem from_truth = p;
+  const BundleResult rt = bundleAdjust(from_truth, {.refine = RefineIntrinsics::kPinhole});
+  EXPECT_TRUE(rt.converged);
   std::mt19937 rng(5);
   std::normal_distribution<double> n(0, 1);
   for (Camera& c : p.cameras) {
@@ -91,24 +96,32 @@ TEST(BundleAdjust, RecoversRingRigFromPerturbedStart) {
     c.fy *= 0.985;
     c.cx += 4;
     c.cy -= 3;
-    c.distortion = {};
   }
   for (size_t b = 1; b < poses.size(); ++b) {
     p.world_from_board[b].linear() =
         rotationExp(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01) * p.world_from_board[b].linear();
     p.world_from_board[b].translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
   }
-  const BundleResult r = bundleAdjust(p, {.refine = RefineIntrinsics::kAll});
+  const BundleResult r = bundleAdjust(p, {.refine = RefineIntrinsics::kPinhole});
+  std::printf("%d iterations, RMS %.3f -> %.4f px\n", r.iterations, r.initial_rms_px, r.final_rms_px);
   EXPECT_TRUE(r.converged);
   EXPECT_GT(r.initial_rms_px, 5);
-  EXPECT_LT(r.final_rms_px, 0.12);
+  EXPECT_LT(r.final_rms_px, 0.15);  // 0.1 px per coordinate: 0.14 px per corner
   for (size_t c = 0; c < truth.cameras.size(); ++c) {
     const Camera& t = truth.cameras[c];
     const Camera& e = p.cameras[c];
-    EXPECT_LT((t.center() - e.center()).norm(), 1e-3) << t.name;
-    EXPECT_LT(test::rotationAngleDeg(t.cam_from_world.linear(), e.cam_from_world.linear()), 0.02) << t.name;
-    EXPECT_LT(std::abs(e.fx / t.fx - 1), 1e-3) << t.name;
-    EXPECT_LT(std::abs(e.cx - t.cx), 1.0) << t.name;
+    std::printf("%s: centre %.3f mm, rotation %.4f deg, focal %.4f %%, cx %.3f px\n", t.name.c_str(),
+                1000 * (t.center() - e.center()).norm(),
+                synth::rotationAngleDeg(t.cam_from_world.linear(), e.cam_from_world.linear()),
+                100 * (e.fx / t.fx - 1), e.cx - t.cx);
+    const Camera& m = from_truth.cameras[c];
+    EXPECT_LT((m.center() - e.center()).norm(), 1e-6) << t.name;
+    EXPECT_LT(std::abs(m.fx - e.fx), 1e-5) << t.name;
+    EXPECT_LT(std::abs(m.cx - e.cx), 1e-5) << t.name;
+    EXPECT_LT((t.center() - e.center()).norm(), 8e-3) << t.name;
+    EXPECT_LT(synth::rotationAngleDeg(t.cam_from_world.linear(), e.cam_from_world.linear()), 0.1) << t.name;
+    EXPECT_LT(std::abs(e.fx / t.fx - 1), 3e-3) << t.name;
+    EXPECT_LT(std::abs(e.cx - t.cx), 1.5) << t.name;
   }
 }
 

@@ -38,18 +38,18 @@ Error expectError(F&& f) {
 }
 
 TEST(Extrinsics, SolvesRingRigFromDetections) {
-  const Rig truth = test::ringRig(8);
+  const Rig truth = synth::ringRig(8);
   const auto poses = studio::calibrationPoses(truth, kBoard, 16, 4, 2, "test");
-  const auto obs = test::observe(truth, kBoard, poses, 0.1);
+  const auto obs = synth::observe(truth, kBoard, poses, 0.1);
   ExtrinsicsOptions o;
   o.refine = RefineIntrinsics::kNone;
   const ExtrinsicsResult r =
       solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), o);
-  EXPECT_LT(r.rms_px, 0.12);
+  EXPECT_LT(r.rms_px, 0.15);  // 0.1 px per coordinate: 0.14 px per corner
   for (size_t c = 0; c < truth.cameras.size(); ++c) {
     EXPECT_LT((r.rig.cameras[c].center() - truth.cameras[c].center()).norm(), 2e-3)
         << truth.cameras[c].name;
-    EXPECT_LT(test::rotationAngleDeg(r.rig.cameras[c].cam_from_world.linear(),
+    EXPECT_LT(synth::rotationAngleDeg(r.rig.cameras[c].cam_from_world.linear(),
                                      truth.cameras[c].cam_from_world.linear()),
               0.03);
     EXPECT_FALSE(r.cameras[c].initialized_from.empty());
@@ -59,9 +59,9 @@ TEST(Extrinsics, SolvesRingRigFromDetections) {
 }
 
 TEST(Extrinsics, CameraThatNeverSeesTheBoardIsNamed) {
-  const Rig truth = test::ringRig(8);
+  const Rig truth = synth::ringRig(8);
   const auto poses = studio::calibrationPoses(truth, kBoard, 12, 4, 2, "test");
-  auto obs = test::observe(truth, kBoard, poses, 0.1);
+  auto obs = synth::observe(truth, kBoard, poses, 0.1);
   std::erase_if(obs, [](const RigObservation& o) { return o.camera == 3; });
   const Error e = expectError([&] {
     solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), {});
@@ -71,9 +71,9 @@ TEST(Extrinsics, CameraThatNeverSeesTheBoardIsNamed) {
 }
 
 TEST(Extrinsics, CameraNotConnectedToTheRigIsNamed) {
-  const Rig truth = test::ringRig(8);
+  const Rig truth = synth::ringRig(8);
   auto poses = studio::calibrationPoses(truth, kBoard, 12, 4, 2, "test");
-  auto obs = test::observe(truth, kBoard, poses, 0.1);
+  auto obs = synth::observe(truth, kBoard, poses, 0.1);
   // cam05 only ever sees a board no other camera sees.
   std::erase_if(obs, [](const RigObservation& o) { return o.camera == 5; });
   const Camera& c5 = truth.cameras[5];
@@ -91,9 +91,9 @@ TEST(Extrinsics, CameraNotConnectedToTheRigIsNamed) {
 }
 
 TEST(Extrinsics, MissingFloorPoseIsNamed) {
-  const Rig truth = test::ringRig(8);
+  const Rig truth = synth::ringRig(8);
   const auto poses = studio::calibrationPoses(truth, kBoard, 12, 4, 2, "test");
-  auto obs = test::observe(truth, kBoard, poses, 0.1);
+  auto obs = synth::observe(truth, kBoard, poses, 0.1);
   std::erase_if(obs, [](const RigObservation& o) { return o.frame == 0; });
   const Error e = expectError([&] {
     solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), {});
@@ -102,7 +102,7 @@ TEST(Extrinsics, MissingFloorPoseIsNamed) {
 }
 
 TEST(Intrinsics, RecoversCameraFromSyntheticViews) {
-  const Rig rig = test::ringRig(1);
+  const Rig rig = synth::ringRig(1);
   Camera truth = rig.cameras[0];
   truth.cx += 4;
   truth.cy -= 3;
@@ -128,7 +128,7 @@ TEST(Intrinsics, RecoversCameraFromSyntheticViews) {
   IntrinsicsOptions o;
   o.camera_name = "cam00";
   const IntrinsicsResult r = calibrateFromViews(views, truth.width, truth.height, kBoard, o);
-  EXPECT_LT(r.rms_px, 0.08);
+  EXPECT_LT(r.rms_px, 0.08);  // 0.05 px per coordinate
   EXPECT_LT(std::abs(r.camera.fx / truth.fx - 1), 2e-3);
   EXPECT_LT(std::abs(r.camera.cx - truth.cx), 1.0);
   EXPECT_LT(std::abs(r.camera.cy - truth.cy), 1.0);
@@ -143,7 +143,7 @@ void writePng(const std::string& path, const Image& rgb) {
 }
 
 Camera smallCamera() {
-  Rig r = test::ringRig(1, 640, 480);
+  Rig r = synth::ringRig(1, 640, 480);
   Camera c = r.cameras[0];
   c.name = "side";
   c.cam_from_world = Eigen::Isometry3d::Identity();

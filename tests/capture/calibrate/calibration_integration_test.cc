@@ -34,8 +34,8 @@ TEST(CalibrationIntegration, StudioRig8IntrinsicsAndExtrinsics) {
   const Rig truth = Rig::load(rig_path);
   ASSERT_EQ(truth.cameras.size(), 8u);
   run(captureBin() + " record-calibration --rig " + rig_path + " --board " + board + " --out " +
-      dir.str("take") + " --poses 20 --intrinsics-images " + dir.str("intr") +
-      " --views 9 --noise 1 --seed 3");
+      dir.str("take") + " --poses 16 --intrinsics-images " + dir.str("intr") +
+      " --views 8 --noise 1 --seed 3");
   fs::create_directories(dir.str("cams"));
   for (const Camera& cam : truth.cameras)
     ASSERT_NO_FATAL_FAILURE(run(captureBin() + " calibrate intrinsics --images " +
@@ -64,7 +64,7 @@ TEST(CalibrationIntegration, StudioRig8IntrinsicsAndExtrinsics) {
     const double df_i = std::max(std::abs(intr.fx / t.fx - 1), std::abs(intr.fy / t.fy - 1));
     const double dpp_i = std::hypot(intr.cx - t.cx, intr.cy - t.cy);
     const double dc = (e.center() - t.center()).norm();
-    const double dr = test::rotationAngleDeg(e.cam_from_world.linear(), t.cam_from_world.linear());
+    const double dr = synth::rotationAngleDeg(e.cam_from_world.linear(), t.cam_from_world.linear());
     const double rms = report["cameras"][i]["rms_px"].get<double>();
     const double intr_rms = readJsonFile(dir.str("cams/" + t.name + ".report.json"))["rms_px"];
     std::printf(

@@ -10,7 +10,7 @@
 #include "capture/studio/calib_record.h"
 #include "capture/studio/rig_builder.h"
 
-namespace mugen::calib::test {
+namespace mugen::calib::synth {
 
 inline Rig ringRig(int cameras = 8, int width = 1024, int height = 768) {
   studio::RingRigSpec spec;
@@ -44,4 +44,4 @@ inline double rotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& 
   return Eigen::AngleAxisd(a * b.transpose()).angle() * 180 / M_PI;
 }
 
-}  // namespace mugen::calib::test
+}  // namespace mugen::calib::synth
