@@ -302,9 +302,10 @@ CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& o) {
       std::uniform_real_distribution<double> u01(0, 1);
       json views = json::array();
       for (uint32_t v = 0; v < o.views; ++v) {
-        // Aim the board at a cell of a 3x3 grid over the image (the centre last), large enough
-        // that its corners reach towards the image borders.
-        const int cell = v % 9;
+        // Aim the board at a cell of a 3x3 grid over the image, the corners first (distortion
+        // is largest there), large enough that its corners reach towards the image borders.
+        static constexpr int kCellOrder[9] = {0, 8, 2, 6, 4, 1, 7, 3, 5};
+        const int cell = kCellOrder[v % 9];
         const double gx[3] = {0.2, 0.5, 0.8};
         std::optional<Eigen::Isometry3d> cam_from_board;
         for (int attempt = 0; attempt < 2000 && !cam_from_board; ++attempt) {
