@@ -33,6 +33,7 @@ cv::Mat grayOf(const Image& image) {
 
 // Mean grey level in a small window around a sub-pixel point; NaN outside the image.
 double sampleGray(const cv::Mat& gray, const Eigen::Vector2d& p, int half = 1) {
+  if (!p.allFinite() || std::abs(p.x()) > 1e6 || std::abs(p.y()) > 1e6) return std::nan("");
   const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
   if (x - half < 0 || y - half < 0 || x + half >= gray.cols || y + half >= gray.rows)
     return std::nan("");

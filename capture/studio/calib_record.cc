@@ -105,7 +105,10 @@ bool boardFullyVisible(const Camera& cam, const calib::BoardSpec& board,
   const Eigen::Vector3d centre = cam_from_board * boardCentre(board);
   const double cosv = std::abs(cam_from_board.linear().col(2).dot(centre.normalized()));
   if (cosv < 0.3) return false;  // seen within ~73 degrees of face-on
-  const Eigen::AlignedBox2d sq = board.squaresExtent();
+  // The squares and half the white margin: detectors need some quiet zone around the pattern.
+  Eigen::AlignedBox2d sq = board.squaresExtent();
+  const Eigen::Vector2d quiet = Eigen::Vector2d::Constant(0.5 * board.margin_m);
+  sq = Eigen::AlignedBox2d(sq.min() - quiet, sq.max() + quiet);
   const int n = 16;
   for (int k = 0; k <= n; ++k) {
     const double a = static_cast<double>(k) / n;

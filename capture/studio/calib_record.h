@@ -51,8 +51,8 @@ CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& option
 
 nlohmann::json toJson(const CalibrationRecordResult& r);
 
-// Whether `cam` sees the whole printed side of the board (squares inside the image by `margin`
-// pixels, the face towards the camera, not too oblique).
+// Whether `cam` sees the whole printed side of the board (squares and half the white margin
+// inside the image by `margin` pixels, the face towards the camera, not too oblique).
 bool boardFullyVisible(const Camera& cam, const calib::BoardSpec& board,
                        const Eigen::Isometry3d& world_from_board, double margin_px = 4);
 

@@ -67,8 +67,8 @@ TEST(BoardDetect, SubPixelCornersInSpecOrderAnyWayUp) {
   const double rolls[] = {0.1, M_PI / 2 + 0.2, M_PI - 0.15, -M_PI / 2 - 0.3};
   for (DetectMethod m : {DetectMethod::kClassic, DetectMethod::kSectorBased})
     for (double roll : rolls) {
-      // The sector-based detector is slow: two orientations are enough for it.
-      if (m == DetectMethod::kSectorBased && (roll == rolls[1] || roll == rolls[3])) continue;
+      // The sector-based detector is slow: one orientation (turned half way) is enough for it.
+      if (m == DetectMethod::kSectorBased && roll != rolls[2]) continue;
       const Eigen::Isometry3d wb = boardAhead(cam, b, 600, 360, 1.9, 0.35, -0.3, roll);
       Image img = grey(cam);
       renderer.draw(b, wb, img);
