@@ -241,6 +241,48 @@ TEST(Pipeline, CorruptImageNamesFrameAndCamera) {
   EXPECT_EQ(report["skipped"][0]["frame"], 2);
 }
 
+TEST(Pipeline, CorruptBackgroundPlateNamesTheCameraAndFile) {
+  test::TempDir dir;
+  SyntheticTake take;
+  take.write(dir.str("take"));
+  writeFileAtomic(dir.str("take/background/cam1.png"), "\x89PNG\r\n\x1a\n not really");
+  const std::string err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
+  EXPECT_NE(err.find("cam1"), std::string::npos) << err;
+  EXPECT_NE(err.find("background"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir.str("out.clip")));
+}
+
+// The skip policy from a config file through the command line: exit 0, the bad frame in the
+// report; without it, the house error line naming frame and camera, and no clip.
+TEST(Pipeline, CommandLineSkipPolicyReportsTheBadFrame) {
+  test::TempDir dir;
+  SyntheticTake take;
+  take.write(dir.str("take"), std::make_pair(2, 0));
+  writeFileAtomic(dir.str("skip.json"), R"({"on_error": "skip", "carve": {"voxel_size": 0.02}})");
+  writeFileAtomic(dir.str("fail.json"), R"({"carve": {"voxel_size": 0.02}})");
+  const std::string bin = test::binDir() + "/preprocess/mugen-preprocess";
+  std::string out;
+  EXPECT_NE(test::runCommand(bin + " reconstruct " + dir.str("take") + " --out " +
+                                 dir.str("a.clip") + " --config " + dir.str("fail.json") + " 2>&1",
+                             &out),
+            0);
+  EXPECT_NE(out.find("mugen-preprocess: error: frame 2"), std::string::npos) << out;
+  EXPECT_NE(out.find("cam0"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir.str("a.clip")));
+  ASSERT_EQ(test::runCommand(bin + " reconstruct " + dir.str("take") + " --out " +
+                                 dir.str("b.clip") + " --config " + dir.str("skip.json") +
+                                 " --report " + dir.str("r.json") + " 2>&1",
+                             &out),
+            0)
+      << out;
+  const nlohmann::json r = readJsonFile(dir.str("r.json"));
+  EXPECT_EQ(r["frames_written"], 2);
+  ASSERT_EQ(r["skipped"].size(), 1u);
+  EXPECT_EQ(r["skipped"][0]["frame"], 2);
+  EXPECT_NE(r["skipped"][0]["error"].get<std::string>().find("cam0"), std::string::npos);
+  EXPECT_EQ(ClipReader(dir.str("b.clip")).frameCount(), 2u);
+}
+
 TEST(Pipeline, RigThatDoesNotMatchTheTakeNamesTheCamera) {
   test::TempDir dir;
   SyntheticTake take;
