@@ -20,6 +20,8 @@ void Progress::tick(size_t n) {
   const auto now = std::chrono::steady_clock::now();
   std::unique_lock lock(mutex_, std::try_to_lock);
   if (!lock.owns_lock() || finished_) return;
+  // Logs (not a terminal) get the final line from finish() alone, not twice.
+  if (!tty_ && done_ >= total_) return;
   const auto interval = tty_ ? std::chrono::milliseconds(100) : std::chrono::milliseconds(5000);
   if (now - last_draw_ < interval && done_ < total_) return;
   last_draw_ = now;
