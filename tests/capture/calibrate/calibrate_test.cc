@@ -3,6 +3,7 @@
 // sees the board, one that cannot be connected to the rest, no floor pose.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
@@ -56,6 +57,58 @@ TEST(Extrinsics, SolvesRingRigFromDetections) {
     EXPECT_FALSE(r.cameras[c].shares_with.empty());
   }
   EXPECT_EQ(r.cameras.size(), 8u);
+  for (size_t i = 0; i < 8; ++i)
+    for (size_t j = 0; j < 8; ++j) EXPECT_EQ(r.shared_views[i][j], r.shared_views[j][i]);
+  EXPECT_EQ(r.cameras[0].views, static_cast<int>(std::count_if(
+      obs.begin(), obs.end(), [](const RigObservation& o) { return o.camera == 0; })));
+}
+
+TEST(Extrinsics, DropsAViewThatDoesNotFit) {
+  const Rig truth = synth::ringRig(8);
+  const auto poses = studio::calibrationPoses(truth, kBoard, 16, 4, 2, "test");
+  auto obs = synth::observe(truth, kBoard, poses, 0.1);
+  // One view's corners all pulled 3 px one way and scaled about their centre: a detection of
+  // the wrong board, or a frame that was not synchronized.
+  RigObservation* bad = nullptr;
+  for (RigObservation& o : obs)
+    if (o.frame == 5) bad = &o;
+  ASSERT_NE(bad, nullptr);
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& c : bad->corners) mean += c;
+  mean /= bad->corners.size();
+  for (auto& c : bad->corners) c = mean + 1.02 * (c - mean) + Eigen::Vector2d(3, 0);
+  ExtrinsicsOptions o;
+  o.refine = RefineIntrinsics::kNone;
+  const ExtrinsicsResult r =
+      solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), o);
+  EXPECT_EQ(r.cameras[bad->camera].rejected, 1);
+  EXPECT_LT(r.rms_px, 0.15);
+  for (size_t c = 0; c < truth.cameras.size(); ++c)
+    EXPECT_LT((r.rig.cameras[c].center() - truth.cameras[c].center()).norm(), 2e-3)
+        << truth.cameras[c].name;
+}
+
+TEST(Intrinsics, WarnsWhenCornersMissTheImageEdges) {
+  const Rig rig = synth::ringRig(1);
+  const Camera truth = rig.cameras[0];
+  std::vector<BoardView> views;
+  for (int v = 0; v < 6; ++v) {
+    Eigen::Isometry3d cb = Eigen::Isometry3d::Identity();
+    cb.linear() = Eigen::AngleAxisd(0.15 * v - 0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+    cb.translation() = Eigen::Vector3d(-0.4, -0.25, 3.0);  // small, in the middle of the picture
+    Camera posed = truth;
+    posed.cam_from_world = cb;
+    BoardView bv{"view" + std::to_string(v), {}};
+    for (const auto& p : kBoard.objectPoints()) bv.corners.push_back(posed.project(p));
+    views.push_back(bv);
+  }
+  IntrinsicsOptions o;
+  o.camera_name = "cam00";
+  const IntrinsicsResult r = calibrateFromViews(views, truth.width, truth.height, kBoard, o);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("do not cover the image edges: left"), std::string::npos)
+      << r.warnings[0];
+  EXPECT_LT(r.grid_coverage, 0.5);
 }
 
 TEST(Extrinsics, CameraThatNeverSeesTheBoardIsNamed) {
