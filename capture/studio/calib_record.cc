@@ -105,7 +105,10 @@ bool boardFullyVisible(const Camera& cam, const calib::BoardSpec& board,
   const Eigen::Vector3d centre = cam_from_board * boardCentre(board);
   const double cosv = std::abs(cam_from_board.linear().col(2).dot(centre.normalized()));
   if (cosv < 0.3) return false;  // seen within ~73 degrees of face-on
-  const Eigen::AlignedBox2d sq = board.squaresExtent();
+  // The squares and half the white margin: detectors need some quiet zone around the pattern.
+  Eigen::AlignedBox2d sq = board.squaresExtent();
+  const Eigen::Vector2d quiet = Eigen::Vector2d::Constant(0.5 * board.margin_m);
+  sq = Eigen::AlignedBox2d(sq.min() - quiet, sq.max() + quiet);
   const int n = 16;
   for (int k = 0; k <= n; ++k) {
     const double a = static_cast<double>(k) / n;
@@ -302,9 +305,10 @@ CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& o) {
       std::uniform_real_distribution<double> u01(0, 1);
       json views = json::array();
       for (uint32_t v = 0; v < o.views; ++v) {
-        // Aim the board at a cell of a 3x3 grid over the image (the centre last), large enough
-        // that its corners reach towards the image borders.
-        const int cell = v % 9;
+        // Aim the board at a cell of a 3x3 grid over the image, the corners first (distortion
+        // is largest there), large enough that its corners reach towards the image borders.
+        static constexpr int kCellOrder[9] = {0, 8, 2, 6, 4, 1, 7, 3, 5};
+        const int cell = kCellOrder[v % 9];
         const double gx[3] = {0.2, 0.5, 0.8};
         std::optional<Eigen::Isometry3d> cam_from_board;
         for (int attempt = 0; attempt < 2000 && !cam_from_board; ++attempt) {
