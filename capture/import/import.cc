@@ -163,8 +163,10 @@ ImportCameraSpec parseCameraSpec(const std::string& text) {
       s.background = v;
     else if (k == "calibration")
       s.calibration = v;
+    else if (k == "par")
+      s.par_image = v;
     else
-      throw Error(w, "unknown key '" + k + "' (background, calibration)");
+      throw Error(w, "unknown key '" + k + "' (background, calibration, par)");
   }
   return s;
 }
@@ -209,6 +211,33 @@ std::pair<uint32_t, uint32_t> parseFrameRange(const std::string& text) {
   }
 }
 
+// The camera's line of a Middlebury-style parameter file. The file has no image size and no
+// distortion: the size is the video's, the distortion zero; translations are in the file's unit.
+static Camera parCamera(const std::string& par, const ImportCameraSpec& c, int width, int height,
+                        double metres_per_unit) {
+  const std::string image = c.par_image.empty() ? c.name : c.par_image;
+  Rig rig;
+  try {
+    rig = importMiddleburyPar(par, width, height);
+  } catch (const Error& e) {
+    throw Error("camera " + c.name + ": " + e.where(), e.why());
+  }
+  for (const Camera& k : rig.cameras) {
+    if (k.name != image) continue;
+    Camera cam = k;
+    cam.name = c.name;
+    cam.cam_from_world.translation() *= metres_per_unit;
+    return cam;
+  }
+  std::string names;
+  for (size_t i = 0; i < rig.cameras.size() && i < 8; ++i)
+    names += (i ? ", " : "") + rig.cameras[i].name;
+  if (rig.cameras.size() > 8) names += ", ...";
+  throw Error("camera " + c.name + ": " + par,
+              "no image named '" + image + "' in the parameter file (it has " + names +
+                  "); name it with --camera " + c.name + "=VIDEO,par=IMAGE");
+}
+
 nlohmann::json importFootage(const ImportOptions& o) {
   Stopwatch clock;
   MUGEN_CHECK(!o.cameras.empty(), "import", "no --camera given");
@@ -217,8 +246,10 @@ nlohmann::json importFootage(const ImportOptions& o) {
               "import --calibration-unit", "must be positive");
   const Eigen::Vector3d up = parseUp(o.world_up);
   for (size_t i = 0; i < o.cameras.size(); ++i) {
-    MUGEN_CHECK(!o.cameras[i].calibration.empty(), "camera " + o.cameras[i].name,
-                "no calibration= file given (--camera NAME=VIDEO,calibration=FILE)");
+    MUGEN_CHECK(!o.cameras[i].calibration.empty() || !o.par_file.empty(),
+                "camera " + o.cameras[i].name,
+                "no calibration= file given (--camera NAME=VIDEO,calibration=FILE) and no --par "
+                "file");
     for (size_t j = 0; j < i; ++j)
       MUGEN_CHECK(o.cameras[i].name != o.cameras[j].name, "camera " + o.cameras[i].name,
                   "given twice");
@@ -251,11 +282,15 @@ nlohmann::json importFootage(const ImportOptions& o) {
   for (size_t i = 0; i < o.cameras.size(); ++i) {
     const auto& c = o.cameras[i];
     Camera cam;
-    try {
-      cam = importOpenCvCamera(c.calibration, c.name, o.metres_per_unit, o.keys,
-                               probes[i].width, probes[i].height);
-    } catch (const Error& e) {
-      throw Error("camera " + c.name + ": " + e.where(), e.why());
+    if (c.calibration.empty()) {
+      cam = parCamera(o.par_file, c, probes[i].width, probes[i].height, o.metres_per_unit);
+    } else {
+      try {
+        cam = importOpenCvCamera(c.calibration, c.name, o.metres_per_unit, o.keys,
+                                 probes[i].width, probes[i].height);
+      } catch (const Error& e) {
+        throw Error("camera " + c.name + ": " + e.where(), e.why());
+      }
     }
     MUGEN_CHECK(cam.width == probes[i].width && cam.height == probes[i].height,
                 where(c, c.calibration),
@@ -332,7 +367,8 @@ nlohmann::json importFootage(const ImportOptions& o) {
                     {"video_fps", probes[i].fps},
                     {"width", probes[i].width},
                     {"height", probes[i].height},
-                    {"calibration", c.calibration},
+                    {"calibration", c.calibration.empty() ? o.par_file : c.calibration},
+                    {"calibration_kind", c.calibration.empty() ? "middlebury par" : "opencv"},
                     {"background", c.background.empty() ? nlohmann::json(nullptr)
                                                         : nlohmann::json(c.background)},
                     {"background_kind", c.background.empty()   ? "none"
@@ -354,14 +390,15 @@ nlohmann::json importFootage(const ImportOptions& o) {
 void addImportCommand(CLI::App& app) {
   struct Args {
     std::vector<std::string> cameras;
-    std::string unit = "m", up = "+z", frames, keys, out, report;
+    std::string unit = "m", up = "+z", frames, keys, par, out, report;
     double fps = 0;
   };
   static Args a;
   auto* cmd = app.add_subcommand("import", "import existing multi-view footage (one video per "
                                            "camera, OpenCV calibrations) into a take");
   cmd->add_option("--camera", a.cameras,
-                  "NAME=VIDEO[,background=VIDEO_OR_IMAGE][,calibration=FILE], once per camera")
+                  "NAME=VIDEO[,background=VIDEO_OR_IMAGE][,calibration=FILE][,par=IMAGE], once "
+                  "per camera")
       ->required();
   cmd->add_option("--calibration-unit", a.unit, "unit of the calibrations' translations: mm or m")
       ->capture_default_str();
@@ -372,6 +409,9 @@ void addImportCommand(CLI::App& app) {
   cmd->add_option("--keys", a.keys,
                   "extra FileStorage key names, e.g. camera_matrix=Kmat,rotation=rot "
                   "(camera_matrix distortion rotation translation width height)");
+  cmd->add_option("--par", a.par,
+                  "a Middlebury-style *_par.txt (name K R t per image) for the cameras without "
+                  "calibration=; each camera is the line of its par= image name or its own name");
   cmd->add_option("--out", a.out, "take folder to create")->required();
   cmd->add_option("--report", a.report, "write a JSON report here");
   cmd->callback([] {
@@ -388,6 +428,7 @@ void addImportCommand(CLI::App& app) {
       if (!a.frames.empty()) o.frames = parseFrameRange(a.frames);
       o.fps = a.fps;
       if (!a.keys.empty()) applyKeyOverrides(a.keys, &o.keys);
+      o.par_file = a.par;
       o.out_dir = a.out;
       const nlohmann::json report = importFootage(o);
       writeReport(a.report, report);

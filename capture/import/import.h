@@ -23,6 +23,7 @@ struct ImportCameraSpec {
   std::string video;
   std::string background;   // a video or an image; empty: no plate
   std::string calibration;  // OpenCV FileStorage (XML/YAML)
+  std::string par_image;    // the image name to look up in ImportOptions::par_file (default: name)
 };
 
 struct ImportOptions {
@@ -32,11 +33,14 @@ struct ImportOptions {
   std::optional<std::pair<uint32_t, uint32_t>> frames;  // [A, B): source frames kept
   double fps = 0;                                       // 0: from the first video (else 30)
   CvCalibrationKeys keys;
+  // A Middlebury-style `*_par.txt` (name K R t per image, no distortion) calibrating every camera
+  // that has no calibration= file of its own; a camera is the line named par_image or its name.
+  std::string par_file;
   std::string out_dir;
   bool progress = true;
 };
 
-// "NAME=VIDEO[,background=FILE][,calibration=FILE]"; throws mugen::Error naming the text.
+// "NAME=VIDEO[,background=FILE][,calibration=FILE][,par=IMAGE]"; throws mugen::Error naming the text.
 ImportCameraSpec parseCameraSpec(const std::string& text);
 // "camera_matrix=K,distortion=D,...": each name is tried before the defaults.
 void applyKeyOverrides(const std::string& text, CvCalibrationKeys* keys);

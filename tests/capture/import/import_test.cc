@@ -36,6 +36,7 @@ struct Footage {
   test::TempDir dir;
   std::string take;
   std::vector<std::string> names;
+  Rig file_rig;  // the rig in the files' world: millimetres, z pointing down
 
   Footage() {
     take = dir.str("sim");
@@ -49,7 +50,7 @@ struct Footage {
     studio::recordSimTake(o);
     TakeReader r(take);
     // The file's world has z pointing down: file_from_mugen turns 180 degrees about x.
-    const Rig file_rig = transformRig(r.rig(), zUpFromUp(-Eigen::Vector3d::UnitZ()).inverse());
+    file_rig = transformRig(r.rig(), zUpFromUp(-Eigen::Vector3d::UnitZ()).inverse());
     for (size_t c = 0; c < r.cameraCount(); ++c) {
       const std::string name = r.info().cameras[c].name;
       names.push_back(name);
@@ -227,12 +228,60 @@ TEST(ImportIntegration, BadInputsNameTheCameraAndFile) {
   }
 }
 
+// Writes the files' rig as a Middlebury `*_par.txt` (K [R t], t in millimetres); the last camera's
+// line is named "view_last.png" so that its spec has to name it with par=.
+std::string writePar(const Footage& f) {
+  const std::string path = f.dir.str("studio_par.txt");
+  std::ofstream out(path);
+  out << f.file_rig.cameras.size() << "\n";
+  out.precision(17);
+  for (size_t c = 0; c < f.file_rig.cameras.size(); ++c) {
+    const Camera& k = f.file_rig.cameras[c];
+    out << (c + 1 == f.file_rig.cameras.size() ? std::string("view_last") : k.name) << ".png "
+        << k.fx << " 0 " << k.cx << " 0 " << k.fy << " " << k.cy << " 0 0 1";
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) out << " " << k.cam_from_world.linear()(i, j);
+    for (int i = 0; i < 3; ++i) out << " " << k.cam_from_world.translation()(i) * 1000;
+    out << "\n";
+  }
+  return path;
+}
+
+TEST(ImportIntegration, MiddleburyParFileCalibratesTheCamerasWithoutFiles) {
+  const Footage& f = footage();
+  ImportOptions o = f.options("from_par");
+  o.par_file = writePar(f);
+  for (auto& c : o.cameras) c.calibration.clear();
+  o.cameras.back().par_image = "view_last";
+  const nlohmann::json report = importFootage(o);
+  EXPECT_EQ(report["cameras"][0]["calibration_kind"], "middlebury par");
+  const TakeReader orig(f.take), imp(o.out_dir);
+  double worst = 0;
+  for (size_t c = 0; c < orig.cameraCount(); ++c) {
+    const Camera& a = orig.rig().cameras[c];
+    const Camera& b = imp.rig().at(a.name);
+    EXPECT_EQ(b.width, a.width);
+    EXPECT_EQ(b.distortion.k1, 0.0) << "a par file has no distortion";
+    worst = std::max({worst, std::abs(a.fx - b.fx) / a.fx, std::abs(a.cy - b.cy) / a.cy,
+                      (a.center() - b.center()).norm(),
+                      (a.cam_from_world.linear() - b.cam_from_world.linear()).norm()});
+  }
+  EXPECT_LE(worst, 1e-6);
+
+  // A camera the file does not name: the error names the camera, the file and the way out.
+  ImportOptions bad = o;
+  bad.cameras.back().par_image.clear();
+  bad.out_dir = f.dir.str("from_par_bad");
+  expectError(bad, f.names.back(), o.par_file, "par=IMAGE");
+}
+
 TEST(ImportArgs, ParsesCameraSpecsAndRanges) {
   const ImportCameraSpec s = parseCameraSpec("cam0=a.mp4,background=b.png,calibration=c.yml");
   EXPECT_EQ(s.name, "cam0");
   EXPECT_EQ(s.video, "a.mp4");
   EXPECT_EQ(s.background, "b.png");
   EXPECT_EQ(s.calibration, "c.yml");
+  EXPECT_EQ(parseCameraSpec("cam1=a.mp4,par=dino0003.png").par_image, "dino0003.png");
   EXPECT_THROW(parseCameraSpec("a.mp4"), Error);
   EXPECT_THROW(parseCameraSpec("cam0=a.mp4,colour=x"), Error);
   EXPECT_EQ(parseFrameRange("3:9"), std::make_pair(3u, 9u));
