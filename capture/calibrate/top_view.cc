@@ -135,7 +135,7 @@ void writeRigTopView(const Rig& rig, const std::string& path, int size) {
   const std::string legend2 =
       rig.capture_volume
           ? "volume: red = no camera sees the column whole .. green = all " + std::to_string(n) +
-                "; % = share of the volume's columns each camera sees whole"
+                "; % = share of its columns a camera sees"
           : "(no capture volume in the rig)";
   cv::putText(img, legend1, cv::Point(8, h - 34), cv::FONT_HERSHEY_SIMPLEX, 0.45,
               cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
