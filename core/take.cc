@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <thread>
 
 #include "core/error.h"
 #include "core/fileio.h"
@@ -453,6 +455,39 @@ struct TakeWriter::Impl {
   bool finished = false;
   std::chrono::steady_clock::time_point last_sync;
   std::vector<uint8_t> wal_buf;
+  // options.background_sync: the sync thread and what it found.
+  std::thread sync_thread;
+  std::mutex sync_mutex;
+  std::condition_variable sync_cv;
+  bool sync_stop = false;
+  std::string sync_error;
+
+  void syncLoop() {
+    std::unique_lock<std::mutex> lock(sync_mutex);
+    while (!sync_stop) {
+      sync_cv.wait_for(lock, std::chrono::duration<double>(options.fsync_interval_s));
+      if (sync_stop) break;
+      lock.unlock();
+      std::string err;
+      for (auto& fd : frame_fds)
+        if (err.empty() && ::fdatasync(fd.get()) != 0) err = dir + ": fdatasync of a frame file failed: " + errnoText();
+      if (err.empty() && ::fdatasync(wal_fd.get()) != 0) err = walPath(dir) + ": fdatasync failed: " + errnoText();
+      lock.lock();
+      if (!err.empty()) {
+        sync_error = err;
+        break;
+      }
+    }
+  }
+  void stopSyncThread() {
+    if (!sync_thread.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(sync_mutex);
+      sync_stop = true;
+    }
+    sync_cv.notify_all();
+    sync_thread.join();
+  }
 
   void fail(const std::string& where, const std::string& why) {
     failed = true;
@@ -526,10 +561,13 @@ TakeWriter::TakeWriter(const std::string& dir, const Rig& rig, const TakeInfo& i
   // reader refuses it until finish() or recovery replaces it.
   m.writeInfo();
   m.syncAll();
+  if (m.options.background_sync) m.sync_thread = std::thread([&m] { m.syncLoop(); });
 }
 
 TakeWriter::~TakeWriter() {
-  if (!impl_ || impl_->finished) return;
+  if (!impl_) return;
+  impl_->stopSyncThread();
+  if (impl_->finished) return;
   for (auto& fd : impl_->frame_fds) ::fdatasync(fd.get());
   ::fdatasync(impl_->wal_fd.get());
 }
@@ -539,6 +577,14 @@ void TakeWriter::writeSet(uint32_t set_index, double timestamp,
   Impl& m = *impl_;
   MUGEN_CHECK(!m.finished, m.dir, "writeSet after finish()");
   MUGEN_CHECK(!m.failed, m.dir, "take already ended by an earlier error: " << m.failure);
+  if (m.options.background_sync) {
+    std::string err;
+    {
+      std::lock_guard<std::mutex> lock(m.sync_mutex);
+      err = m.sync_error;
+    }
+    if (!err.empty()) m.fail("frame set " + std::to_string(set_index), err);
+  }
   const size_t n = m.info.cameras.size();
   MUGEN_CHECK(images.size() == n, m.dir + ": frame set " + std::to_string(set_index),
               images.size() << " images for " << n << " cameras");
@@ -622,6 +668,7 @@ void TakeWriter::writeSet(uint32_t set_index, double timestamp,
   m.have_set = true;
   m.last_set = set_index;
   m.info.frame_count = set_index + 1;
+  if (m.options.background_sync) return;
   const auto now = std::chrono::steady_clock::now();
   if (std::chrono::duration<double>(now - m.last_sync).count() >= m.options.fsync_interval_s)
     m.syncAll();
@@ -652,8 +699,16 @@ void TakeWriter::finish(const std::string& status, const std::string& error) {
   MUGEN_CHECK(!m.finished, m.dir, "finish() called twice");
   MUGEN_CHECK(status == "complete" || status == "aborted", m.dir,
               "finish status must be \"complete\" or \"aborted\", got \"" << status << "\"");
+  m.stopSyncThread();
   std::string err = error;
   std::string st = status;
+  {
+    std::lock_guard<std::mutex> lock(m.sync_mutex);
+    if (!m.sync_error.empty() && !m.failed) {
+      m.failed = true;
+      m.failure = m.sync_error;
+    }
+  }
   if (m.failed) {
     st = "aborted";
     if (err.empty()) err = m.failure;

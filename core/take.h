@@ -48,6 +48,10 @@ struct TakeInfo {
 
 struct TakeWriterOptions {
   double fsync_interval_s = 0.5;  // bounded loss on a crash
+  // fdatasync on a thread of its own instead of inside writeSet(), so a disk that is slower
+  // for a while than the cameras never stalls the caller (the page cache takes the slack; a
+  // killed process loses nothing written). A sync error ends the take at the next writeSet().
+  bool background_sync = false;
 };
 
 class TakeWriter {

@@ -5,6 +5,7 @@
 #include <ifaddrs.h>
 #include <netinet/in.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -12,6 +13,7 @@
 
 #include "capture/aravis/aravis_system.h"
 #include "capture/aravis/test_pattern.h"
+#include "capture/camera/thread_priority.h"
 #include "core/error.h"
 
 namespace mugen::capture {
@@ -56,9 +58,22 @@ class AravisCamera final : public CameraSource {
   AravisCamera(const CameraConfig& cfg, double fps, uint32_t index) : cfg_(cfg), fps_(fps) {
     serial_ = !cfg.address.empty() ? cfg.address : !cfg.serial.empty() ? cfg.serial : cfg.device_id;
     where_ = "camera " + cfg.name + " (" + serial_ + ")";
-    open();
-    configure();
-    if (cfg.test_stamp) {
+    try {
+      open();
+      configure();
+      if (cfg.test_stamp) stampFake(index);
+    } catch (...) {
+      // A constructor that throws gets no destructor: without this the control-lost handler
+      // would stay connected to a freed object and Aravis's heartbeat thread would write into
+      // it (a reconnect that fails half-way, e.g. while the camera reboots).
+      release();
+      throw;
+    }
+  }
+
+  void stampFake(uint32_t index) {
+    const CameraConfig& cfg = cfg_;
+    {
       ArvDevice* dev = arv_camera_get_device(camera_);
       MUGEN_CHECK(ARV_IS_FAKE_DEVICE(dev), where_ + ": test_stamp",
                   "stamping is only possible on an in-process fake camera (device_id \"Fake_1\")");
@@ -68,7 +83,7 @@ class AravisCamera final : public CameraSource {
       aravis::installStampPattern(fake, index);
       // Every in-process fake camera ticks on multiples of its period in absolute time, so fake
       // cameras of one studio expose together, as if sharing a trigger line.
-      arv_fake_camera_set_trigger_frequency(fake, fps);
+      arv_fake_camera_set_trigger_frequency(fake, fps_);
     }
   }
 
@@ -77,10 +92,15 @@ class AravisCamera final : public CameraSource {
       stop();
     } catch (...) {
     }
-    if (camera_) {
-      if (lost_handler_) g_signal_handler_disconnect(arv_camera_get_device(camera_), lost_handler_);
-      g_object_unref(camera_);
-    }
+    release();
+  }
+
+  void release() {
+    if (!camera_) return;
+    if (lost_handler_) g_signal_handler_disconnect(arv_camera_get_device(camera_), lost_handler_);
+    lost_handler_ = 0;
+    g_object_unref(camera_);
+    camera_ = nullptr;
   }
 
   const std::string& name() const override { return cfg_.name; }
@@ -93,12 +113,27 @@ class AravisCamera final : public CameraSource {
   void start() override {
     if (stream_) return;
     GError* err = nullptr;
-    stream_ = arv_camera_create_stream(camera_, nullptr, nullptr, &err);
+    const bool gv = arv_camera_is_gv_device(camera_);
+    if (gv)
+      arv_gv_device_set_stream_options(ARV_GV_DEVICE(arv_camera_get_device(camera_)),
+                                       cfg_.packet_socket ? ARV_GV_STREAM_OPTION_NONE
+                                                          : ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
+    stream_ = arv_camera_create_stream(camera_, &AravisCamera::streamEvent, this, &err);
     MUGEN_CHECK(stream_, where_, "cannot create the stream: " << takeError(&err));
     const guint payload = arv_camera_get_payload(camera_, &err);
     MUGEN_CHECK(!err, where_, "cannot read the payload size: " << takeError(&err));
     MUGEN_CHECK(payload >= frameBytes(), where_,
                 "payload " << payload << " bytes is smaller than the image (" << frameBytes() << ")");
+    if (gv && ARV_IS_GV_STREAM(stream_)) {
+      // Without the packet socket (root or CAP_NET_RAW gives Aravis a 32 MB ring), frames wait
+      // in the UDP socket while the receive thread is descheduled; Aravis's automatic size is one
+      // payload, which with the kernel's per-packet overhead does not even hold one frame. The
+      // kernel caps this at net.core.rmem_max (docs/capture.md).
+      const guint64 want = cfg_.socket_buffer_bytes > 0 ? static_cast<guint64>(cfg_.socket_buffer_bytes)
+                                                        : std::min<guint64>(8ull * payload, 64ull << 20);
+      g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
+                   static_cast<gint>(want), nullptr);
+    }
     for (int i = 0; i < cfg_.buffers; ++i) arv_stream_push_buffer(stream_, arv_buffer_new_allocate(payload));
     arv_camera_start_acquisition(camera_, &err);
     MUGEN_CHECK(!err, where_, "cannot start acquisition: " << takeError(&err));
@@ -173,6 +208,14 @@ class AravisCamera final : public CameraSource {
     GError* err = nullptr;
     arv_camera_software_trigger(camera_, &err);
     MUGEN_CHECK(!err, where_, "software trigger failed: " << takeError(&err));
+  }
+
+  // Runs on Aravis's receive thread.
+  static void streamEvent(void* self, ArvStreamCallbackType type, ArvBuffer*) {
+    auto* cam = static_cast<AravisCamera*>(self);
+    if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
+    nameThisThread("rx-" + cam->cfg_.name);
+    if (cam->cfg_.realtime) cam->rx_priority_ = raiseThisThread(20);
   }
 
   CameraStats stats() override {
@@ -316,6 +359,7 @@ class AravisCamera final : public CameraSource {
   ArvStream* stream_ = nullptr;
   gulong lost_handler_ = 0;
   std::atomic<bool> lost_{false};
+  std::string rx_priority_ = "normal";
   int width_ = 0, height_ = 0;
   bool have_offset_ = false;
   double clock_offset_ = 0;
@@ -328,6 +372,11 @@ class AravisCamera final : public CameraSource {
 
 std::unique_ptr<CameraSource> openAravisCamera(const CameraConfig& config, double fps,
                                                uint32_t camera_index) {
+  // Opening builds the camera's GenICam document and starts Aravis's threads; cameras that
+  // reconnect from their own grab threads at the same time corrupted Aravis's DOM objects here,
+  // so one camera opens at a time.
+  static std::mutex open_mutex;
+  std::lock_guard<std::mutex> lock(open_mutex);
   return std::make_unique<AravisCamera>(config, fps, camera_index);
 }
 

@@ -2,6 +2,7 @@
 
 #include <arv.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 
@@ -53,13 +54,23 @@ std::string checkStamped(const Image& img, Stamp* stamp) {
   std::memcpy(&stamp->camera, img.data.data() + 4, 4);
   std::memcpy(&stamp->frame, img.data.data() + 8, 8);
   const size_t row_bytes = static_cast<size_t>(img.width) * bytesPerPixel(img.format);
+  if (row_bytes == 0) return "image has no rows";
   const uint8_t base = static_cast<uint8_t>(37 * stamp->camera + 11 * stamp->frame);
-  for (size_t i = 16; i < img.data.size(); ++i) {
-    const size_t row = i / row_bytes, x = i % row_bytes;
-    const uint8_t want = static_cast<uint8_t>(base + 3 * row + x);
-    if (img.data[i] != want)
-      return "byte " + std::to_string(i) + " is " + std::to_string(img.data[i]) + ", the stamp says " +
-             std::to_string(want);
+  // Row by row with a branch-free inner comparison (the integration test checks ~2 GB).
+  const uint8_t* d = img.data.data();
+  for (size_t row = 0; row * row_bytes < img.data.size(); ++row) {
+    const size_t start = row * row_bytes, end = std::min(img.data.size(), start + row_bytes);
+    const uint8_t rb = static_cast<uint8_t>(base + 3 * row);
+    const size_t from = std::max<size_t>(start, 16);
+    unsigned bad = 0;
+    for (size_t i = from; i < end; ++i) bad |= static_cast<uint8_t>(d[i] ^ static_cast<uint8_t>(rb + (i - start)));
+    if (!bad) continue;
+    for (size_t i = from; i < end; ++i) {
+      const uint8_t want = static_cast<uint8_t>(rb + (i - start));
+      if (d[i] != want)
+        return "byte " + std::to_string(i) + " is " + std::to_string(d[i]) + ", the stamp says " +
+               std::to_string(want);
+    }
   }
   return "";
 }

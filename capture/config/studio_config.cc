@@ -50,6 +50,7 @@ StudioConfig StudioConfig::parse(const std::string& text, const std::string& pat
   MUGEN_CHECK(c.fsync_interval_s > 0 && c.fsync_interval_s <= 1, path + ": fsync_interval_s",
               "must be in (0, 1] so a crash loses at most a second, got " << c.fsync_interval_s);
   c.reconnect_interval_s = get<double>(j, "reconnect_interval_s", 2, path);
+  c.realtime = get<bool>(j, "realtime", true, path);
   if (j.contains("sync")) {
     const json& s = j["sync"];
     const std::string where = path + ": sync";
@@ -118,6 +119,10 @@ StudioConfig StudioConfig::parse(const std::string& text, const std::string& pat
     else throw Error(where + ".trigger", "must be \"software\", \"free\" or a line (\"Line1\"), got \"" + trig + "\"");
     cc.buffers = get<int>(cj, "buffers", 16, where);
     MUGEN_CHECK(cc.buffers >= 2 && cc.buffers <= 1024, where + ".buffers", "must be 2..1024");
+    cc.socket_buffer_bytes = get<int>(cj, "socket_buffer_bytes", 0, where);
+    MUGEN_CHECK(cc.socket_buffer_bytes >= 0, where + ".socket_buffer_bytes", "must not be negative");
+    cc.packet_socket = get<bool>(cj, "packet_socket", true, where);
+    cc.realtime = c.realtime;
     cc.test_stamp = get<bool>(cj, "test_stamp", false, where);
     if (c.sync == SyncMode::kHardware)
       MUGEN_CHECK(cc.trigger != Trigger::kFreeRun, where + ".trigger",

@@ -29,6 +29,9 @@ struct CameraConfig {
   Trigger trigger = Trigger::kSoftware;
   std::string trigger_line = "Line1";  // for Trigger::kLine
   int buffers = 16;                    // stream buffer pool
+  int socket_buffer_bytes = 0;         // GigE UDP receive buffer; 0: 8 payloads, at most 64 MB
+  bool packet_socket = true;           // GigE: Aravis's packet-socket ring where permitted
+  bool realtime = true;                // the studio's "realtime", for the receive thread
   bool test_stamp = false;             // Aravis fake devices: stamp camera id + frame number
 };
 
@@ -45,6 +48,8 @@ struct StudioConfig {
   std::vector<std::string> interfaces;  // Aravis interfaces to enable ("GigEVision", "Fake", ...)
   double reconnect_interval_s = 2;
   double fsync_interval_s = 0.5;
+  // Receive, grab and trigger threads at SCHED_FIFO (else nice -10) where permitted.
+  bool realtime = true;
   std::vector<CameraConfig> cameras;
 
   // How late after its set's nominal time (plus learned latency) a frame may come.

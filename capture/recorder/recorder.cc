@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "capture/camera/open_camera.h"
+#include "capture/camera/thread_priority.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
@@ -67,6 +68,17 @@ Recorder::~Recorder() { shutdown(); }
 
 void Recorder::start(bool require_all) {
   if (running_) return;
+  // Aravis starts its own threads (heartbeat, receive) while a camera opens; they inherit the
+  // opening thread's scheduling, so the cameras open from a raised thread.
+  struct Raised {
+    bool on;
+    explicit Raised(bool r) : on(r) {
+      if (on) raiseThisThread(10);
+    }
+    ~Raised() {
+      if (on) lowerThisThread();
+    }
+  } raised(config_.realtime);
   for (auto& s : slots_) {
     try {
       auto cam = opener_(config_, s->index);
@@ -98,6 +110,7 @@ void Recorder::start(bool require_all) {
     }
   if (any_soft) trigger_thread_ = std::thread([this] { tickLoop(); });
   assemble_thread_ = std::thread([this] { assembleLoop(); });
+  writer_thread_ = std::thread([this] { writerLoop(); });
 }
 
 void Recorder::shutdown() {
@@ -109,6 +122,8 @@ void Recorder::shutdown() {
   for (auto& t : camera_trigger_threads_) t.join();
   camera_trigger_threads_.clear();
   if (assemble_thread_.joinable()) assemble_thread_.join();
+  queue_cv_.notify_all();
+  if (writer_thread_.joinable()) writer_thread_.join();
   for (auto& s : slots_) {
     if (s->thread.joinable()) s->thread.join();
     std::lock_guard<std::mutex> lock(s->mutex);
@@ -125,6 +140,8 @@ void Recorder::shutdown() {
 
 void Recorder::grabLoop(size_t i) {
   Slot& s = *slots_[i];
+  nameThisThread("grab-" + config_.cameras[i].name);
+  if (config_.realtime) raiseThisThread(10);
   while (running_) {
     if (!s.connected) {
       const double now = steadySeconds();
@@ -209,6 +226,8 @@ bool waitTick(const std::atomic<bool>& running, double origin, double period, ui
 }  // namespace
 
 void Recorder::tickLoop() {
+  nameThisThread("tick");
+  if (config_.realtime) raiseThisThread(10);
   const double period = 1.0 / config_.fps;
   uint64_t g = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period) + 1;
   while (waitTick(running_, tick_origin_, period, &g)) {
@@ -222,6 +241,8 @@ void Recorder::tickLoop() {
 }
 
 void Recorder::cameraTriggerLoop(size_t i) {
+  nameThisThread("trig-" + config_.cameras[i].name);
+  if (config_.realtime) raiseThisThread(15);
   const double period = 1.0 / config_.fps;
   Slot& s = *slots_[i];
   uint64_t g = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period) + 1;
@@ -275,19 +296,88 @@ void Recorder::writeSets(std::vector<FrameSet>& sets) {
       return;
     }
   }
+  publishTakeLocked();
+}
+
+void Recorder::publishTakeLocked() {
+  std::lock_guard<std::mutex> lock(take_mutex_);
+  shown_sets_written_ = sets_written_;
+  if (writer_) shown_cameras_ = writer_->info().cameras;
+}
+
+void Recorder::enqueueLocked(std::vector<FrameSet>& sets) {
+  if (sets.empty()) return;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    for (auto& set : sets) {
+      uint64_t bytes = 0;
+      for (const auto& f : set.frames)
+        if (f) bytes += f->image.data.size();
+      if (queue_bytes_ + bytes > max_queue_bytes_) {
+        // The disk has been slower than the cameras for longer than the queue covers: the set
+        // is recorded as missing (incomplete, its frames counted as dropped), never skipped.
+        for (size_t i = 0; i < set.frames.size(); ++i)
+          if (set.frames[i]) {
+            set.frames[i].reset();
+            ++queue_overflow_[i];
+          }
+        bytes = 0;
+      }
+      queue_bytes_ += bytes;
+      queue_.push_back(std::move(set));
+    }
+  }
+  queue_cv_.notify_one();
 }
 
 void Recorder::assembleLoop() {
+  nameThisThread("assemble");
+  if (config_.realtime) raiseThisThread(5);
   while (running_) {
     sleepFor(0.005);
-    std::lock_guard<std::mutex> wl(write_mutex_);
-    std::vector<FrameSet> sets;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!sync_) continue;
+    auto sets = sync_->poll(steadySeconds());
+    enqueueLocked(sets);
+  }
+}
+
+namespace {
+uint64_t setBytes(const FrameSet& set) {
+  uint64_t b = 0;
+  for (const auto& f : set.frames)
+    if (f) b += f->image.data.size();
+  return b;
+}
+}  // namespace
+
+void Recorder::writerLoop() {
+  nameThisThread("writer");
+  // Above every ordinary process but below all the frame handling: its work is bounded by what
+  // the cameras deliver, and on a busy host an ordinary writer falls behind for good.
+  if (config_.realtime) raiseThisThread(1);
+  while (running_) {
     {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!sync_) continue;
-      sets = sync_->poll(steadySeconds());
+      std::unique_lock<std::mutex> q(queue_mutex_);
+      queue_cv_.wait_for(q, std::chrono::milliseconds(100), [&] { return !queue_.empty() || !running_; });
+      if (queue_.empty()) continue;
     }
-    writeSets(sets);
+    // Sets leave the queue only under write_mutex_, so stopTake() (which drains it under the
+    // same lock) can never write a later set before an earlier one.
+    std::lock_guard<std::mutex> wl(write_mutex_);
+    for (;;) {
+      FrameSet set;
+      {
+        std::lock_guard<std::mutex> q(queue_mutex_);
+        if (queue_.empty()) break;
+        set = std::move(queue_.front());
+        queue_.pop_front();
+        queue_bytes_ -= setBytes(set);
+      }
+      std::vector<FrameSet> one(1);
+      one[0] = std::move(set);
+      writeSets(one);
+    }
   }
 }
 
@@ -297,28 +387,57 @@ void Recorder::endTakeLocked(const std::string& status, const std::string& error
   {
     std::lock_guard<std::mutex> lock(mutex_);
     sync = std::move(sync_);
+    // Whatever is still queued belongs to this take but will not be written (an error ended it,
+    // or max_sets was reached): it goes with the take as dropped.
+    std::lock_guard<std::mutex> q(queue_mutex_);
+    for (const auto& set : queue_)
+      if (!max_sets_ || set.index < max_sets_)
+        for (size_t i = 0; i < set.frames.size(); ++i)
+          if (set.frames[i]) writer_->countDropped(i, 1);
+    queue_.clear();
+    queue_bytes_ = 0;
+    for (size_t i = 0; i < queue_overflow_.size(); ++i) writer_->countDropped(i, queue_overflow_[i]);
+    queue_overflow_.assign(slots_.size(), 0);
+  }
+  std::vector<CameraStats> at_start;
+  {
+    std::lock_guard<std::mutex> lock(take_mutex_);
+    at_start = stats_at_start_;
   }
   if (sync) {
     for (size_t i = 0; i < slots_.size(); ++i) {
       uint64_t lost = sync->dropped(i);
+      if (lost) {
+        const auto& why = sync->dropReasons(i);
+        spdlog::warn("take {}: camera {}: {} frames fit no set ({} outside every window, {} after their set "
+                     "was final, {} a second frame for a set)",
+                     take_dir_, config_.cameras[i].name, lost, why.unplaced, why.late, why.duplicate);
+      }
       std::lock_guard<std::mutex> lock(slots_[i]->mutex);
-      if (slots_[i]->cam) {
+      if (slots_[i]->cam && i < at_start.size()) {
         const CameraStats now = slots_[i]->cam->stats();
-        const CameraStats& was = stats_at_start_[i];
+        const CameraStats& was = at_start[i];
         lost += (now.failures - std::min(now.failures, was.failures)) +
                 (now.underruns - std::min(now.underruns, was.underruns));
       }
       writer_->countDropped(i, lost);
     }
   }
+  std::string finish_error;
   try {
     writer_->finish(status, error);
   } catch (const Error& e) {
     // take.json could not be written (disk full, folder gone): the frames stay recoverable.
-    last_error_ = std::string(e.what()) + " (run `mugen-capture recover " + take_dir_ + "`)";
+    finish_error = std::string(e.what()) + " (run `mugen-capture recover " + take_dir_ + "`)";
   }
-  last_take_ = writer_->info();
-  if (!error.empty()) last_error_ = error;
+  {
+    std::lock_guard<std::mutex> lock(take_mutex_);
+    last_take_ = writer_->info();
+    last_error_ = !error.empty() ? error : !last_take_->error.empty() ? last_take_->error : finish_error;
+    recording_ = false;
+    shown_sets_written_ = sets_written_;
+    shown_cameras_.clear();
+  }
   writer_.reset();
   take_cv_.notify_all();
 }
@@ -331,7 +450,7 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
   TakeInfo info;
   info.source = config_.cameras[0].backend;
   info.fps = config_.fps;
-  stats_at_start_.assign(slots_.size(), {});
+  std::vector<CameraStats> at_start(slots_.size());
   for (size_t i = 0; i < slots_.size(); ++i) {
     Slot& s = *slots_[i];
     std::lock_guard<std::mutex> sl(s.mutex);
@@ -344,10 +463,11 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
     c.height = s.height;
     c.format = s.format;
     info.cameras.push_back(c);
-    if (s.cam) stats_at_start_[i] = s.cam->stats();
+    if (s.cam) at_start[i] = s.cam->stats();
   }
   TakeWriterOptions opt;
   opt.fsync_interval_s = config_.fsync_interval_s;
+  opt.background_sync = true;
   writer_ = std::make_unique<TakeWriter>(dir, rig_, info, opt);
   for (size_t i = 0; i < slots_.size(); ++i)
     if (backgrounds_[i] && backgrounds_[i]->width == info.cameras[i].width &&
@@ -357,14 +477,26 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     sync_ = std::make_unique<FrameSync>(slots_.size(), config_.sync, config_.fps, config_.tolerance(), kPatienceS);
+    for (size_t i = 0; i < slots_.size(); ++i)
+      if (config_.cameras[i].trigger == Trigger::kSoftware) sync_->expectCameraTriggers(i);
     // Set 0 is the next tick but one, so no camera thread is already past it.
     take_first_tick_ = static_cast<uint64_t>((take_start_s_ - tick_origin_) * config_.fps) + 2;
+    std::lock_guard<std::mutex> q(queue_mutex_);
+    queue_overflow_.assign(slots_.size(), 0);
   }
   take_dir_ = dir;
   max_sets_ = max_sets;
   sets_written_ = 0;
-  last_error_.clear();
-  last_take_.reset();
+  {
+    std::lock_guard<std::mutex> lock(take_mutex_);
+    stats_at_start_ = std::move(at_start);
+    recording_ = true;
+    shown_take_dir_ = dir;
+    shown_sets_written_ = 0;
+    shown_cameras_ = writer_->info().cameras;
+    last_error_.clear();
+    last_take_.reset();
+  }
   spdlog::info("take {} started ({} cameras)", dir, slots_.size());
 }
 
@@ -373,9 +505,8 @@ std::optional<TakeInfo> Recorder::stopTake() {
   // before the rest is flushed, so a stop does not leave a tail of incomplete sets.
   bool wait = false;
   {
-    std::lock_guard<std::mutex> wl(write_mutex_);
     std::lock_guard<std::mutex> lock(mutex_);
-    if (writer_ && sync_) {
+    if (sync_) {
       const double period = 1.0 / config_.fps;
       const auto tick = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period);
       uint32_t last = tick > take_first_tick_ ? static_cast<uint32_t>(tick - take_first_tick_) : 0;
@@ -396,21 +527,29 @@ std::optional<TakeInfo> Recorder::stopTake() {
   std::vector<FrameSet> sets;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (sync_) sets = sync_->flush();
+    if (sync_) {
+      auto rest = sync_->flush();
+      enqueueLocked(rest);
+    }
+    std::lock_guard<std::mutex> q(queue_mutex_);
+    for (auto& s : queue_) sets.push_back(std::move(s));
+    queue_.clear();
+    queue_bytes_ = 0;
   }
   if (writer_) writeSets(sets);
   if (writer_) endTakeLocked("complete", "");
+  std::lock_guard<std::mutex> lock(take_mutex_);
   return last_take_;
 }
 
 bool Recorder::waitTakeEnded(double timeout_s) {
-  std::unique_lock<std::mutex> lock(write_mutex_);
-  return take_cv_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !writer_; });
+  std::unique_lock<std::mutex> lock(take_mutex_);
+  return take_cv_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !recording_; });
 }
 
 bool Recorder::recording() const {
-  std::lock_guard<std::mutex> lock(write_mutex_);
-  return writer_ != nullptr;
+  std::lock_guard<std::mutex> lock(take_mutex_);
+  return recording_;
 }
 
 bool Recorder::waitStreaming(int frames, double timeout_s) {
@@ -504,15 +643,19 @@ nlohmann::json Recorder::cameras() {
 }
 
 nlohmann::json Recorder::status() {
+  // Never takes write_mutex_: the writer may be inside a slow write.
   nlohmann::json j;
   nlohmann::json cams = nlohmann::json::array();
   uint64_t bytes_per_set = 0;
+  std::vector<TakeCamera> take_cams;
+  std::vector<CameraStats> at_start;
+  bool recording = false;
   {
-    std::lock_guard<std::mutex> wl(write_mutex_);
-    std::lock_guard<std::mutex> lock(mutex_);
-    j["recording"] = writer_ != nullptr;
-    j["take"] = writer_ ? take_dir_ : std::string();
-    j["sets_written"] = sets_written_;
+    std::lock_guard<std::mutex> lock(take_mutex_);
+    recording = recording_;
+    j["recording"] = recording_;
+    j["take"] = recording_ ? shown_take_dir_ : std::string();
+    j["sets_written"] = shown_sets_written_;
     j["error"] = last_error_;
     if (last_take_) {
       j["last_take"] = {{"status", last_take_->status},
@@ -521,42 +664,55 @@ nlohmann::json Recorder::status() {
                         {"dropped_sets", last_take_->dropped_sets},
                         {"incomplete_sets", last_take_->incomplete_sets.size()}};
     }
-    for (size_t i = 0; i < slots_.size(); ++i) {
-      Slot& s = *slots_[i];
-      nlohmann::json c;
-      c["name"] = config_.cameras[i].name;
-      c["serial"] = s.serial;
-      c["connected"] = s.connected.load();
-      {
-        std::lock_guard<std::mutex> rl(s.rate_mutex);
-        const double since = steadySeconds() - s.rate_window_start;
-        c["fps"] = since > 2.0 ? 0.0 : s.fps;  // a silent camera has no rate
-      }
-      c["frames"] = s.frames.load();
-      uint64_t dropped = sync_ ? sync_->dropped(i) : 0;
-      {
-        std::lock_guard<std::mutex> sl(s.mutex);
-        if (s.cam) {
-          const CameraStats st = s.cam->stats();
-          c["stream_failures"] = st.failures;
-          c["stream_underruns"] = st.underruns;
-          if (writer_ && i < stats_at_start_.size())
-            dropped += (st.failures - std::min(st.failures, stats_at_start_[i].failures)) +
-                       (st.underruns - std::min(st.underruns, stats_at_start_[i].underruns));
-          if (std::isfinite(st.temperature_c)) c["temperature_c"] = st.temperature_c;
-        }
-        c["error"] = s.error;
-        c["reconnects"] = s.reconnects;
-      }
-      if (writer_) {
-        const auto& tc = writer_->info().cameras[i];
-        c["take_frames"] = tc.frames_recorded;
-        c["take_incomplete"] = tc.incomplete;
-        c["take_dropped"] = tc.dropped + dropped;
-      }
-      bytes_per_set += static_cast<uint64_t>(s.width) * s.height * bytesPerPixel(s.format);
-      cams.push_back(c);
+    take_cams = shown_cameras_;
+    at_start = stats_at_start_;
+  }
+  std::vector<uint64_t> sync_dropped(slots_.size(), 0);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (sync_)
+      for (size_t i = 0; i < slots_.size(); ++i) sync_dropped[i] = sync_->dropped(i);
+    std::lock_guard<std::mutex> q(queue_mutex_);
+    j["write_queue_sets"] = queue_.size();
+    j["write_queue_bytes"] = queue_bytes_;
+    if (recording)
+      for (size_t i = 0; i < slots_.size() && i < queue_overflow_.size(); ++i) sync_dropped[i] += queue_overflow_[i];
+  }
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    Slot& s = *slots_[i];
+    nlohmann::json c;
+    c["name"] = config_.cameras[i].name;
+    c["serial"] = s.serial;
+    c["connected"] = s.connected.load();
+    {
+      std::lock_guard<std::mutex> rl(s.rate_mutex);
+      const double since = steadySeconds() - s.rate_window_start;
+      c["fps"] = since > 2.0 ? 0.0 : s.fps;  // a silent camera has no rate
     }
+    c["frames"] = s.frames.load();
+    uint64_t dropped = sync_dropped[i];
+    {
+      std::lock_guard<std::mutex> sl(s.mutex);
+      if (s.cam) {
+        const CameraStats st = s.cam->stats();
+        c["stream_failures"] = st.failures;
+        c["stream_underruns"] = st.underruns;
+        if (recording && i < at_start.size())
+          dropped += (st.failures - std::min(st.failures, at_start[i].failures)) +
+                     (st.underruns - std::min(st.underruns, at_start[i].underruns));
+        if (std::isfinite(st.temperature_c)) c["temperature_c"] = st.temperature_c;
+      }
+      c["error"] = s.error;
+      c["reconnects"] = s.reconnects;
+      bytes_per_set += static_cast<uint64_t>(s.width) * s.height * bytesPerPixel(s.format);
+    }
+    if (recording && i < take_cams.size()) {
+      const auto& tc = take_cams[i];
+      c["take_frames"] = tc.frames_recorded;
+      c["take_incomplete"] = tc.incomplete;
+      c["take_dropped"] = tc.dropped + dropped;
+    }
+    cams.push_back(c);
   }
   j["cameras"] = cams;
   std::error_code ec;

@@ -2,10 +2,18 @@
 // the others go on), fires software triggers, assembles frame sets (FrameSync) and, during a
 // take, streams them to disk through TakeWriter. A write error ends the take cleanly ("aborted",
 // the error in status and take.json) and keeps what was written.
+//
+// Threads: one grab and one trigger thread per camera (raised priority where permitted, see
+// thread_priority.h), a tick thread, the assembler (FrameSync -> write queue) and the writer
+// (write queue -> TakeWriter). Only the writer touches the disk, so a slow disk delays neither
+// the cameras nor the control socket; the queue is bounded (max_queue_bytes) and a set that
+// does not fit is recorded as missing and counted, never silently lost.
 #pragma once
 
 #include <atomic>
 #include <condition_variable>
+#include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -55,6 +63,10 @@ class Recorder {
   nlohmann::json cameras();
   const StudioConfig& config() const { return config_; }
 
+  // Frame sets assembled but not yet written may hold at most this many bytes of images.
+  static constexpr uint64_t kDefaultMaxQueueBytes = uint64_t{2} << 30;
+  void setMaxQueueBytes(uint64_t bytes) { max_queue_bytes_ = bytes; }
+
  private:
   struct Slot;
   void grabLoop(size_t i);
@@ -64,34 +76,54 @@ class Recorder {
   void tickLoop();
   void cameraTriggerLoop(size_t i);
   void assembleLoop();
+  void writerLoop();
+  // Hands sets to the writer; called with mutex_ held so sets enter the queue in index order.
+  void enqueueLocked(std::vector<FrameSet>& sets);
   void endTakeLocked(const std::string& status, const std::string& error);
   void writeSets(std::vector<FrameSet>& sets);
+  void publishTakeLocked();  // copies the writer's counts for status()
 
   StudioConfig config_;
   Rig rig_;
   CameraOpener opener_;
   std::vector<std::unique_ptr<Slot>> slots_;
   std::atomic<bool> running_{false};
-  std::thread trigger_thread_, assemble_thread_;
+  std::thread trigger_thread_, assemble_thread_, writer_thread_;
   std::vector<std::thread> camera_trigger_threads_;
   double tick_origin_ = 0;
   uint64_t take_first_tick_ = 0;  // guarded by mutex_
 
-  // Lock order: write_mutex_ before mutex_. Grab threads take only mutex_, so a slow write or
-  // fsync never holds up the cameras.
-  mutable std::mutex write_mutex_;  // guards writer_ and the take state
+  // Lock order: write_mutex_, mutex_, queue_mutex_, take_mutex_. Grab threads take only
+  // mutex_, the assembler mutex_ and queue_mutex_; only the writer holds write_mutex_ while it
+  // writes, and status() never takes it, so a slow disk holds up neither cameras nor clients.
+  mutable std::mutex write_mutex_;  // guards writer_ and the take state below it
   mutable std::mutex mutex_;        // guards sync_ and take_first_tick_
-  std::condition_variable take_cv_;
   std::unique_ptr<FrameSync> sync_;
   std::unique_ptr<TakeWriter> writer_;
   std::string take_dir_;
   uint32_t max_sets_ = 0;
   double take_start_s_ = 0;
   uint64_t sets_written_ = 0;
-  std::string last_error_;
-  std::optional<TakeInfo> last_take_;
   std::vector<CameraStats> stats_at_start_;
   std::vector<std::optional<Image>> backgrounds_;
+
+  // The write queue (assembler -> writer).
+  std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<FrameSet> queue_;
+  uint64_t queue_bytes_ = 0;
+  uint64_t max_queue_bytes_ = kDefaultMaxQueueBytes;
+  std::vector<uint64_t> queue_overflow_;  // frames recorded as missing because the queue was full
+
+  // What status() shows of the take, copied by the writer (guarded by take_mutex_).
+  mutable std::mutex take_mutex_;
+  std::condition_variable take_cv_;
+  bool recording_ = false;
+  std::string shown_take_dir_;
+  uint64_t shown_sets_written_ = 0;
+  std::vector<TakeCamera> shown_cameras_;
+  std::string last_error_;
+  std::optional<TakeInfo> last_take_;
 
   // Background capture: frames collected per camera.
   std::mutex bg_mutex_;

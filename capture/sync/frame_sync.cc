@@ -15,11 +15,13 @@ FrameSync::FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance
       tolerance_(tolerance_s),
       patience_(patience_s),
       cam_triggers_(cameras),
+      expects_triggers_(cameras, false),
       first_id_(cameras),
       last_raw_(cameras),
       unwrapped_(cameras, 0),
       latency_(cameras),
       dropped_(cameras, 0),
+      reasons_(cameras),
       newest_(cameras, -1) {
   MUGEN_CHECK(cameras > 0 && fps > 0 && tolerance_s >= 0 && tolerance_s < 1.0 / fps, "sync",
               "invalid sync parameters (cameras " << cameras << ", fps " << fps << ", tolerance "
@@ -31,6 +33,11 @@ void FrameSync::addTrigger(uint32_t index, double time_s) { triggers_[index] = t
 void FrameSync::addCameraTrigger(size_t camera, uint32_t index, double time_s) {
   MUGEN_CHECK(camera < n_, "sync", "camera index " << camera << " out of range");
   cam_triggers_[camera][index] = time_s;
+}
+
+void FrameSync::expectCameraTriggers(size_t camera) {
+  MUGEN_CHECK(camera < n_, "sync", "camera index " << camera << " out of range");
+  expects_triggers_[camera] = true;
 }
 
 double FrameSync::nominal(uint32_t index) const {
@@ -58,6 +65,13 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
   if (mode_ == SyncMode::kHardware) {
     // Trigger order from the device counters; host time only aligns each camera's first frame
     // with the first frame of the take, so a camera that missed the first pulse starts at set 1.
+    // A camera fired by its own software trigger needs no guess: its first frame after its
+    // first trigger of the take answers that trigger.
+    const auto& own = cam_triggers_[c];
+    if (expects_triggers_[c] && newest_[c] < 0 && (own.empty() || f.host_time_s < own.begin()->second)) {
+      before_start_ = true;
+      return std::nullopt;
+    }
     if (!grid_origin_) grid_origin_ = f.host_time_s;
     // GigE Vision 1.x block ids are 16 bits and skip 0: unwrap them into a running counter.
     uint64_t id = f.frame_id;
@@ -69,6 +83,11 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
     }
     last_raw_[c] = f.frame_id;
     unwrapped_[c] = id;
+    if (!first_id_[c] && expects_triggers_[c]) {
+      const uint64_t answered = own.begin()->first;
+      if (id < answered) return std::nullopt;
+      first_id_[c] = id - answered;
+    }
     if (!first_id_[c]) {
       const double steps = std::max(0.0, std::round((f.host_time_s - *grid_origin_) / period_));
       if (static_cast<double>(id) < steps) return std::nullopt;
@@ -80,6 +99,10 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
     return static_cast<uint32_t>(k);
   }
   const auto& own = cam_triggers_[c];
+  if (expects_triggers_[c] && newest_[c] < 0 && (own.empty() || f.host_time_s < own.begin()->second)) {
+    before_start_ = true;
+    return std::nullopt;
+  }
   const bool triggered = !triggers_.empty() || !own.empty();
   if (!triggered && !grid_origin_) grid_origin_ = f.host_time_s;
   const double first_trigger =
@@ -120,11 +143,13 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
 
 void FrameSync::push(size_t c, CameraFrame f) {
   MUGEN_CHECK(c < n_, "sync", "camera index " << c << " out of range");
+  if (closed_) return;
   before_start_ = false;
   const auto idx = place(c, f);
   if (before_start_ || (idx && last_ && *idx > *last_)) return;
   if (!idx || *idx < next_emit_) {
     ++dropped_[c];
+    ++(idx ? reasons_[c].late : reasons_[c].unplaced);
     return;
   }
   auto it = pending_.find(*idx);
@@ -134,6 +159,7 @@ void FrameSync::push(size_t c, CameraFrame f) {
   }
   if (it->second.frames[c]) {
     ++dropped_[c];
+    ++reasons_[c].duplicate;
     return;
   }
   it->second.frames[c] = std::move(f);
@@ -177,6 +203,7 @@ std::vector<FrameSet> FrameSync::poll(double now) {
 }
 
 std::vector<FrameSet> FrameSync::flush() {
+  closed_ = true;
   std::vector<FrameSet> out;
   if (pending_.empty() && !last_) return out;
   uint32_t last = pending_.empty() ? 0 : pending_.rbegin()->first;

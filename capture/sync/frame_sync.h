@@ -43,16 +43,26 @@ class FrameSync {
   // Software triggers are fired per camera (a GigE trigger is a round trip to each camera), so
   // each camera's own firing time is its frames' reference when known.
   void addCameraTrigger(size_t camera, uint32_t index, double time_s);
+  // The camera answers only this take's software triggers: a frame that comes before its first
+  // trigger is registered answers an earlier one and is not the take's (never placed by grid).
+  void expectCameraTriggers(size_t camera);
   void push(size_t camera, CameraFrame frame);
   // Sets that are final (complete, or past their patience) in index order.
   std::vector<FrameSet> poll(double now_s);
   // Ends the take at set `last`: later frames are not the take's (ignored, not counted).
   void setLast(uint32_t last) { last_ = last; }
   bool done() const { return last_ && next_emit_ > *last_; }
-  // Everything still pending (at the end of a take), in index order.
+  // Everything still pending (at the end of a take), in index order. The take is over then:
+  // frames pushed afterwards are not the take's (ignored, not counted).
   std::vector<FrameSet> flush();
 
   uint64_t dropped(size_t camera) const { return dropped_[camera]; }
+  // Why frames were dropped, per camera: outside every set's window, after their set was
+  // final, or a second frame for one set.
+  struct DropReasons {
+    uint64_t unplaced = 0, late = 0, duplicate = 0;
+  };
+  const DropReasons& dropReasons(size_t camera) const { return reasons_[camera]; }
   uint32_t nextIndex() const { return next_emit_; }
 
  private:
@@ -65,17 +75,20 @@ class FrameSync {
   double period_, tolerance_, patience_;
   std::map<uint32_t, double> triggers_;
   std::vector<std::map<uint32_t, double>> cam_triggers_;
+  std::vector<bool> expects_triggers_;
   std::optional<double> grid_origin_;
   std::vector<std::optional<uint64_t>> first_id_;
   std::vector<std::optional<uint64_t>> last_raw_;
   std::vector<uint64_t> unwrapped_;
   std::vector<std::optional<double>> latency_;
   std::vector<uint64_t> dropped_;
+  std::vector<DropReasons> reasons_;
   std::map<uint32_t, FrameSet> pending_;
   std::map<uint32_t, double> first_arrival_;  // hardware mode: when a set's first frame came
   uint32_t next_emit_ = 0;
   bool before_start_ = false;
   std::optional<uint32_t> last_;
+  bool closed_ = false;
   std::vector<int64_t> newest_;  // newest set index per camera
 };
 

@@ -7,11 +7,13 @@
 #include <arv.h>
 
 #include <nlohmann/json.hpp>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "capture/aravis/test_pattern.h"
+#include "capture/camera/thread_priority.h"
 
 namespace mugen::test {
 
@@ -26,7 +28,16 @@ inline std::string fakeGigeSetup(int n) {
 
 class FakeGigeCameras {
  public:
+  // A real camera has its own processor; these share the host's with the daemon under test.
+  // Their threads (which inherit the creating thread's scheduling) therefore run at raised
+  // priority where permitted, so that a busy host delays them no more than hardware would be.
   explicit FakeGigeCameras(int n) {
+    // MUGEN_FAKE_PRIORITY=normal leaves them at the host's ordinary priority (to compare).
+    const char* pe = std::getenv("MUGEN_FAKE_PRIORITY");
+    priority_ = pe && std::string(pe) == "normal" ? "normal" : capture::raiseThisThread(30);
+    struct Lower {
+      ~Lower() { capture::lowerThisThread(); }
+    } lower;
     for (int i = 0; i < n; ++i) {
       const std::string serial = "MUGEN" + std::to_string(i);
       ArvGvFakeCamera* cam = arv_gv_fake_camera_new(fakeGigeAddress(i).c_str(), serial.c_str());
@@ -34,9 +45,11 @@ class FakeGigeCameras {
         throw std::runtime_error("fake GigE camera on " + fakeGigeAddress(i) + " did not start");
       ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(cam);
       capture::aravis::installStampPattern(fake, static_cast<uint32_t>(i));
-      // The fake looks for a software trigger once per trigger period; a real camera answers
-      // at once, so look every millisecond.
-      arv_fake_camera_set_trigger_frequency(fake, 1000.0);
+      // The fake looks for a latched software trigger once per "trigger period" and spins
+      // (polls with a zero timeout) through the last millisecond of each: at 1 kHz all eight
+      // fakes spin all the time and starve the host. 60 Hz looks twice per 30 fps frame, so no
+      // trigger is overwritten by the next one, answers within 17 ms, and spins 6% of the time.
+      arv_fake_camera_set_trigger_frequency(fake, 60.0);
       cams_.push_back(cam);
     }
   }
@@ -45,9 +58,11 @@ class FakeGigeCameras {
   }
   FakeGigeCameras(const FakeGigeCameras&) = delete;
   FakeGigeCameras& operator=(const FakeGigeCameras&) = delete;
+  const std::string& priority() const { return priority_; }
 
  private:
   std::vector<ArvGvFakeCamera*> cams_;
+  std::string priority_;
 };
 
 // A studio of n GigE cameras named by address (no discovery), software-triggered.
@@ -61,6 +76,7 @@ inline nlohmann::json fakeGigeStudio(int n, int w, int h, double fps, const std:
     j["cameras"].push_back({{"name", "cam" + std::to_string(i + 1)}, {"address", fakeGigeAddress(i)},
                             {"width", w}, {"height", h}, {"pixel_format", "Mono8"},
                             {"packet_size", 8000}, {"trigger", "software"}, {"buffers", 32},
+                            {"packet_socket", !std::getenv("MUGEN_GIGE_NO_PACKET_SOCKET")},
                             {"exposure_us", 1000}, {"gain_db", 0}});
   return j;
 }

@@ -92,3 +92,34 @@ TEST(FrameSync, SoftwareModeCountsFramesOutsideTheTolerance) {
   EXPECT_TRUE(sets[1].frames[1].has_value());
   EXPECT_EQ(sync.dropped(1), 1u);
 }
+
+// Software-triggered cameras: a frame that comes before the camera's first trigger of the take
+// answers an earlier trigger. It must not fill set 0 (found at 1024x768: it displaced the real
+// answer, which then counted as dropped), and in trigger order the first frame after the
+// camera's own first trigger is set 0 however late it comes.
+TEST(FrameSync, FramesBeforeACamerasFirstTriggerAreNotTheTakes) {
+  const double p = 1.0 / 30;
+  for (const SyncMode mode : {SyncMode::kSoftware, SyncMode::kHardware}) {
+    FrameSync sync(2, mode, 30, 0.7 * p, 0.3);
+    sync.expectCameraTriggers(0);
+    sync.expectCameraTriggers(1);
+    // Frames 40 answer the trigger before the take; they arrive before set 0's triggers.
+    sync.push(0, frame(40, 10 - 0.02, 99));
+    sync.push(1, frame(40, 10 - 0.01, 99));
+    for (uint32_t k = 0; k < 4; ++k) {
+      sync.addCameraTrigger(0, k, 10 + k * p);
+      sync.addCameraTrigger(1, k, 10 + k * p + 0.001);
+      sync.push(0, frame(41 + k, 10 + k * p + 0.002, static_cast<uint8_t>(k)));
+      // Camera 1 answers 16 ms late (more than half a period): still set k in both modes.
+      sync.push(1, frame(41 + k, 10 + k * p + 0.017, static_cast<uint8_t>(k)));
+    }
+    auto sets = sync.poll(11);
+    ASSERT_EQ(sets.size(), 4u) << static_cast<int>(mode);
+    for (uint32_t k = 0; k < 4; ++k) {
+      ASSERT_TRUE(sets[k].complete()) << k;
+      EXPECT_EQ(tagOf(sets[k], 0), k);
+      EXPECT_EQ(tagOf(sets[k], 1), k);
+    }
+    EXPECT_EQ(sync.dropped(0) + sync.dropped(1), 0u);
+  }
+}
