@@ -2,7 +2,10 @@
 // 1024x768, 30 fps, software trigger, recorded by the daemon (a child process) for 60 s.
 // Reports dropped frames (goal 0), incomplete sets, the daemon's CPU use and write throughput.
 // Environment: MUGEN_BENCH_SECONDS (60), MUGEN_BENCH_WIDTH (1024), MUGEN_BENCH_HEIGHT (768),
-// MUGEN_BENCH_CAMERAS (8), MUGEN_BENCH_SYNC (hardware = trigger order, or software). Runs itself inside a private network namespace (unshare -n).
+// MUGEN_BENCH_CAMERAS (8), MUGEN_BENCH_SYNC (hardware = trigger order, or software),
+// MUGEN_BENCH_DIR (where the take goes; default the temporary folder, i.e. the real disk).
+// Runs itself inside a private network namespace (unshare -n). The host is shared: the load
+// average before and after is reported with the numbers.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -13,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <thread>
 
@@ -29,6 +33,13 @@ namespace {
 int envInt(const char* name, int fallback) {
   const char* v = std::getenv(name);
   return v ? std::atoi(v) : fallback;
+}
+
+double loadAverage1() {
+  std::ifstream in("/proc/loadavg");
+  double l = 0;
+  in >> l;
+  return l;
 }
 
 double cpuSeconds(pid_t pid) {
@@ -51,7 +62,8 @@ void BM_CaptureFakeGigE(benchmark::State& state) {
   const fs::path self = fs::read_symlink("/proc/self/exe");
   const std::string bin = (self.parent_path().parent_path().parent_path() / "capture" / "mugen-capture").string();
   for (auto _ : state) {
-    const fs::path dir = fs::temp_directory_path() / ("mugen-capture-bench-" + std::to_string(::getpid()));
+    const char* base = std::getenv("MUGEN_BENCH_DIR");
+    const fs::path dir = (base ? fs::path(base) : fs::temp_directory_path()) / ("mugen-capture-bench-" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     test::FakeGigeCameras fakes(n);
@@ -73,12 +85,17 @@ void BM_CaptureFakeGigE(benchmark::State& state) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     capture::daemon::request(sock, {{"cmd", "start"}, {"take", "bench"}});
-    const double cpu0 = cpuSeconds(pid);
+    const double load0 = loadAverage1();
+    const double cpu0 = cpuSeconds(pid), self0 = cpuSeconds(::getpid());
     const auto t0 = std::chrono::steady_clock::now();
     std::this_thread::sleep_for(std::chrono::seconds(seconds));
-    const double cpu1 = cpuSeconds(pid);
+    const double cpu1 = cpuSeconds(pid), self1 = cpuSeconds(::getpid());
+    const double load1 = loadAverage1();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    capture::daemon::request(sock, {{"cmd", "stop"}});
+    const auto status = capture::daemon::request(sock, {{"cmd", "status"}}, 60);
+    const auto t_stop = std::chrono::steady_clock::now();
+    capture::daemon::request(sock, {{"cmd", "stop"}}, 600);
+    const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_stop).count();
     ::kill(pid, SIGTERM);
     int wst = 0;
     ::waitpid(pid, &wst, 0);
@@ -95,6 +112,15 @@ void BM_CaptureFakeGigE(benchmark::State& state) {
     state.counters["frames_missing"] = static_cast<double>(dropped);
     state.counters["incomplete_sets"] = static_cast<double>(r.info().incomplete_sets.size());
     state.counters["daemon_cpu_percent"] = 100.0 * (cpu1 - cpu0) / wall;
+    state.counters["fake_cameras_cpu_percent"] = 100.0 * (self1 - self0) / wall;
+    state.counters["load_before"] = load0;
+    state.counters["load_after"] = load1;
+    state.counters["write_queue_MB_at_end"] = status["status"].value("write_queue_bytes", 0.0) / 1e6;
+    state.counters["stop_s"] = stop_s;
+    std::string per_camera;
+    for (const auto& c : r.info().cameras)
+      per_camera += " " + c.name + ":" + std::to_string(c.dropped) + "/" + std::to_string(c.incomplete);
+    std::cout << "per camera dropped/missing:" << per_camera << "\n";
     state.counters["write_MBps"] = bytes / wall / 1e6;
     state.SetIterationTime(wall);
     fs::remove_all(dir);

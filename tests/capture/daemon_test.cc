@@ -3,6 +3,7 @@
 // kill -9 mid-take then `recover`, and a write failure (RLIMIT_FSIZE) mid-take.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -60,9 +61,13 @@ void expectTakeIntact(const TakeReader& r, uint32_t sets_at_least) {
   }
 }
 
-pid_t spawnDaemon(const std::string& studio, const std::string& log) {
+pid_t spawnDaemon(const std::string& studio, const std::string& log, rlim_t fsize_limit = RLIM_INFINITY) {
   const pid_t pid = ::fork();
   if (pid == 0) {
+    if (fsize_limit != RLIM_INFINITY) {
+      const rlimit lim{fsize_limit, fsize_limit};
+      ::setrlimit(RLIMIT_FSIZE, &lim);
+    }
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(fd, 1);
     ::dup2(fd, 2);
@@ -184,4 +189,39 @@ TEST(CaptureRecord, BadConfigAndMissingCameraGiveClearErrors) {
   EXPECT_EQ(test::runCommand(captureBin() + " record --config " + tmp.str("gone.json") + " --frames 3 --out " + tmp.str("t"), &out), 1);
   EXPECT_NE(out.find("camera gone (127.0.0.99)"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(tmp.str("t/take.json")));
+}
+
+// The same through the daemon: the take ends by itself, status names the error, the client's
+// stop says the take was aborted, and everything written before stays readable.
+TEST(CaptureDaemon, WriteFailureEndsTheTakeAndStatusShowsTheError) {
+  if (!test::enterPrivateNetns()) return;
+  test::TempDir tmp;
+  const std::string studio = writeStudio(tmp, 2, 320, 240);
+  const std::string sock = tmp.str("capture.sock");
+  // 3 MB per file: about 39 frames of 76.8 kB per camera.
+  const pid_t pid = spawnDaemon(studio, tmp.str("daemon.log"), 3'000'000);
+  for (int i = 0; i < 200 && !fs::exists(sock); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(sock)) << readFileText(tmp.str("daemon.log"));
+  call(sock, {{"cmd", "start"}, {"take", "full"}});
+  json st;
+  for (int i = 0; i < 200; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    st = call(sock, {{"cmd", "status"}})["status"];
+    if (!st["recording"].get<bool>()) break;
+  }
+  EXPECT_FALSE(st["recording"].get<bool>()) << st.dump();
+  EXPECT_NE(st["error"].get<std::string>().find("File too large"), std::string::npos) << st.dump();
+  EXPECT_NE(st["error"].get<std::string>().find("camera cam"), std::string::npos) << st.dump();
+  EXPECT_EQ(st["last_take"]["status"], "aborted") << st.dump();
+  const json stopped = call(sock, {{"cmd", "stop"}});
+  EXPECT_EQ(stopped["take"]["status"], "aborted") << stopped.dump();
+  ::kill(pid, SIGTERM);
+  int wst = 0;
+  ::waitpid(pid, &wst, 0);
+  EXPECT_TRUE(WIFEXITED(wst) && WEXITSTATUS(wst) == 0) << readFileText(tmp.str("daemon.log"));
+  TakeReader r(tmp.str("takes/full"));
+  EXPECT_EQ(r.info().status, "aborted");
+  EXPECT_NE(r.info().error.find("write failed: File too large"), std::string::npos) << r.info().error;
+  expectTakeIntact(r, 30);
+  EXPECT_LT(r.frameCount(), 45u);
 }
