@@ -72,6 +72,8 @@ inline nlohmann::json fakeGigeStudio(int n, int w, int h, double fps, const std:
                                      const std::string& socket, const std::string& sync = "hardware") {
   nlohmann::json j = {{"name", "fake-gige"}, {"fps", fps}, {"takes_dir", takes}, {"socket", socket},
                       {"aravis", {{"discovery", false}}}, {"sync", {{"mode", sync}}}};
+  // Timestamp matching: MUGEN_GIGE_TOLERANCE_MS overrides the default window (0.7 periods).
+  if (const char* t = std::getenv("MUGEN_GIGE_TOLERANCE_MS")) j["sync"]["tolerance_ms"] = std::atof(t);
   for (int i = 0; i < n; ++i)
     j["cameras"].push_back({{"name", "cam" + std::to_string(i + 1)}, {"address", fakeGigeAddress(i)},
                             {"width", w}, {"height", h}, {"pixel_format", "Mono8"},
