@@ -74,7 +74,7 @@ struct Footage {
   ImportOptions options(const std::string& out) const {
     ImportOptions o;
     for (const auto& n : names)
-      o.cameras.push_back({n, video(n), dir.str(n + "_bg.png"), calibration(n)});
+      o.cameras.push_back({n, video(n), dir.str(n + "_bg.png"), calibration(n), ""});
     o.metres_per_unit = 0.001;
     o.world_up = "-z";
     o.out_dir = dir.str(out);
