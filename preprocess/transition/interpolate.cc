@@ -5,9 +5,9 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "preprocess/transition/morph.h"
 
 namespace mugen::transition {
 
@@ -61,6 +61,14 @@ void checkPairs(const PartPairs& pairs) {
                                       << pairs.target[k].size() << " target points");
 }
 
+// Eq. 8 with the direction turned and the length blended, so that the length is kept.
+Vec3 blendSegment(const Vec3& d1, const Vec3& d2, double t) {
+  const float l1 = d1.norm(), l2 = d2.norm();
+  if (l1 < 1e-9f || l2 < 1e-9f) return (1 - t) * d1 + t * d2;
+  const float len = static_cast<float>((1 - t) * l1 + t * l2);
+  return len * slerpDirection(d1 / l1, d2 / l2, t);
+}
+
 int nodeAt(const std::vector<int>& v, size_t k) { return k < v.size() ? v[k] : -1; }
 
 }  // namespace
@@ -96,16 +104,7 @@ std::vector<std::vector<Vec3>> interpolateSkeleton(const PartPairs& pairs, doubl
     for (size_t p = 1; p < ps.size(); ++p) {
       // Eq. 7-10: the predecessor plus the blend of the two segment vectors; the blend turns the
       // direction and blends the length so that the segment keeps its length.
-      const Vec3 d1 = ps[p] - ps[p - 1], d2 = pt[p] - pt[p - 1];
-      const float l1 = d1.norm(), l2 = d2.norm();
-      Vec3 d;
-      if (l1 < 1e-9f || l2 < 1e-9f) {
-        d = (1 - t) * d1 + t * d2;
-      } else {
-        const float len = static_cast<float>((1 - t) * l1 + t * l2);
-        d = len * slerpDirection(d1 / l1, d2 / l2, t);
-      }
-      q[p] = q[p - 1] + d;
+      q[p] = q[p - 1] + blendSegment(ps[p] - ps[p - 1], pt[p] - pt[p - 1], t);
     }
     if (start >= 0 && !node_pos.count(start)) node_pos[start] = q.front();
     if (end >= 0) {
@@ -166,267 +165,91 @@ Skeleton skeletonFromParts(const std::vector<std::vector<Vec3>>& parts, const Pa
 
 namespace {
 
-// Flat list of skeleton points (part, index) and their positions.
-struct PointSet {
-  std::vector<Vec3> pos;
-  std::vector<std::pair<int, int>> ref;
-};
-
-PointSet flatten(const std::vector<std::vector<Vec3>>& parts) {
-  PointSet s;
-  for (size_t k = 0; k < parts.size(); ++k)
-    for (size_t p = 0; p < parts[k].size(); ++p) {
-      s.pos.push_back(parts[k][p]);
-      s.ref.push_back({static_cast<int>(k), static_cast<int>(p)});
-    }
-  return s;
-}
-
-// Eq. 11-12: the nearest skeleton point that the vertex faces (its normal points away from the
-// skeleton point), or the nearest one when it faces none.
-std::vector<int> followPoints(const Mesh& m, const PointSet& pts, size_t* unfacing) {
-  std::vector<int> follow(m.positions.size(), 0);
-  std::vector<uint8_t> fell_back(m.positions.size(), 0);
-  tbb::parallel_for(size_t{0}, m.positions.size(), [&](size_t i) {
-    const Vec3& v = m.positions[i];
-    const Vec3& n = m.normals[i];
-    float best = std::numeric_limits<float>::max(), best_any = best;
-    int bi = -1, bi_any = 0;
-    for (size_t j = 0; j < pts.pos.size(); ++j) {
-      const Vec3 d = v - pts.pos[j];
-      const float d2 = d.squaredNorm();
-      if (d2 < best_any) {
-        best_any = d2;
-        bi_any = static_cast<int>(j);
-      }
-      if (d2 < best && n.dot(d) > 0) {
-        best = d2;
-        bi = static_cast<int>(j);
-      }
-    }
-    follow[i] = bi >= 0 ? bi : bi_any;
-    fell_back[i] = bi < 0;
-  });
-  if (unfacing)
-    for (uint8_t f : fell_back) *unfacing += f;
-  return follow;
-}
-
-// Local frames (Eq. 14-16, 19-20) of every skeleton point at every step j = 0 .. f+1 of the
-// interpolation: x along the segment, y along the point's motion toward the next step
-// (orthogonalised), z = x × y. A point that hardly moves has no motion direction; it uses the
-// world's up (or x) made orthogonal to the segment instead, at every step, so its frames stay
-// consistent along the path.
-struct Frames {
-  // rot[j][point] columns x y z; origin[j][point].
-  std::vector<std::vector<Eigen::Matrix3f>> rot;
-  std::vector<std::vector<Vec3>> origin;
-};
-
-Frames buildFrames(const std::vector<std::vector<std::vector<Vec3>>>& steps) {
-  const size_t nsteps = steps.size();
-  Frames F;
-  F.rot.resize(nsteps);
-  F.origin.resize(nsteps);
-  std::vector<PointSet> flat;
-  for (const auto& s : steps) flat.push_back(flatten(s));
-  const size_t npts = flat[0].pos.size();
-  auto segment = [&](size_t j, size_t i) {
-    const auto [k, p] = flat[j].ref[i];
-    const auto& part = steps[j][k];
-    Vec3 d = part.size() < 2 ? Vec3(0, 0, 1)
-             : p > 0         ? Vec3(part[p] - part[p - 1])
-                             : Vec3(part[1] - part[0]);
-    const float n = d.norm();
-    return n > 1e-9f ? Vec3(d / n) : Vec3(0, 0, 1);
-  };
-  auto motion = [&](size_t j, size_t i) {
-    const size_t a = j + 1 < nsteps ? j : j - 1;  // the last step reuses the one before
-    return Vec3(flat[a + 1].pos[i] - flat[a].pos[i]);
-  };
-  std::vector<uint8_t> use_motion(npts, 1);
-  for (size_t i = 0; i < npts; ++i)
-    for (size_t j = 0; j < nsteps; ++j) {
-      const Vec3 x = segment(j, i);
-      const Vec3 m = motion(j, i);
-      if ((m - m.dot(x) * x).norm() < 2e-4f) {
-        use_motion[i] = 0;
-        break;
-      }
-    }
-  for (size_t j = 0; j < nsteps; ++j) {
-    F.rot[j].resize(npts);
-    F.origin[j] = flat[j].pos;
-    for (size_t i = 0; i < npts; ++i) {
-      const Vec3 x = segment(j, i);
-      Vec3 ref = use_motion[i] ? motion(j, i) : Vec3(0, 0, 1);
-      if (!use_motion[i] && std::abs(x.z()) > 0.95f) ref = Vec3(1, 0, 0);
-      Vec3 y = ref - ref.dot(x) * x;
-      y = y.norm() > 1e-12f ? Vec3(y.normalized()) : Vec3(x.unitOrthogonal());
-      F.rot[j][i].col(0) = x;
-      F.rot[j][i].col(1) = y;
-      F.rot[j][i].col(2) = x.cross(y);
-    }
+// Eq. 7-10 for each part on its own, from the blend of its start points: exact at both ends,
+// which the junction-keeping version is not where the two skeletons' topologies disagree. The
+// mesh rides this one.
+std::vector<std::vector<Vec3>> interpolatePartsFree(const PartPairs& pairs, double t) {
+  std::vector<std::vector<Vec3>> out(pairs.source.size());
+  for (size_t k = 0; k < pairs.source.size(); ++k) {
+    const auto& ps = pairs.source[k];
+    const auto& pt = pairs.target[k];
+    auto& q = out[k];
+    q.resize(ps.size());
+    q[0] = (1 - t) * ps[0] + t * pt[0];
+    for (size_t p = 1; p < ps.size(); ++p) q[p] = q[p - 1] + blendSegment(ps[p] - ps[p - 1], pt[p] - pt[p - 1], t);
   }
-  return F;
-}
-
-// Vertex-to-vertex adjacency of a mesh.
-std::vector<std::vector<uint32_t>> adjacency(const Mesh& m) {
-  std::vector<std::vector<uint32_t>> adj(m.positions.size());
-  for (const Triangle& t : m.triangles)
-    for (int e = 0; e < 3; ++e) {
-      adj[t[e]].push_back(t[(e + 1) % 3]);
-      adj[t[(e + 1) % 3]].push_back(t[e]);
-    }
-  for (auto& a : adj) {
-    std::sort(a.begin(), a.end());
-    a.erase(std::unique(a.begin(), a.end()), a.end());
-  }
-  return adj;
+  return out;
 }
 
 }  // namespace
+
+double easedBlend(double t, double ease) {
+  const double s = t * t * (3 - 2 * t);
+  return (1 - ease) * t + ease * s;
+}
 
 TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target_in,
                                        const PartPairs& pairs, const TransitionOptions& options) {
   checkPairs(pairs);
   MUGEN_CHECK(options.frames >= 1, "transition", "needs at least one in-between frame");
+  const int f = options.frames;
+  std::vector<std::vector<std::vector<Vec3>>> steps(f + 2);
+  for (int j = 0; j < f + 2; ++j) steps[j] = interpolateSkeleton(pairs, easedBlend(static_cast<double>(j) / (f + 1), options.ease));
+  TransitionFrames out;
+  for (int k = 1; k <= f; ++k) {
+    out.t.push_back(static_cast<double>(k) / (f + 1));
+    out.blend.push_back(easedBlend(out.t.back(), options.ease));
+    out.skeletons.push_back(skeletonFromParts(steps[k], pairs));
+  }
   if (source_in.empty() || target_in.empty()) {
     // Skeleton-only clips (no surface): the transition carries the skeletons alone.
-    TransitionFrames out;
-    for (int k = 1; k <= options.frames; ++k) {
-      const double t = static_cast<double>(k) / (options.frames + 1);
-      out.t.push_back(t);
-      out.meshes.emplace_back();
-      out.skeletons.push_back(skeletonFromParts(interpolateSkeleton(pairs, t), pairs));
-    }
+    out.meshes.resize(f);
     return out;
   }
   Mesh source = source_in, target = target_in;
   if (source.normals.size() != source.positions.size()) source.computeNormals();
   if (target.normals.size() != target.positions.size()) target.computeNormals();
 
-  // The skeleton at every step j: j = 0 the source, j = f + 1 the target.
-  const int f = options.frames;
-  const int nsteps = f + 2;
-  std::vector<std::vector<std::vector<Vec3>>> steps(nsteps);
-  std::vector<double> ts(nsteps);
-  for (int j = 0; j < nsteps; ++j) {
-    ts[j] = static_cast<double>(j) / (f + 1);
-    steps[j] = interpolateSkeleton(pairs, ts[j]);
+  // Both ways: the source carried onto the target for the first half, the target carried back
+  // onto the source for the second, so that each half keeps a closed mesh's connectivity and
+  // each end of the transition starts from the very vertices of the frame it joins.
+  std::vector<std::vector<std::vector<Vec3>>> free_steps(f + 2);
+  std::vector<float> blend(f + 2);
+  for (int j = 0; j < f + 2; ++j) {
+    blend[j] = static_cast<float>(easedBlend(static_cast<double>(j) / (f + 1), options.ease));
+    free_steps[j] = interpolatePartsFree(pairs, blend[j]);
   }
-  const Frames frames = buildFrames(steps);
-  const PointSet src_pts = flatten(steps.front());
-  const PointSet tgt_pts = flatten(steps.back());
-
-  TransitionFrames out;
-  const std::vector<int> follow_src = followPoints(source, src_pts, &out.unfacing_vertices);
-  const std::vector<int> follow_tgt = followPoints(target, tgt_pts, nullptr);
-
-  // Target vertices grouped by the point they follow, in that point's local frame at the end.
-  const size_t npts = src_pts.pos.size();
-  std::vector<std::vector<uint32_t>> groups(npts);
-  for (size_t i = 0; i < target.positions.size(); ++i) groups[follow_tgt[i]].push_back(static_cast<uint32_t>(i));
-  const int last = nsteps - 1;
-  auto toLocal = [&](int j, int point, const Vec3& v) {
-    return Vec3(frames.rot[j][point].transpose() * (v - frames.origin[j][point]));
-  };
-  auto toWorld = [&](int j, int point, const Vec3& l) {
-    return Vec3(frames.origin[j][point] + frames.rot[j][point] * l);
-  };
-  std::vector<Vec3> tgt_local(target.positions.size());
-  for (size_t i = 0; i < target.positions.size(); ++i) tgt_local[i] = toLocal(last, follow_tgt[i], target.positions[i]);
-
-  // Each source vertex's corresponding target vertex: the nearest in the local frame of the
-  // same skeleton point; where no target vertex follows that point, the nearest of the
-  // neighbouring points of the same part, and failing that the nearest in the world.
-  std::vector<uint32_t> match(source.positions.size());
-  tbb::parallel_for(size_t{0}, source.positions.size(), [&](size_t i) {
-    const int g = follow_src[i];
-    const Vec3 l = toLocal(0, g, source.positions[i]);
-    const auto [part, idx] = src_pts.ref[g];
-    float best = std::numeric_limits<float>::max();
-    int64_t bi = -1;
-    for (int r = 0; r < 4 && bi < 0; ++r) {
-      for (int sgn : {-1, 1}) {
-        if (r == 0 && sgn > 0) continue;
-        const int p = idx + sgn * r;
-        const int gi = g + (p - idx);
-        if (p < 0 || gi < 0 || static_cast<size_t>(gi) >= npts || src_pts.ref[gi].first != part) continue;
-        for (uint32_t v : groups[gi]) {
-          const Vec3 lv = r == 0 ? tgt_local[v] : toLocal(last, g, target.positions[v]);
-          const float d = (lv - l).squaredNorm();
-          if (d < best) {
-            best = d;
-            bi = v;
-          }
-        }
-      }
-    }
-    if (bi < 0)
-      for (size_t v = 0; v < target.positions.size(); ++v) {
-        const float d = (target.positions[v] - source.positions[i]).squaredNorm();
-        if (d < best) {
-          best = d;
-          bi = static_cast<int64_t>(v);
-        }
-      }
-    match[i] = static_cast<uint32_t>(bi);
-  });
-
-  // Local positions at both ends (Eq. 13), in the frames of the point the source vertex follows.
-  std::vector<Vec3> l1(source.positions.size()), l2(source.positions.size());
-  for (size_t i = 0; i < l1.size(); ++i) {
-    l1[i] = toLocal(0, follow_src[i], source.positions[i]);
-    l2[i] = toLocal(last, follow_src[i], target.positions[match[i]]);
-  }
-  // Smooth the correspondence field (the local displacement l2 - l1) over the source surface,
-  // so that neighbouring vertices that found neighbouring but not adjacent partners do not tear
-  // the surface apart. Local displacements are small where the shapes agree, so smoothing them
-  // does not shrink the shape (smoothing world displacements of a bending limb would).
-  std::vector<Vec3> disp(l1.size()), tmp(l1.size());
-  for (size_t i = 0; i < disp.size(); ++i) disp[i] = l2[i] - l1[i];
-  const auto adj = adjacency(source);
-  for (int it = 0; it < options.smoothing_iterations; ++it) {
-    tbb::parallel_for(size_t{0}, disp.size(), [&](size_t i) {
-      if (adj[i].empty()) {
-        tmp[i] = disp[i];
-        return;
-      }
-      Vec3 s = Vec3::Zero();
-      for (uint32_t j : adj[i]) s += disp[j];
-      tmp[i] = 0.5f * disp[i] + 0.5f * s / static_cast<float>(adj[i].size());
-    });
-    disp.swap(tmp);
-  }
-  for (size_t i = 0; i < l2.size(); ++i) l2[i] = l1[i] + disp[i];
-
+  blend.front() = 0;
+  blend.back() = 1;
+  const SkeletonPath path = makePath(free_steps, blend);
+  const OneWayMorph forward(source, target, path, options.morph);
+  const OneWayMorph backward(target, source, path.reversed(), options.morph);
+  out.unfacing_vertices = forward.unfacing() + backward.unfacing();
+  const bool colours = source.colors.size() == source.positions.size() &&
+                       target.colors.size() == target.positions.size();
   for (int k = 1; k <= f; ++k) {
-    const double t = ts[k];
+    const double t = blend[k];
+    const bool first_half = 2 * k <= f + 1;
+    const Mesh& own = first_half ? source : target;
+    const Mesh& other = first_half ? target : source;
+    const OneWayMorph& morph = first_half ? forward : backward;
+    const double w_other = first_half ? t : 1 - t;  // weight of the other mesh's colour
     Mesh m;
-    m.triangles = source.triangles;
-    m.positions.resize(source.positions.size());
-    m.colors.resize(source.positions.size());
-    const bool colours = source.colors.size() == source.positions.size() &&
-                         target.colors.size() == target.positions.size();
+    m.triangles = own.triangles;
+    m.positions = morph.positionsAt(static_cast<size_t>(first_half ? k : f + 1 - k));
+    m.colors.resize(m.positions.size());
     for (size_t i = 0; i < m.positions.size(); ++i) {
-      // Eq. 17-18: blend locally, back to the world through the interpolated frame.
-      const Vec3 l = static_cast<float>(1 - t) * l1[i] + static_cast<float>(t) * l2[i];
-      m.positions[i] = toWorld(k, follow_src[i], l);
-      if (colours) {
-        const Rgb& a = source.colors[i];
-        const Rgb& b = target.colors[match[i]];
-        for (int c = 0; c < 3; ++c)
-          m.colors[i][c] = static_cast<uint8_t>(std::lround((1 - t) * a[c] + t * b[c]));
-      } else {
+      if (!colours) {
         m.colors[i] = {200, 200, 200};
+        continue;
       }
+      const Rgb& a = own.colors[i];
+      const Rgb& b = other.colors[morph.partner()[i]];
+      for (int c = 0; c < 3; ++c)
+        m.colors[i][c] = static_cast<uint8_t>(std::lround((1 - w_other) * a[c] + w_other * b[c]));
     }
     m.computeNormals();
-    out.t.push_back(t);
     out.meshes.push_back(std::move(m));
-    out.skeletons.push_back(skeletonFromParts(steps[k], pairs));
   }
   return out;
 }

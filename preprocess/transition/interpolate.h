@@ -18,6 +18,7 @@
 
 #include "core/mesh.h"
 #include "core/skeleton.h"
+#include "preprocess/transition/morph.h"
 
 namespace mugen::transition {
 
@@ -39,20 +40,30 @@ std::vector<std::vector<Eigen::Vector3f>> interpolateSkeleton(const PartPairs& p
 std::vector<std::vector<Eigen::Vector3f>> interpolateSkeletonLinear(const PartPairs& pairs, double t);
 
 struct TransitionOptions {
-  int frames = 10;             // in-between frames f
-  int smoothing_iterations = 8;  // of the correspondence field over the source mesh
+  int frames = 10;  // in-between frames f
+  // Timing: frame k of f sits at u = k / (f + 1); its blend is (1 - ease) u + ease smoothstep(u),
+  // so that with ease > 0 the performer leaves the source frame and reaches the target gently
+  // instead of at the transition's full speed (0: the reference method's even steps).
+  double ease = 1.0;
+  MorphOptions morph;
 };
 
+// The blend of a frame at time fraction u (see TransitionOptions::ease).
+double easedBlend(double u, double ease);
+
 struct TransitionFrames {
-  std::vector<double> t;  // blend of each frame: (k + 1) / (f + 1)
+  std::vector<double> t;  // time fraction of each frame: (k + 1) / (f + 1)
+  std::vector<double> blend;  // its blend of source and target (eased, see TransitionOptions)
   std::vector<Mesh> meshes;
   std::vector<Skeleton> skeletons;
   // Diagnostics: vertices that found no facing skeleton point (fell back to the nearest).
   size_t unfacing_vertices = 0;
 };
 
-// `source` and `target` meshes need normals (computed when absent); `target` is aligned into the
-// source's coordinates. The meshes keep the source's connectivity (a closed source stays closed).
+// `source` and `target` meshes get normals when they have none; `target` is aligned into the
+// source's coordinates. The first half of the frames has the source's connectivity (the source
+// carried toward the target), the second half the target's (the target carried back), so every
+// frame is closed and whole when both ends are (docs/transitions.md).
 TransitionFrames interpolateTransition(const Mesh& source, const Mesh& target,
                                        const PartPairs& pairs, const TransitionOptions& options);
 

@@ -5,8 +5,14 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "core/clip.h"
+#include "core/error.h"
+#include "core/graph.h"
+#include "preprocess/link/match.h"
 #include "preprocess/link/search.h"
+#include "preprocess/transition/point_grid.h"
 #include "preprocess/transition/transition_builder.h"
+#include "tests/support/test_support.h"
 
 namespace mugen::transition {
 namespace {
@@ -187,6 +193,74 @@ TEST(MeshInterpolation, BendingTubeStaysClosedWholeAndKeepsItsVolume) {
   }
 }
 
+TEST(MeshInterpolation, AMeshWithItselfStaysItself) {
+  // Identical ends (a periodic motion joined a period apart): every in-between frame is the frame.
+  const auto a = arm(0.6, 0.1, 10);
+  const Mesh ma = tube(a, 0.05f);
+  TransitionOptions opt;
+  opt.frames = 6;
+  const TransitionFrames tf = interpolateTransition(ma, ma, onePart(a, a), opt);
+  ASSERT_EQ(tf.meshes.size(), 6u);
+  for (const Mesh& m : tf.meshes) {
+    ASSERT_EQ(m.positions.size(), ma.positions.size());
+    double worst = 0;
+    for (size_t i = 0; i < m.positions.size(); ++i) worst = std::max(worst, double((m.positions[i] - ma.positions[i]).norm()));
+    EXPECT_LT(worst, 1e-5);
+    EXPECT_EQ(m.colors, ma.colors);
+  }
+}
+
+TEST(MeshInterpolation, EachHalfStartsFromTheVerticesOfTheFrameItJoins) {
+  // The first half carries the source's vertices, the second the target's: the first and last
+  // frames lie a small step from the ends, whatever the meshes' vertex counts.
+  const auto a = arm(0.0, 0.0, 10), b = arm(0.5, 0.2, 14);
+  const Mesh ma = tube(a, 0.05f, 16), mb = tube(b, 0.05f, 20);
+  TransitionOptions opt;
+  opt.frames = 9;
+  PartPairs p = onePart(a, link::resamplePolyline(b, static_cast<int>(a.size())));
+  const TransitionFrames tf = interpolateTransition(ma, mb, p, opt);
+  ASSERT_EQ(tf.meshes.size(), 9u);
+  for (size_t k = 0; k < tf.meshes.size(); ++k)
+    EXPECT_EQ(tf.meshes[k].positions.size(), (k < 5 ? ma : mb).positions.size()) << "frame " << k;
+  // The arm's tip moves about 19 cm; a tenth of it is the step.
+  EXPECT_LT(meanDistanceToVertices(tf.meshes.front(), ma), 0.012);
+  EXPECT_LT(meanDistanceToVertices(tf.meshes.back(), mb), 0.012);
+  // Across the change of connectivity the shape goes on smoothly.
+  const double mid = meanDistanceToVertices(tf.meshes[4], tf.meshes[5]);
+  EXPECT_LT(mid, 0.015);
+}
+
+TEST(PointGrid, FindsTheSameNearestPointAsABruteForceScan) {
+  std::vector<Vec3> pts;
+  uint32_t state = 12345;
+  auto rnd = [&] {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<float>(state >> 8) / static_cast<float>(1u << 24);
+  };
+  for (int i = 0; i < 2000; ++i) pts.push_back(Vec3(rnd(), rnd() * 0.5f, rnd() * 2));
+  const PointGrid grid(pts, 0.05f);
+  std::vector<uint32_t> odd;
+  for (uint32_t i = 1; i < pts.size(); i += 2) odd.push_back(i);
+  const PointGrid odd_grid(pts, odd, 0.03f);
+  for (int q = 0; q < 300; ++q) {
+    // Queries inside and well outside the points' box.
+    const Vec3 p(rnd() * 3 - 1, rnd() * 3 - 1, rnd() * 4 - 1);
+    int64_t best = -1, best_odd = -1;
+    float bd = 1e30f, bdo = 1e30f;
+    for (uint32_t i = 0; i < pts.size(); ++i) {
+      const float d = (pts[i] - p).squaredNorm();
+      if (d < bd) bd = d, best = i;
+      if (i % 2 == 1 && d < bdo) bdo = d, best_odd = i;
+    }
+    float d2 = 0;
+    EXPECT_EQ(grid.nearest(p, &d2), best);
+    EXPECT_FLOAT_EQ(d2, bd);
+    EXPECT_EQ(odd_grid.nearest(p), best_odd);
+  }
+  EXPECT_EQ(PointGrid(pts, {}, 0.1f).nearest(Vec3::Zero()), -1);
+  EXPECT_THROW(PointGrid(pts, 0.0f), Error);
+}
+
 // A frame whose skeleton failed is never a transition endpoint: the search only joins frames
 // whose skeletons both exist.
 TEST(TransitionEndpoints, FailedSkeletonsAreNeverJoined) {
@@ -215,6 +289,48 @@ TEST(TransitionEndpoints, FailedSkeletonsAreNeverJoined) {
     EXPECT_NE(t.from_frame, 25u);
     EXPECT_NE(t.to_frame, 5u);
     EXPECT_NE(t.to_frame, 25u);
+  }
+}
+
+// And should one reach the builder anyway (a hand-edited graph), it is refused with the
+// transition named, not interpolated from an empty skeleton.
+TEST(TransitionEndpoints, BuilderRefusesAFailedSkeletonNamingTheTransition) {
+  test::TempDir dir;
+  const auto pts = arm(0.5, 0.0);
+  {
+    ClipWriter w(dir.str("a.clip"), "a", 30);
+    for (int f = 0; f < 3; ++f) {
+      ClipFrame cf;
+      cf.mesh = tube(pts, 0.05f);
+      cf.skeleton.nodes = {{pts.front(), SkeletonNode::Kind::kEndpoint}, {pts.back(), SkeletonNode::Kind::kEndpoint}};
+      SkeletonPart part;
+      part.points = pts;
+      part.start_node = 0;
+      part.end_node = 1;
+      cf.skeleton.parts.push_back(part);
+      cf.skeleton.valid = f != 2;
+      if (!cf.skeleton.valid) cf.skeleton = Skeleton{{}, {}, false};
+      w.append(cf);
+    }
+    w.finish();
+  }
+  MotionGraph g;
+  g.clips.push_back({"a", "a.clip", 3, 30});
+  TransitionClipBuilder builder(dir.str(), BuilderOptions{});
+  Transition good;
+  good.from_clip = good.to_clip = 0;
+  good.from_frame = 0;
+  good.to_frame = 1;
+  builder.build(g, 0, good);
+  EXPECT_EQ(good.length, 10u);
+  Transition bad = good;
+  bad.to_frame = 2;
+  try {
+    builder.build(g, 1, bad);
+    FAIL() << "a failed skeleton was joined";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("transition 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("skeleton failed"), std::string::npos) << e.what();
   }
 }
 

@@ -1,0 +1,98 @@
+// One mesh carried onto another along the interpolated skeleton, keeping its own connectivity
+// (the reference method's Eq. 11-18, made robust for carved hulls; docs/transitions.md).
+//
+// Each vertex follows the nearest skeleton point it faces (Eq. 11-12) and rides that point's
+// motion: the point's position, and the rotation that turns its tangent from the first step to
+// the current one (a frame transported along the path, Eq. 14 with a twist that cannot flip; see
+// the .cc for why the motion direction of Eq. 16 is not used). Its partner on the other mesh is
+// the nearest vertex, among those that follow the same skeleton part, to where the vertex would be
+// if it moved rigidly with its point. The resulting displacement field is smoothed over the mesh
+// so that neighbours land together, and the landing positions are put back onto the other
+// surface. In-between positions blend the two ends in the point's moving frame (Eq. 17-18); their
+// departure from the straight blend is smoothed over the mesh too, so that vertices following
+// different points (an armpit: arm and trunk) do not pull apart on the way.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "core/mesh.h"
+
+namespace mugen::transition {
+
+// Every skeleton point's position and unit tangent at every step j = 0 .. f + 1 of a transition.
+struct SkeletonPath {
+  std::vector<std::vector<Eigen::Vector3f>> pos;      // [step][point]
+  std::vector<std::vector<Eigen::Vector3f>> tangent;  // [step][point]
+  std::vector<int> part;                              // part of each point
+  std::vector<float> blend;                           // [step]: 0 at the first, 1 at the last
+
+  size_t steps() const { return pos.size(); }
+  size_t points() const { return part.size(); }
+  SkeletonPath reversed() const;  // the same path walked from the last step to the first
+};
+
+// steps[j][k] is part k's polyline at step j, blend[j] its blend (rising from 0 to 1); every step
+// has the same part sizes.
+SkeletonPath makePath(const std::vector<std::vector<std::vector<Eigen::Vector3f>>>& steps,
+                      const std::vector<float>& blend);
+
+struct MorphOptions {
+  int rounds = 4;                   // of finding partners and smoothing the field
+  int first_field_smoothing = 300;  // Laplacian passes over the displacement in the first round,
+  int field_smoothing = 10;         // ... in the last (geometric in between)
+  int path_smoothing = 8;    // passes over each frame's departure from the straight blend
+  int relax_passes = 20;     // spring passes of the landed mesh on the target surface
+  float grid_cell = 0.03f;   // metres, of the nearest-vertex grids
+  // A part's pairing is trusted when its points move on average at most trust_ratio times their
+  // mean distance to the other skeleton's nearest points, plus trust_margin metres; a point's,
+  // when besides its tangent turns by at most max_turn radians.
+  float trust_ratio = 2.0f;
+  float trust_margin = 0.05f;
+  float max_turn = 2.2f;
+};
+
+class OneWayMorph {
+ public:
+  // `from` and `to` need normals. `path.pos.front()` is from's skeleton, `.back()` to's.
+  OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& path, const MorphOptions& options);
+
+  // `from`'s vertices at step j (at the path's blend of that step): from's positions at j = 0,
+  // the landing positions on `to` at the last step.
+  std::vector<Eigen::Vector3f> positionsAt(size_t j) const;
+
+  // The `to` vertex nearest each landing position (for colours).
+  const std::vector<uint32_t>& partner() const { return partner_; }
+  const std::vector<Eigen::Vector3f>& landing() const { return landing_; }
+  // Vertices that faced no skeleton point (Eq. 12) and followed the nearest one instead.
+  size_t unfacing() const { return unfacing_; }
+  // Skeleton points whose pairing was trusted (the others' vertices take straight paths).
+  size_t trustedPoints() const;
+
+ private:
+  std::vector<Eigen::Vector3f> start_;  // from's positions
+  SkeletonPath path_;
+  MorphOptions options_;
+  std::vector<std::vector<uint32_t>> adjacency_;
+  std::vector<int> follow_;
+  std::vector<uint8_t> trusted_;                        // [point]
+  std::vector<std::vector<Eigen::Vector3f>> origin_;   // [step][point]: the point's place
+  std::vector<std::vector<Eigen::Quaternionf>> turn_;  // [step][point]: tangent at 0 -> at step
+  std::vector<Eigen::Vector3f> landing_;
+  std::vector<uint32_t> partner_;
+  size_t unfacing_ = 0;
+};
+
+// Eq. 11-12 for every vertex: the index of the nearest point it faces, or of the nearest point
+// when it faces none (counted in *unfacing).
+std::vector<int> followPoints(const Mesh& m, const std::vector<Eigen::Vector3f>& points, size_t* unfacing);
+
+// Vertex-to-vertex adjacency through the triangles.
+std::vector<std::vector<uint32_t>> vertexAdjacency(const Mesh& m);
+
+// `passes` of Laplacian smoothing (each value halfway to its neighbours' mean).
+void smoothOverMesh(const std::vector<std::vector<uint32_t>>& adjacency, int passes,
+                    std::vector<Eigen::Vector3f>* values);
+
+}  // namespace mugen::transition
