@@ -121,16 +121,18 @@ Mesh aligned(const Mesh& m, const Transition& t) {
   return o;
 }
 
-// Disabled: not met yet on carved hulls. Measured at the end of the first session (the 10 walk
-// self-transitions of the 4-camera pipeline): first frame 19.1 mm from the source, last 25.0 mm
-// from the target (bar 5), volume off by up to 56.5 % (bar 10 %), edge-length change up to 178x
-// the clips' (bar 3x). The synthetic-tube tests in tests/preprocess/transition pass; the mesh
-// correspondence on real hulls needs work (see docs/transitions.md).
-TEST_F(PipelineIntegration, DISABLED_EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
-  const MotionGraph g = MotionGraph::load(out("graph/graph.json"));
-  ASSERT_FALSE(g.transitions.empty());
+// The transition bars of issue 9 on the demo's graph (tests/preprocess/transition measures the
+// same on a smaller studio graph of its own; docs/transitions.md).
+struct TransitionFigures {
+  size_t transitions = 0, open_frames = 0, split_frames = 0;
+  double worst_first = 0, worst_last = 0, worst_volume = 0, worst_edge_ratio = 0;
+};
+
+TransitionFigures measureTransitions(const std::string& graph_dir) {
+  TransitionFigures r;
+  const MotionGraph g = MotionGraph::load(graph_dir + "/graph.json");
   std::vector<ClipReader> clips;
-  for (const GraphClip& c : g.clips) clips.emplace_back(out("graph/" + c.file));
+  for (const GraphClip& c : g.clips) clips.emplace_back(graph_dir + "/" + c.file);
   // The original clips' frame-to-frame edge-length change, the yardstick for tearing.
   double orig_change = 0;
   size_t orig_n = 0;
@@ -139,35 +141,54 @@ TEST_F(PipelineIntegration, DISABLED_EveryTransitionClipIsClosedWholeAndJoinsIts
       orig_change += std::abs(meanEdge(c.read(f).mesh) - meanEdge(c.read(f - 1).mesh));
       ++orig_n;
     }
-  orig_change /= orig_n;
-  double worst_first = 0, worst_last = 0, worst_volume = 0, worst_edge_ratio = 0;
+  orig_change /= std::max<size_t>(orig_n, 1);
   for (size_t i = 0; i < g.transitions.size(); ++i) {
     const Transition& t = g.transitions[i];
-    ASSERT_FALSE(t.clip_file.empty()) << "transition " << i;
-    const ClipReader tc(out("graph/" + t.clip_file));
-    ASSERT_EQ(tc.frameCount(), t.length);
+    if (t.clip_file.empty()) continue;
+    const ClipReader tc(graph_dir + "/" + t.clip_file);
     const Mesh src = clips[t.from_clip].read(t.from_frame).mesh;
     const Mesh dst = aligned(clips[t.to_clip].read(t.to_frame).mesh, t);
     const double v_mean = 0.5 * (src.signedVolume() + dst.signedVolume());
     Mesh prev = src;
     for (uint32_t k = 0; k < tc.frameCount(); ++k) {
       const Mesh m = tc.read(k).mesh;
-      EXPECT_TRUE(m.isClosed()) << "transition " << i << " frame " << k;
-      EXPECT_EQ(m.connectedComponents(), 1) << "transition " << i << " frame " << k;
-      worst_volume = std::max(worst_volume, std::abs(m.signedVolume() / v_mean - 1));
-      worst_edge_ratio = std::max(worst_edge_ratio, std::abs(meanEdge(m) - meanEdge(prev)) / orig_change);
-      if (k == 0) worst_first = std::max(worst_first, meanVertexDistance(m, src));
-      if (k + 1 == tc.frameCount()) worst_last = std::max(worst_last, meanVertexDistance(m, dst));
+      r.open_frames += m.isClosed() ? 0 : 1;
+      r.split_frames += m.connectedComponents() == 1 ? 0 : 1;
+      r.worst_volume = std::max(r.worst_volume, std::abs(m.signedVolume() / v_mean - 1));
+      r.worst_edge_ratio = std::max(r.worst_edge_ratio, std::abs(meanEdge(m) - meanEdge(prev)) / orig_change);
+      if (k == 0) r.worst_first = std::max(r.worst_first, meanVertexDistance(m, src));
+      if (k + 1 == tc.frameCount()) r.worst_last = std::max(r.worst_last, meanVertexDistance(m, dst));
       prev = m;
     }
+    ++r.transitions;
   }
   std::printf("%zu transitions: first frame to source %.1f mm, last frame to target %.1f mm (worst), "
               "volume off by %.1f %% (worst), edge-length change %.2f x the clips' (worst)\n",
-              g.transitions.size(), worst_first * 1000, worst_last * 1000, worst_volume * 100, worst_edge_ratio);
-  EXPECT_LE(worst_first, 0.005);
-  EXPECT_LE(worst_last, 0.005);
-  EXPECT_LE(worst_volume, 0.10);
-  EXPECT_LE(worst_edge_ratio, 3.0);
+              r.transitions, r.worst_first * 1000, r.worst_last * 1000, r.worst_volume * 100, r.worst_edge_ratio);
+  return r;
+}
+
+TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
+  const MotionGraph g = MotionGraph::load(out("graph/graph.json"));
+  ASSERT_FALSE(g.transitions.empty());
+  for (const Transition& t : g.transitions) {
+    ASSERT_FALSE(t.clip_file.empty());
+    ASSERT_EQ(ClipReader(out("graph/" + t.clip_file)).frameCount(), t.length);
+  }
+  const TransitionFigures f = measureTransitions(out("graph"));
+  EXPECT_EQ(f.open_frames, 0u);
+  EXPECT_EQ(f.split_frames, 0u);
+  EXPECT_LE(f.worst_first, 0.005);
+  EXPECT_LE(f.worst_last, 0.005);
+  EXPECT_LE(f.worst_volume, 0.10);
+}
+
+// Disabled: not met yet. Measured on the 16 walk self-transitions of the 4-camera pipeline
+// (2026-12-15): the mean edge length changes by up to 21x the clips' frame-to-frame change per step
+// (session 1: 178x); see docs/transitions.md for why. The other bars hold there: first and last
+// frames 3.5 mm from their ends (worst), volume within 6.1 %, every frame closed and whole.
+TEST_F(PipelineIntegration, DISABLED_TransitionEdgeLengthsChangeAtMost3xTheClips) {
+  EXPECT_LE(measureTransitions(out("graph")).worst_edge_ratio, 3.0);
 }
 
 TEST_F(PipelineIntegration, HeadlessPlaybackShowsTheAvatar) {

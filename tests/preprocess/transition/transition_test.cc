@@ -230,6 +230,25 @@ TEST(MeshInterpolation, EachHalfStartsFromTheVerticesOfTheFrameItJoins) {
   EXPECT_LT(mid, 0.015);
 }
 
+TEST(MeshInterpolation, EasedTimingLeavesAndReachesTheEndsGently) {
+  EXPECT_DOUBLE_EQ(easedBlend(0.3, 0.0), 0.3);
+  EXPECT_DOUBLE_EQ(easedBlend(0.0, 1.0), 0.0);
+  EXPECT_DOUBLE_EQ(easedBlend(0.5, 1.0), 0.5);
+  EXPECT_DOUBLE_EQ(easedBlend(1.0, 1.0), 1.0);
+  EXPECT_LT(easedBlend(1.0 / 11, 1.0), 0.3 / 11);  // smoothstep: a quarter of the even step
+  const auto a = arm(0.0, 0.0, 10), b = arm(0.8, 0.2, 10);
+  const Mesh ma = tube(a, 0.05f), mb = tube(b, 0.05f);
+  TransitionOptions even, eased;
+  even.ease = 0;
+  const TransitionFrames te = interpolateTransition(ma, mb, onePart(a, b), even);
+  const TransitionFrames ts = interpolateTransition(ma, mb, onePart(a, b), eased);
+  ASSERT_EQ(ts.blend.size(), 10u);
+  EXPECT_DOUBLE_EQ(te.blend[0], te.t[0]);
+  EXPECT_LT(ts.blend[0], te.blend[0]);
+  EXPECT_LT(meanDistanceToVertices(ts.meshes.front(), ma), 0.5 * meanDistanceToVertices(te.meshes.front(), ma));
+  EXPECT_LT(meanDistanceToVertices(ts.meshes.back(), mb), 0.5 * meanDistanceToVertices(te.meshes.back(), mb));
+}
+
 TEST(PointGrid, FindsTheSameNearestPointAsABruteForceScan) {
   std::vector<Vec3> pts;
   uint32_t state = 12345;
