@@ -85,6 +85,12 @@ std::string PipelineIntegration::log_;
 // frame of another (0 % transitionable for all 20 ordered pairs; walk, wave and crouch only link
 // with themselves, 80 / 78 / 40 %), so the graph is pruned to 'walk' alone. The skeletons' part
 // counts differ between motions on carved hulls; see the linking and skeleton notes.
+// Measured again in session 2 after the canonical six-part skeletons were merged (b805e65): 3.6 %
+// (idle->wave 38 %, wave->idle 20 %, 16 of 20 pairs 0 %), graph pruned to 'walk' alone. The
+// 4-camera hulls still thin to 6-36 parts per frame (idle 8-18, wave 13 on 40 frames, crouch 12
+// on 24), so only 12 % of frame pairs have equal part counts; linking the same motions' own
+// meshes, voxelised and thinned (LinkIntegration.BuiltinActorVoxelisedAndThinned), gives 6 parts
+// on 237 of 250 frames and 51.9 %, strongly connected.
 TEST_F(PipelineIntegration, DISABLED_GraphIsStronglyConnectedWithEnoughTransitionableFrames) {
   const auto report = readJsonFile(out("reports/link.json"));
   EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
