@@ -15,6 +15,7 @@ nlohmann::json toJson(const SkeletonStats& s) {
   return {{"volume_voxels", s.volume_voxels},
           {"dropped_voxels", s.dropped_voxels},
           {"opened_voxels", s.opened_voxels},
+          {"open_radius", s.open_radius},
           {"skeleton_voxels", s.skeleton_voxels},
           {"parts", s.parts},
           {"endpoints", s.endpoints},
@@ -72,9 +73,22 @@ Skeleton skeletonFromVolume(const VoxelVolume& volume, const SkeletonOptions& op
     if (input != &kept) kept = volume;
     stats.dropped_voxels = dropSmallComponents(kept, options.min_component_fraction);
     if (options.open_radius > 0) {
-      stats.opened_voxels = openByBall(kept, options.open_radius / kept.voxel_size);
-      // The opening can cut thin necks; what it cuts off small is dropped like a ghost.
-      stats.dropped_voxels += dropSmallComponents(kept, options.min_component_fraction);
+      // The opening can cut thin necks. What it cuts off small (a hand at a thin wrist) is
+      // dropped like a ghost; if it splits the body into large pieces (a head at a thin neck),
+      // the opening is retried at half and a quarter of the radius, then left out: it must not
+      // disconnect.
+      const int before = countComponents26(kept);
+      for (double radius = options.open_radius; radius > options.open_radius / 5; radius /= 2) {
+        VoxelVolume opened = kept;
+        const size_t removed = openByBall(opened, radius / opened.voxel_size);
+        const size_t dropped = dropSmallComponents(opened, options.min_component_fraction);
+        if (countComponents26(opened) > before) continue;
+        stats.opened_voxels = removed;
+        stats.dropped_voxels += dropped;
+        stats.open_radius = radius;
+        kept = std::move(opened);
+        break;
+      }
     }
     input = &kept;
   }

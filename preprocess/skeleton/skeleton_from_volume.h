@@ -48,6 +48,7 @@ struct SkeletonStats {
   size_t volume_voxels = 0;     // inside voxels given
   size_t dropped_voxels = 0;    // in components below min_component_fraction
   size_t opened_voxels = 0;     // removed by the opening
+  double open_radius = 0;       // metres: the opening's radius used (0: none)
   size_t skeleton_voxels = 0;   // after thinning
   GraphStats graph;
   int parts = 0, endpoints = 0, junctions = 0;

@@ -204,6 +204,21 @@ TEST(SkeletonMorphology, OpeningRemovesThinRodsKeepsTheBody) {
   EXPECT_EQ(thin_only.insideCount(), n);
 }
 
+// A head on a neck thinner than the opening's ball: the full opening would cut it off as a
+// second large piece, so a smaller one is used and the skeleton stays one piece.
+TEST(SkeletonGraph, OpeningNeverSplitsTheBody) {
+  VoxelVolume v(30, 30, 70, 0.01);
+  drawBall(v, {15, 15, 15}, 11);
+  drawBall(v, {15, 15, 52}, 11);
+  drawCapsule(v, {15, 15, 20}, {15, 15, 48}, 2);
+  SkeletonStats stats;
+  const Skeleton s = skeletonFromVolume(v, {}, &stats, "synthetic");
+  expectConsistent(s);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_GT(stats.open_radius, 0.0);
+  EXPECT_LT(stats.open_radius, SkeletonOptions{}.open_radius);
+}
+
 TEST(SkeletonGraph, EmptyVolumeGivesInvalidSkeleton) {
   const Skeleton s = skeletonOf(VoxelVolume(8, 8, 8, 0.005));
   EXPECT_FALSE(s.valid);
