@@ -219,8 +219,8 @@ TEST_F(TransitionIntegration, FirstAndLastFramesLieWithin5mmOfTheirEnds) {
 TEST_F(TransitionIntegration, VolumeStaysWithin10PercentOfTheEndsMean) { EXPECT_LE(m_.worst_volume, 0.10); }
 
 // Disabled: not met yet. Measured (walk 20 frames + wave 20 frames, 4-camera studio, 1 cm voxels;
-// and on the 26 walk self-transitions of the 50-frame demo clip): the worst step of the mean edge
-// length is about 25x the clips' frame-to-frame change (0.020 mm), the mean step about 7x. The
+// 2026-12-15): the worst step of the mean edge length is 14x the clips' frame-to-frame change
+// (0.022 mm), the mean step 3.9x (21x worst on the end-to-end test's 16 walk transitions). The
 // clips' meshes are all marching-cubes surfaces on one 1 cm grid, so their mean edge hardly moves;
 // a morphed mesh stretches where the two hulls differ (a carved web between the legs, a lifted
 // knee) and the switch of connectivity half way changes it by the two frames' difference.
