@@ -13,6 +13,7 @@
 
 #include "capture/studio/board_render.h"
 #include "capture/studio/renderer.h"
+#include "capture/studio/sim_record.h"
 #include "core/error.h"
 #include "core/fileio.h"
 #include "core/progress.h"
@@ -222,18 +223,7 @@ CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& o) {
     const std::vector<Eigen::Isometry3d> poses =
         calibrationPoses(rig, o.board, o.poses, o.seed, o.min_cameras, o.rig_path);
 
-    TakeInfo info;
-    info.source = "sim";
-    info.fps = 1;
-    info.has_ground_truth = true;
-    for (const Camera& c : rig.cameras) {
-      TakeCamera tc;
-      tc.name = c.name;
-      tc.serial = "sim:" + c.name;
-      tc.width = c.width;
-      tc.height = c.height;
-      info.cameras.push_back(tc);
-    }
+    const TakeInfo info = simTakeInfo(rig, 1);
     TakeWriter writer(o.take_dir, rig, info);
     try {
       const fs::path gt = fs::path(o.take_dir) / "ground_truth";

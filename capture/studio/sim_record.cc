@@ -119,19 +119,7 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
     checkRigSeesVolume(rig, meshBounds(first.mesh), o.rig_path + " (no capture_volume: the actor)");
   }
 
-  TakeInfo info;
-  info.source = "sim";
-  info.fps = o.fps;
-  info.has_ground_truth = true;
-  for (const Camera& c : rig.cameras) {
-    TakeCamera tc;
-    tc.name = c.name;
-    tc.serial = "sim:" + c.name;
-    tc.width = c.width;
-    tc.height = c.height;
-    tc.format = PixelFormat::kRgb8;
-    info.cameras.push_back(tc);
-  }
+  const TakeInfo info = simTakeInfo(rig, o.fps);
 
   StudioRenderer renderer(rig, {.samples = o.samples, .noise_sigma = o.noise_sigma, .seed = o.seed});
   TakeWriter writer(o.out_dir, rig, info);
@@ -217,6 +205,23 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   result.seconds = total.seconds();
   result.frame_sets_per_second = o.frames / std::max(result.seconds, 1e-9);
   return result;
+}
+
+TakeInfo simTakeInfo(const Rig& rig, double fps) {
+  TakeInfo info;
+  info.source = "sim";
+  info.fps = fps;
+  info.has_ground_truth = true;
+  for (const Camera& c : rig.cameras) {
+    TakeCamera tc;
+    tc.name = c.name;
+    tc.serial = "sim:" + c.name;
+    tc.width = c.width;
+    tc.height = c.height;
+    tc.format = PixelFormat::kRgb8;
+    info.cameras.push_back(tc);
+  }
+  return info;
 }
 
 }  // namespace mugen::studio

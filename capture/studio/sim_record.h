@@ -10,6 +10,8 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "capture/studio/actor.h"
+#include "core/rig.h"
+#include "core/take.h"
 
 namespace mugen::studio {
 
@@ -48,5 +50,9 @@ nlohmann::json toJson(const SimRecordResult& r);
 // ground_truth/ file names for frame set i.
 std::string groundTruthMaskPath(const std::string& take_dir, const std::string& camera,
                                 uint32_t frame);
+
+// take.json's header for a virtual-studio take through `rig`: one RGB8 camera per rig camera,
+// serial "sim:NAME", ground truth present.
+TakeInfo simTakeInfo(const Rig& rig, double fps);
 
 }  // namespace mugen::studio
