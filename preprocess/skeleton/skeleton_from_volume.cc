@@ -26,6 +26,7 @@ nlohmann::json toJson(const SkeletonStats& s) {
           {"merged_junctions", s.graph.merged_junctions},
           {"dropped_loops", s.graph.dropped_loops},
           {"broken_loops", s.graph.broken_loops},
+          {"continued_limbs", s.graph.continued_limbs},
           {"thin_ms", s.thin_ms},
           {"graph_ms", s.graph_ms}};
 }

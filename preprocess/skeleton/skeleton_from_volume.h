@@ -40,6 +40,7 @@ struct SkeletonOptions {
     o.open_radius = 0;
     o.working_voxel = 0;
     o.graph.break_loops = false;
+    o.graph.continue_limbs = false;
     return o;
   }
 };

@@ -310,6 +310,139 @@ int findRoot(std::vector<int>& p, int x) {
   return x;
 }
 
+// The body's radius (metres) at a world point: the distance transform at its nearest voxel
+// (0 outside the volume).
+class RadiusField {
+ public:
+  explicit RadiusField(const ThinResult& t) : t_(t) {}
+  float at(const Eigen::Vector3f& p) const {
+    const VoxelVolume& v = t_.skeleton;
+    const Eigen::Vector3d g = (p.cast<double>() - v.world_origin) / v.voxel_size;
+    const int i = int(std::lround(g.x())) - v.origin_ijk[0];
+    const int j = int(std::lround(g.y())) - v.origin_ijk[1];
+    const int k = int(std::lround(g.z())) - v.origin_ijk[2];
+    if (!v.contains(i, j, k)) return 0;
+    return float(std::sqrt(double(t_.squared_distance[v.index(i, j, k)])) * v.voxel_size);
+  }
+
+ private:
+  const ThinResult& t_;
+};
+
+// Douglas–Peucker over pts[a..b]: appends the indices strictly between a and b that the
+// polyline within `tol` of pts needs, in order.
+void keyPoints(const std::vector<Eigen::Vector3f>& pts, size_t a, size_t b, float tol,
+               std::vector<size_t>& out) {
+  if (b <= a + 1) return;
+  const Eigen::Vector3f d = pts[b] - pts[a];
+  const float len2 = d.squaredNorm();
+  float worst = -1;
+  size_t at = a;
+  for (size_t i = a + 1; i < b; ++i) {
+    const Eigen::Vector3f v = pts[i] - pts[a];
+    const float t = len2 > 0 ? std::clamp(v.dot(d) / len2, 0.0f, 1.0f) : 0.0f;
+    const float dist = (v - t * d).norm();
+    if (dist > worst) worst = dist, at = i;
+  }
+  if (worst <= tol) return;
+  keyPoints(pts, a, at, tol, out);
+  out.push_back(at);
+  keyPoints(pts, at, b, tol, out);
+}
+
+float median(std::vector<float> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// See GraphOptions::continue_limbs. `e` is a part from an endpoint to a junction; returns
+// whether it was continued.
+bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
+                  const GraphOptions& o, float voxel) {
+  // The part from its tip to its junction.
+  std::vector<Eigen::Vector3f> pts{g.nodes[tip_is_a ? e.a : e.b].pos};
+  if (tip_is_a) {
+    pts.insert(pts.end(), e.inner.begin(), e.inner.end());
+  } else {
+    pts.insert(pts.end(), e.inner.rbegin(), e.inner.rend());
+  }
+  const Eigen::Vector3f junction = g.nodes[tip_is_a ? e.b : e.a].pos;
+  pts.push_back(junction);
+  if (pts.size() < 8) return false;
+  std::vector<float> r(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) r[i] = field.at(pts[i]);
+  // The part's straight pieces, within a fraction of the limb's thickness.
+  const float tol = std::max(1.5f * voxel, 0.35f * median(r));
+  std::vector<size_t> keys{0};
+  keyPoints(pts, 0, pts.size() - 1, tol, keys);
+  keys.push_back(pts.size() - 1);
+  // The limb's proximal axis: the last straight piece, before the one into the junction, that
+  // is at least twice as long as the limb is thick there (shorter ones are the corner the
+  // thinning rounded). Its end is where the thinning's curve left the limb.
+  size_t a = 0, p = 0;
+  float r_limb = 0;
+  for (size_t k = keys.size() - 2; k >= 1 && p == 0; --k) {
+    // The limb's radius: the median over the piece's proximal half (limbs taper to their tips).
+    const size_t from = keys[k - 1], to = keys[k];
+    const float rad = median(std::vector<float>(r.begin() + (from + to) / 2, r.begin() + to + 1));
+    if (to >= from + 3 && rad > 0 && (pts[to] - pts[from]).norm() >= 2 * rad)
+      a = from, p = to, r_limb = rad;
+  }
+  if (p == 0) return false;
+  // The axis: the principal direction of the piece's points, through their mean.
+  Eigen::Vector3f mean(0, 0, 0);
+  for (size_t i = a; i <= p; ++i) mean += pts[i];
+  mean /= float(p - a + 1);
+  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+  for (size_t i = a; i <= p; ++i) cov += (pts[i] - mean) * (pts[i] - mean).transpose();
+  Eigen::Vector3f u = pts[p] - pts[a];
+  for (int it = 0; it < 20; ++it) u = (cov * u).normalized();  // power iteration
+  if ((pts[p] - pts[a]).dot(u) < 0) u = -u;
+  const Eigen::Vector3f start = mean + (pts[p] - mean).dot(u) * u;
+  const Eigen::Vector3f to_j = junction - start;
+  const float offset = (to_j - to_j.dot(u) * u).norm();
+  if (offset < o.continue_offset_ratio * r_limb) return false;  // the limb points at its junction
+  // Along the axis: the last point where the limb's ball fits before the line leaves the volume.
+  const float step = 0.5f * voxel;
+  const float max_len = float(o.continue_exit_ratio) * r_limb;
+  float fit = 0;
+  bool exits = false;
+  for (float t = 0; t <= max_len; t += step) {
+    const float rad = field.at(start + t * u);
+    if (rad <= 0) {
+      exits = true;
+      break;
+    }
+    if (rad >= o.continue_fit_ratio * r_limb) fit = t;
+  }
+  if (!exits || fit < voxel) return false;  // the limb runs on into the body
+  const Eigen::Vector3f end = start + fit * u;
+  // The join from the limb's end to the junction must stay inside.
+  const float join = (junction - end).norm();
+  for (float t = 0; t < join; t += step)
+    if (field.at(end + (t / join) * (junction - end)) <= 0) return false;
+  std::vector<Eigen::Vector3f> inner(pts.begin() + 1, pts.begin() + p + 1);
+  for (float t = voxel; t < fit; t += voxel) inner.push_back(start + t * u);
+  inner.push_back(end);
+  for (float t = voxel; t < join; t += voxel) inner.push_back(end + (t / join) * (junction - end));
+  if (!tip_is_a) std::reverse(inner.begin(), inner.end());
+  e.inner = std::move(inner);
+  for (const auto& q : e.inner) e.min_radius = std::min(e.min_radius, field.at(q));
+  return true;
+}
+
+void continueLimbs(Graph& g, const RadiusField& field, const GraphOptions& o, float voxel,
+                   GraphStats& stats) {
+  const auto deg = g.degrees();
+  for (auto& e : g.edges) {
+    if (!e.alive || e.a == e.b) continue;
+    const bool a_tip = deg[e.a] == 1, b_tip = deg[e.b] == 1;
+    if (a_tip == b_tip || deg[a_tip ? e.b : e.a] < 3) continue;
+    stats.continued_limbs += continueLimb(g, e, a_tip, field, o, voxel);
+  }
+}
+
 }  // namespace
 
 void orientParts(Skeleton& s) {
@@ -353,6 +486,8 @@ Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, G
   simplify(g, options, stats);
   if (options.break_loops)
     while (breakThinnestCycle(g, stats)) simplify(g, options, stats);
+  if (options.continue_limbs)
+    continueLimbs(g, RadiusField(thinned), options, float(thinned.skeleton.voxel_size), stats);
   const auto deg = g.degrees();
   Skeleton s;
   std::vector<int> new_index(g.nodes.size(), -1);

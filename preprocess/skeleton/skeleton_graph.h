@@ -30,12 +30,26 @@ struct GraphOptions {
   // Cut every remaining cycle at its thinnest part (a performer's body has none; a hull has them
   // where a limb touches the body). Off for shapes whose loops are real (a torus).
   bool break_loops = true;
+  // Where the hull fuses a limb with the body over part of its length (a hanging arm's top
+  // third against the chest: the armpit is filled), the thinning's curve leaves the limb there
+  // and cuts straight to the junction. With this on, a limb part whose last straight piece
+  // points well past its junction (the junction lies more than continue_offset_ratio limb radii
+  // off the piece's line) and whose line leaves the volume within continue_exit_ratio limb
+  // radii is continued along that line as far as a ball of continue_fit_ratio times the limb's
+  // radius still fits (the limb's end inside the fused region: the shoulder), then joined to
+  // the junction straight. A limb whose line runs on into the body (a thigh into the pelvis,
+  // the neck into the chest) is joined where the thinning joined it.
+  bool continue_limbs = true;
+  double continue_offset_ratio = 3.0;
+  double continue_exit_ratio = 5.0;
+  double continue_fit_ratio = 0.8;
   int smoothing_passes = 2;  // [1/4 1/2 1/4] passes over the inner points of every part
 };
 
 struct GraphStats {
   int raw_endpoints = 0, raw_junctions = 0, raw_parts = 0;
   int pruned_spurs = 0, merged_junctions = 0, dropped_loops = 0, broken_loops = 0;
+  int continued_limbs = 0;  // limb parts continued through a fused region (continue_limbs)
   int components = 0;  // connected components of the final graph
   int loops = 0;       // independent cycles: parts - nodes + components
 };

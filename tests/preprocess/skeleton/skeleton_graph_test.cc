@@ -4,6 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <limits>
+
 #include "core/error.h"
 #include "preprocess/skeleton/morphology.h"
 #include "preprocess/skeleton/skeleton_from_volume.h"
@@ -179,6 +182,77 @@ TEST(SkeletonGraph, PerformerDefaultsCutALoopAtItsThinnestPart) {
     hand |= n.kind == SkeletonNode::Kind::kEndpoint && n.position.z() < 0.22f &&
             n.position.x() > 0.45f;
   EXPECT_TRUE(hand) << "the arm lost its hand end";
+}
+
+// A figure whose hanging arms are fused with the chest over their top third (a hull fills the
+// armpit where no camera sees between arm and chest), at 1 cm voxels (metres below).
+VoxelVolume fusedArmFigure() {
+  const Eigen::Vector3d lo(-0.45, -0.2, 0.0);
+  VoxelVolume v(91, 41, 186, 0.01, lo);
+  auto cap = [&](Eigen::Vector3d a, Eigen::Vector3d b, double r) {
+    drawCapsule(v, (a - lo) / 0.01, (b - lo) / 0.01, r / 0.01);
+  };
+  cap({0, 0, 0.95}, {0, 0, 1.35}, 0.14);    // trunk
+  cap({0, 0, 1.42}, {0, 0, 1.56}, 0.05);    // neck
+  cap({0, 0, 1.62}, {0, 0, 1.70}, 0.09);    // head
+  cap({-0.2, 0, 1.42}, {0.2, 0, 1.42}, 0.06);  // shoulders
+  for (int side : {-1, 1}) {
+    const Eigen::Vector3d shoulder(side * 0.2, 0, 1.42), elbow(side * 0.26, 0, 1.15),
+        hand(side * 0.31, 0, 0.85);
+    cap(shoulder, elbow, 0.05);
+    cap(elbow, hand, 0.04);
+    cap({side * 0.09, 0, 0.95}, {side * 0.09, 0, 0.08}, 0.07);  // leg
+    // The filled armpit: everything between the chest's middle and the upper arm's axis from
+    // a third of the way down the upper arm up to the shoulder.
+    for (int k = 0; k < v.dims[2]; ++k)
+      for (int j = 0; j < v.dims[1]; ++j)
+        for (int i = 0; i < v.dims[0]; ++i) {
+          const Eigen::Vector3d p = lo + 0.01 * Eigen::Vector3d(i, j, k);
+          if (p.z() < 1.28 || p.z() > 1.42 || std::abs(p.y()) > 0.07) continue;
+          const double axis_x = 0.2 + 0.06 * (1.42 - p.z()) / 0.27;
+          if (side * p.x() >= 0 && side * p.x() <= axis_x) v.set(i, j, k, 1);
+        }
+  }
+  return v;
+}
+
+// The closest the part with an end at a hand (beyond x = 0.25 m on `side`, below the hips)
+// gets to `q`; infinity without such a part.
+float armPartDistance(const Skeleton& s, int side, const Eigen::Vector3f& q) {
+  float best = std::numeric_limits<float>::infinity();
+  auto atHand = [&](int node) {
+    const auto& p = s.nodes[node].position;
+    return s.nodes[node].kind == SkeletonNode::Kind::kEndpoint && side * p.x() > 0.25f &&
+           p.z() < 0.95f;
+  };
+  for (const auto& part : s.parts) {
+    if (!atHand(part.start_node) && !atHand(part.end_node)) continue;
+    for (const auto& p : part.points) best = std::min(best, (p - q).norm());
+  }
+  return best;
+}
+
+// The thinning's curve leaves such an arm where the fusion starts and cuts straight to the
+// chest; the performer defaults continue it up the arm to its shoulder, keeping the six parts.
+TEST(SkeletonGraph, FusedArmIsContinuedUpToItsShoulder) {
+  const VoxelVolume v = fusedArmFigure();
+  SkeletonOptions cut_short;
+  cut_short.graph.continue_limbs = false;
+  const Skeleton before = skeletonFromVolume(v, cut_short, nullptr, "synthetic");
+  SkeletonStats stats;
+  const Skeleton after = skeletonFromVolume(v, {}, &stats, "synthetic");
+  expectConsistent(after);
+  EXPECT_EQ(before.parts.size(), 6u);
+  EXPECT_EQ(after.parts.size(), 6u);
+  EXPECT_EQ(endpoints(after), 5);
+  EXPECT_EQ(stats.graph.continued_limbs, 2);
+  for (int side : {-1, 1}) {
+    const Eigen::Vector3f shoulder(side * 0.2f, 0, 1.42f);
+    const float cut = armPartDistance(before, side, shoulder);
+    ASSERT_TRUE(std::isfinite(cut)) << "no arm part on side " << side;
+    EXPECT_GT(cut, 0.05f) << "the figure's arm is not fused";
+    EXPECT_LT(armPartDistance(after, side, shoulder), 0.025f) << "side " << side;
+  }
 }
 
 // The opening removes what a ball of its radius cannot reach (a thin rod, a ridge) and leaves

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include "core/clip.h"
 #include "core/fileio.h"
@@ -57,7 +58,10 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
   ClipScore c;
   c.name = name;
   ClipReader clip(clip_path);
-  const TakeReader take(take_dir);
+  // Without the take (the pipeline test removes its takes) only the part counts are scored.
+  const bool truth = fs::exists(take_dir);
+  std::optional<TakeReader> take;
+  if (truth) take.emplace(take_dir);
   int last_parts = -1;
   for (uint32_t i = 0; i < clip.frameCount(); ++i) {
     const ClipFrame f = clip.read(i, true);
@@ -66,9 +70,16 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
                                         : skeletonFromVdbStream(f.volume, options, &stats,
                                                                 name + " frame " + std::to_string(i));
     c.thin_ms += stats.thin_ms + stats.graph_ms;
-    const auto joints =
-        test::truthJoints(readJsonFile(take.groundTruthJointsPath(f.source_frame)));
-    const test::FrameScore fs = test::scoreSkeleton(s, joints);
+    test::FrameScore fs;
+    if (truth) {
+      fs = test::scoreSkeleton(
+          s, test::truthJoints(readJsonFile(take->groundTruthJointsPath(f.source_frame))));
+    } else {
+      fs.parts = int(s.parts.size());
+      fs.endpoints = s.endpointCount();
+      fs.min_coverage = 0;
+      fs.why = " no ground truth;";
+    }
     ++c.frames;
     c.human += fs.human_topology;
     ++c.parts[fs.parts];
@@ -139,8 +150,10 @@ void recordAndReconstruct(const mugen::test::TempDir& dir, const std::string& na
 
 // The built-in actor's five motions, two frames each (the start and the middle of the motion),
 // 8 cameras, 1 cm voxels (the demo's): the human topology and one part count (linking matches
-// only equal part counts) over all ten frames. The points-near-bones and limb-coverage figures are printed;
-// docs/skeletons.md gives the measured numbers for the whole bar.
+// only equal part counts) over all ten frames; and on the standing motions (idle, walk, wave,
+// whose hulls are human-shaped) every skeleton point within 4 cm of a bone and every limb bone
+// covered along 80 % of its length. docs/skeletons.md gives the measured numbers for the whole
+// bar.
 TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
@@ -165,6 +178,11 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   }
   EXPECT_GE(human, 0.8 * frames) << human << " of " << frames << " frames human";
   EXPECT_GE(parts[6], 0.8 * frames) << "fewer than 80 % of the frames have the six parts";
+  for (const auto& c : scores) {
+    if (c.name == "jump" || c.name == "crouch") continue;  // see docs/skeletons.md "Measured"
+    EXPECT_EQ(c.frames_all_near, c.frames) << c.name << ": a point beyond 4 cm of every bone";
+    EXPECT_EQ(c.frames_covered, c.frames) << c.name << ": a limb bone covered below 80 %";
+  }
 }
 
 // DISABLED: measured 2026-12-15 (8 cameras, 1 cm, 6 frames each): human topology on 0/6 (Walk)
@@ -203,6 +221,10 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_MERGE", o.graph.merge_ratio);
   env("MUGEN_SKELETON_LOOP", o.graph.loop_ratio);
   env("MUGEN_SKELETON_TIP", o.thin.min_tip_radius_voxels);
+  env("MUGEN_SKELETON_CONT_OFFSET", o.graph.continue_offset_ratio);
+  env("MUGEN_SKELETON_CONT_EXIT", o.graph.continue_exit_ratio);
+  env("MUGEN_SKELETON_CONT_FIT", o.graph.continue_fit_ratio);
+  if (std::getenv("MUGEN_SKELETON_NO_CONT")) o.graph.continue_limbs = false;
   return o;
 }
 
