@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <queue>
 
 #include "core/error.h"
@@ -33,6 +34,35 @@ void checkTransitions(const MotionGraph& g) {
 }
 
 }  // namespace
+
+std::vector<TransitionCandidate> selectTransitions(const std::vector<TransitionCandidate>& candidates,
+                                                   const TransitionSelection& sel) {
+  MUGEN_CHECK(sel.per_pair >= 0 && sel.spacing >= 0, "transition selection",
+              "per_pair (" << sel.per_pair << ") and spacing (" << sel.spacing << ") must not be negative");
+  if (sel.per_pair == 0) return candidates;
+  std::vector<size_t> order(candidates.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  // Cheapest first; equal costs in the candidates' order, so the result is deterministic.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return candidates[a].cost < candidates[b].cost; });
+  std::map<std::pair<int, int>, std::vector<uint32_t>> kept_frames;
+  std::vector<char> keep(candidates.size(), 0);
+  for (size_t i : order) {
+    const TransitionCandidate& c = candidates[i];
+    auto& frames = kept_frames[{c.from_clip, c.to_clip}];
+    if (static_cast<int>(frames.size()) >= sel.per_pair) continue;
+    const bool spaced = std::all_of(frames.begin(), frames.end(), [&](uint32_t f) {
+      return std::abs(static_cast<int64_t>(f) - static_cast<int64_t>(c.from_frame)) >= sel.spacing;
+    });
+    if (!spaced) continue;
+    frames.push_back(c.from_frame);
+    keep[i] = 1;
+  }
+  std::vector<TransitionCandidate> out;
+  for (size_t i = 0; i < candidates.size(); ++i)
+    if (keep[i]) out.push_back(candidates[i]);
+  return out;
+}
 
 MotionGraph assembleGraph(const std::vector<GraphClip>& clips,
                           const std::vector<TransitionCandidate>& candidates) {

@@ -26,6 +26,20 @@ class TransitionBuilder {
   virtual void build(const MotionGraph& graph, size_t index, Transition& t) = 0;
 };
 
+// Which of the search's candidates become edges. The local minima of the window cost lie a few
+// frames apart, so a clip pair can have dozens; each costs a transition clip (seconds to build,
+// megabytes on disk) while adding little to how soon a motion can be reached. Per ordered clip
+// pair the cheapest are kept, each at least `spacing` source frames from the others kept, at most
+// `per_pair` of them (0: keep every candidate).
+struct TransitionSelection {
+  int per_pair = 3;
+  int spacing = 10;
+};
+
+// The kept candidates, in their original order.
+std::vector<TransitionCandidate> selectTransitions(const std::vector<TransitionCandidate>& candidates,
+                                                   const TransitionSelection& selection);
+
 // Clips and every candidate as a transition (cuts), in the candidates' order.
 MotionGraph assembleGraph(const std::vector<GraphClip>& clips,
                           const std::vector<TransitionCandidate>& candidates);

@@ -143,13 +143,21 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
                result.stats.exact_pairs, result.transitions.size());
 
   // The graph.
-  MotionGraph graph = assembleGraph(graph_clips, result.transitions);
+  const std::vector<TransitionCandidate> selected = selectTransitions(result.transitions, opt.selection);
+  spdlog::info("link: {} of the {} transitions kept (at most {} per clip pair, {} frames apart)", selected.size(),
+               result.transitions.size(), opt.selection.per_pair, opt.selection.spacing);
+  MotionGraph graph = assembleGraph(graph_clips, selected);
   const SccSummary scc = pruneToLargestScc(graph);
   MUGEN_CHECK(!graph.clips.empty(), "link",
               "no transitions were found under the threshold of " << opt.search.threshold
                                                                   << " m, so there is no graph to play; try a larger --threshold");
-  if (builder)
-    for (size_t t = 0; t < graph.transitions.size(); ++t) builder->build(graph, t, graph.transitions[t]);
+  if (builder && !graph.transitions.empty()) {
+    Progress progress("link: building transition clips", graph.transitions.size());
+    for (size_t t = 0; t < graph.transitions.size(); ++t) {
+      builder->build(graph, t, graph.transitions[t]);
+      progress.tick();
+    }
+  }
   findLoops(graph);
   computeWaits(graph);
   graph.save((out / "graph.json").string());
@@ -201,11 +209,14 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   report["invalid_skeletons"] = invalid;
   report["parameters"] = {{"window", opt.search.window}, {"threshold_m", opt.search.threshold},
                           {"sample_rate", opt.search.match.sample_rate}, {"coarse_steps", opt.search.match.coarse_steps},
-                          {"prune", opt.search.prune}};
+                          {"prune", opt.search.prune},
+                          {"transitions_per_pair", opt.selection.per_pair},
+                          {"transition_spacing", opt.selection.spacing}};
   const SearchStats& st = result.stats;
   report["search"] = {{"frames", st.frames}, {"frame_pairs", st.frame_pairs}, {"matchable_pairs", st.matchable_pairs},
                       {"exact_pairs", st.exact_pairs}, {"windows", st.windows}, {"windows_decided_by_bound", st.windows_by_bound},
-                      {"transitions_found", result.transitions.size()}};
+                      {"transitions_found", result.transitions.size()},
+                      {"transitions_kept", selected.size()}};
   report["transitionable"] = table;
   nlohmann::json dropped = nlohmann::json::array();
   for (const auto& n : scc.dropped_clips) dropped.push_back(n);
@@ -237,6 +248,14 @@ void addLinkCommand(CLI::App& app) {
   sub->add_option("--sample-rate", opt->search.match.sample_rate,
                   "R of the resampling: a part of n thinned points keeps ceil(n/R)+1")
       ->capture_default_str();
+  sub->add_option("--transitions-per-pair", opt->selection.per_pair,
+                  "K: per ordered clip pair keep the K cheapest transitions (0: every local minimum)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--transition-spacing", opt->selection.spacing,
+                  "N: transitions kept for one clip pair leave from source frames at least N apart")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--exact", [opt](int64_t) { opt->search.prune = false; },
                 "match every frame pair exactly instead of pruning with the lower bound (slow; same result)");
   sub->add_flag("--no-heatmaps", [opt](int64_t) { opt->heatmaps = false; }, "do not write the heatmap PNGs");

@@ -21,6 +21,7 @@ struct LinkOptions {
   std::vector<std::string> clips;
   std::string out;
   SearchParams search;
+  TransitionSelection selection;
   bool heatmaps = true;
   std::string report;  // --report FILE; empty: none
 };

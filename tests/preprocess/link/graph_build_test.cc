@@ -108,3 +108,41 @@ TEST(LinkGraph, LoopsAndAssembly) {
 
 }  // namespace
 }  // namespace mugen::link
+
+namespace mugen::link {
+namespace {
+
+TransitionCandidate candidate(int from, uint32_t ff, int to, uint32_t tf, double cost) {
+  TransitionCandidate c;
+  c.from_clip = from;
+  c.from_frame = ff;
+  c.to_clip = to;
+  c.to_frame = tf;
+  c.cost = cost;
+  return c;
+}
+
+TEST(LinkGraph, SelectionKeepsTheCheapestSpacedTransitionsPerClipPair) {
+  // Pair (0->1): frames 10 (0.02), 12 (0.01), 30 (0.03), 31 (0.015), 45 (0.05). With 3 per pair
+  // and 10 frames apart: 12 first, then 31, then 10 is too close to 12, 30 too close to 31,
+  // so 45. Pair (1->0) has one candidate and keeps it; (0->0) keeps its two, being far apart.
+  const std::vector<TransitionCandidate> all = {
+      candidate(0, 10, 1, 3, 0.02), candidate(0, 12, 1, 4, 0.01), candidate(0, 30, 1, 9, 0.03),
+      candidate(0, 31, 1, 8, 0.015), candidate(0, 45, 1, 1, 0.05), candidate(1, 7, 0, 2, 0.04),
+      candidate(0, 40, 0, 2, 0.04), candidate(0, 2, 0, 40, 0.04)};
+  const auto kept = selectTransitions(all, TransitionSelection{3, 10});
+  std::vector<std::pair<int, uint32_t>> got;
+  for (const auto& c : kept) got.push_back({c.from_clip * 100 + c.to_clip, c.from_frame});
+  EXPECT_EQ(got, (std::vector<std::pair<int, uint32_t>>{{1, 12}, {1, 31}, {1, 45}, {100, 7}, {0, 40}, {0, 2}}));
+
+  // Two per pair: 45 goes.
+  EXPECT_EQ(selectTransitions(all, TransitionSelection{2, 10}).size(), 5u);
+  // Zero per pair keeps every candidate, in order.
+  const auto every = selectTransitions(all, TransitionSelection{0, 10});
+  ASSERT_EQ(every.size(), all.size());
+  for (size_t i = 0; i < all.size(); ++i) EXPECT_EQ(every[i].from_frame, all[i].from_frame);
+  EXPECT_THROW(selectTransitions(all, TransitionSelection{-1, 10}), Error);
+}
+
+}  // namespace
+}  // namespace mugen::link
