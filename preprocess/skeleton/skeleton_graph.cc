@@ -186,6 +186,31 @@ Graph traceVoxels(const ThinResult& t, GraphStats& stats) {
   return g;
 }
 
+// The body's radius (metres) at a world point: the distance transform at its nearest voxel
+// (0 outside the volume).
+class RadiusField {
+ public:
+  explicit RadiusField(const ThinResult& t) : t_(t) {}
+  float at(const Eigen::Vector3f& p) const {
+    const VoxelVolume& v = t_.skeleton;
+    const Eigen::Vector3d g = (p.cast<double>() - v.world_origin) / v.voxel_size;
+    const int i = int(std::lround(g.x())) - v.origin_ijk[0];
+    const int j = int(std::lround(g.y())) - v.origin_ijk[1];
+    const int k = int(std::lround(g.z())) - v.origin_ijk[2];
+    if (!v.contains(i, j, k)) return 0;
+    return float(std::sqrt(double(t_.squared_distance[v.index(i, j, k)])) * v.voxel_size);
+  }
+
+ private:
+  const ThinResult& t_;
+};
+
+float median(std::vector<float> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
 // Length of the shortest path from a to b over live parts other than `skip` (Dijkstra; the
 // graphs have tens of nodes). Infinity when there is none.
 float shortestPathAvoiding(const Graph& g, int a, int b, int skip) {
@@ -310,24 +335,6 @@ int findRoot(std::vector<int>& p, int x) {
   return x;
 }
 
-// The body's radius (metres) at a world point: the distance transform at its nearest voxel
-// (0 outside the volume).
-class RadiusField {
- public:
-  explicit RadiusField(const ThinResult& t) : t_(t) {}
-  float at(const Eigen::Vector3f& p) const {
-    const VoxelVolume& v = t_.skeleton;
-    const Eigen::Vector3d g = (p.cast<double>() - v.world_origin) / v.voxel_size;
-    const int i = int(std::lround(g.x())) - v.origin_ijk[0];
-    const int j = int(std::lround(g.y())) - v.origin_ijk[1];
-    const int k = int(std::lround(g.z())) - v.origin_ijk[2];
-    if (!v.contains(i, j, k)) return 0;
-    return float(std::sqrt(double(t_.squared_distance[v.index(i, j, k)])) * v.voxel_size);
-  }
-
- private:
-  const ThinResult& t_;
-};
 
 // Douglas–Peucker over pts[a..b]: appends the indices strictly between a and b that the
 // polyline within `tol` of pts needs, in order.
@@ -350,11 +357,6 @@ void keyPoints(const std::vector<Eigen::Vector3f>& pts, size_t a, size_t b, floa
   keyPoints(pts, at, b, tol, out);
 }
 
-float median(std::vector<float> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 // See GraphOptions::continue_limbs. `e` is a part from an endpoint to a junction; returns
 // whether it was continued.
@@ -390,7 +392,9 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
       a = from, p = to, r_limb = rad;
   }
   if (p == 0) return false;
-  // The axis: the principal direction of the piece's points, through their mean.
+  // The axis: the principal direction of the piece's points within four limb radii of its end
+  // (a piece may run on, within the tolerance, round a slightly bent elbow), through their mean.
+  while (a + 3 < p && (pts[p] - pts[a]).norm() > 4 * r_limb) ++a;
   Eigen::Vector3f mean(0, 0, 0);
   for (size_t i = a; i <= p; ++i) mean += pts[i];
   mean /= float(p - a + 1);
@@ -406,7 +410,7 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
   // Along the axis: the last point where the limb's ball fits before the line leaves the volume.
   const float step = 0.5f * voxel;
   const float max_len = float(o.continue_exit_ratio) * r_limb;
-  float fit = 0;
+  float fit = 0, deepest = 0;
   bool exits = false;
   for (float t = 0; t <= max_len; t += step) {
     const float rad = field.at(start + t * u);
@@ -414,9 +418,12 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
       exits = true;
       break;
     }
+    deepest = std::max(deepest, rad);
     if (rad >= o.continue_fit_ratio * r_limb) fit = t;
   }
-  if (!exits || fit < voxel) return false;  // the limb runs on into the body
+  // Along a fused limb its own outer surface goes on, so the line stays about the limb's radius
+  // from the outside until it leaves; a line that gets much deeper runs into the body.
+  if (!exits || deepest > o.continue_depth_ratio * r_limb || fit < voxel) return false;
   const Eigen::Vector3f end = start + fit * u;
   // The join from the limb's end to the junction must stay inside.
   const float join = (junction - end).norm();
@@ -483,11 +490,12 @@ Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, G
   // Spurs are pruned before cycles are cut (what a cut leaves is pruned after it): measured on
   // studio hulls, cutting first keeps more bumps that later look like limbs. The price: a hand
   // that hangs less than a spur's length below a bridge to the hip is pruned with the spur.
+  const RadiusField field(thinned);
   simplify(g, options, stats);
   if (options.break_loops)
     while (breakThinnestCycle(g, stats)) simplify(g, options, stats);
   if (options.continue_limbs)
-    continueLimbs(g, RadiusField(thinned), options, float(thinned.skeleton.voxel_size), stats);
+    continueLimbs(g, field, options, float(thinned.skeleton.voxel_size), stats);
   const auto deg = g.degrees();
   Skeleton s;
   std::vector<int> new_index(g.nodes.size(), -1);

@@ -224,6 +224,7 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_CONT_OFFSET", o.graph.continue_offset_ratio);
   env("MUGEN_SKELETON_CONT_EXIT", o.graph.continue_exit_ratio);
   env("MUGEN_SKELETON_CONT_FIT", o.graph.continue_fit_ratio);
+  env("MUGEN_SKELETON_CONT_DEPTH", o.graph.continue_depth_ratio);
   if (std::getenv("MUGEN_SKELETON_NO_CONT")) o.graph.continue_limbs = false;
   return o;
 }
