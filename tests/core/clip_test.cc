@@ -15,20 +15,10 @@
 namespace mugen {
 namespace {
 
+using test::expectError;
+
 using test::fileBytes;
 using test::writeBytes;
-
-template <typename F>
-void expectError(F f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown";
-  } catch (const Error& e) {
-    for (const auto& n : needles)
-      EXPECT_NE(std::string(e.what()).find(n), std::string::npos)
-          << "'" << e.what() << "' lacks '" << n << "'";
-  }
-}
 
 ClipFrame makeFrame(int i) {
   ClipFrame f;

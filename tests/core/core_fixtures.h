@@ -7,10 +7,27 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
+#include <initializer_list>
+
+#include "core/error.h"
 #include "core/mesh.h"
 #include "core/skeleton.h"
 
 namespace mugen::test {
+
+// Runs f, which must throw a mugen::Error whose message mentions every needle (what failed, where).
+template <typename F>
+void expectError(F f, std::initializer_list<std::string> needles) {
+  try {
+    f();
+    ADD_FAILURE() << "no error thrown";
+  } catch (const Error& e) {
+    for (const auto& n : needles)
+      EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << "'" << e.what() << "' lacks '" << n << "'";
+  }
+}
 
 // Axis-aligned cube [lo, lo+size]^3, 8 vertices, 12 triangles wound outward.
 inline Mesh makeCube(Eigen::Vector3f lo = Eigen::Vector3f::Zero(), float size = 1.f) {

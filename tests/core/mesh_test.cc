@@ -10,21 +10,12 @@
 namespace mugen {
 namespace {
 
+using test::expectError;
+
 using test::makeCube;
 using test::makeOctahedron;
 
 // Runs f, expects a mugen::Error whose message contains every needle.
-template <typename F>
-void expectError(F f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown";
-  } catch (const Error& e) {
-    for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos)
-        << "'" << e.what() << "' lacks '" << n << "'";
-  }
-}
-
 TEST(Mesh, CubeAreaVolumeClosed) {
   const Mesh m = makeCube({1, 2, 3}, 2.f);
   EXPECT_NEAR(m.area(), 24.0, 1e-9);

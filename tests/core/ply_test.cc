@@ -12,22 +12,12 @@
 namespace mugen {
 namespace {
 
+using test::expectError;
+
 using test::fileBytes;
 using test::makeColouredCube;
 using test::writeBytes;
 using test::writeText;
-
-template <typename F>
-void expectError(F f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown";
-  } catch (const Error& e) {
-    for (const auto& n : needles)
-      EXPECT_NE(std::string(e.what()).find(n), std::string::npos)
-          << "'" << e.what() << "' lacks '" << n << "'";
-  }
-}
 
 void expectSameMesh(const Mesh& a, const Mesh& b) {
   ASSERT_EQ(a.positions.size(), b.positions.size());

@@ -12,17 +12,7 @@
 namespace mugen {
 namespace {
 
-template <typename F>
-void expectError(F f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown";
-  } catch (const Error& e) {
-    for (const auto& n : needles)
-      EXPECT_NE(std::string(e.what()).find(n), std::string::npos)
-          << "'" << e.what() << "' lacks '" << n << "'";
-  }
-}
+using test::expectError;
 
 void expectSameSkeleton(const Skeleton& a, const Skeleton& b) {
   EXPECT_EQ(a.valid, b.valid);
