@@ -7,7 +7,13 @@
 #include <arv.h>
 
 #include <nlohmann/json.hpp>
+#include <sys/types.h>
+#include <unistd.h>
+
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -16,6 +22,28 @@
 #include "capture/camera/thread_priority.h"
 
 namespace mugen::test {
+
+// An integer from the environment (the tests' and benchmark's size knobs), or `fallback`.
+inline int envInt(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v ? std::atoi(v) : fallback;
+}
+
+// Processor seconds (user + system) process `pid` has used so far; 0 once it is gone.
+inline double cpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(in)), {});
+  if (s.empty()) return 0;
+  std::istringstream rest(s.substr(s.rfind(')') + 2));  // fields after the command name
+  std::string f;
+  unsigned long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15; ++i) {
+    rest >> f;
+    if (i == 14) utime = std::stoull(f);
+    if (i == 15) stime = std::stoull(f);
+  }
+  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
 
 inline std::string fakeGigeAddress(int i) { return "127.0.0." + std::to_string(11 + i); }
 

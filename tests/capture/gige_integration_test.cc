@@ -31,25 +31,9 @@ using namespace mugen;
 namespace fs = std::filesystem;
 
 namespace {
-int envInt(const char* name, int fallback) {
-  const char* v = std::getenv(name);
-  return v ? std::atoi(v) : fallback;
-}
 
-double cpuSeconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string s((std::istreambuf_iterator<char>(in)), {});
-  if (s.empty()) return 0;
-  std::istringstream rest(s.substr(s.rfind(')') + 2));
-  std::string f;
-  unsigned long long utime = 0, stime = 0;
-  for (int i = 3; i <= 15; ++i) {
-    rest >> f;
-    if (i == 14) utime = std::stoull(f);
-    if (i == 15) stime = std::stoull(f);
-  }
-  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
+using test::cpuSeconds;
+using test::envInt;
 
 // CPU seconds per thread name (threads of one name summed) of process `pid`.
 std::map<std::string, double> threadCpu(pid_t pid) {
