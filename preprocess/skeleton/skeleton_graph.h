@@ -45,7 +45,7 @@ struct GraphOptions {
   double continue_offset_ratio = 3.0;
   double continue_exit_ratio = 8.0;
   double continue_depth_ratio = 1.5;
-  double continue_fit_ratio = 0.8;
+  double continue_fit_ratio = 1.0;
   int smoothing_passes = 2;  // [1/4 1/2 1/4] passes over the inner points of every part
 };
 
