@@ -13,6 +13,8 @@ BUILD=${1:-build}
 OUT=${2:-out/demo}
 FRAMES=${MUGEN_DEMO_FRAMES:-50}
 RIG=${MUGEN_DEMO_RIG:-config/rig-studio8.json}
+IMAGE_SCALE=${MUGEN_DEMO_IMAGE_SCALE:-1}
+LINK_ARGS=${MUGEN_DEMO_LINK_ARGS:-}  # extra options for `mugen-preprocess link`, word-split
 VOXEL=${MUGEN_DEMO_VOXEL:-0.01}
 PLAY_FRAMES=${MUGEN_DEMO_PLAY_FRAMES:-900}
 EYE_CONFIG=${MUGEN_DEMO_RUNTIME_CONFIG:-config/runtime-demo.json}
@@ -30,7 +32,7 @@ stage() { echo; echo "demo [$(( $(date +%s) - start )) s]: $*"; }
 for m in "${MOTIONS[@]}"; do
   stage "recording '$m' ($FRAMES frames through $RIG)"
   "$CAP" record --backend sim --actor builtin --motion "$m" --frames "$FRAMES" --rig "$RIG" \
-    --out "$OUT/takes/$m" --report "$OUT/reports/record-$m.json"
+    --image-scale "$IMAGE_SCALE" --out "$OUT/takes/$m" --report "$OUT/reports/record-$m.json"
 done
 
 for m in "${MOTIONS[@]}"; do
@@ -42,7 +44,8 @@ done
 stage "linking the clips into a motion graph"
 clips=()
 for m in "${MOTIONS[@]}"; do clips+=("$OUT/clips/$m.clip"); done
-"$PRE" link "${clips[@]}" --out "$OUT/graph" --report "$OUT/reports/link.json"
+# shellcheck disable=SC2086
+"$PRE" link "${clips[@]}" $LINK_ARGS --out "$OUT/graph" --report "$OUT/reports/link.json"
 
 stage "playing 30 s headless (random mode, scripted switches)"
 "$RT" "$OUT/graph" --display headless --stereo side-by-side --config "$EYE_CONFIG" \

@@ -63,6 +63,7 @@ int runRecordWith(uint32_t frames, const std::string& out, const std::string& re
   j["actor"] = o.actor;
   j["motion"] = o.motion;
   j["rig"] = o.rig_path;
+  j["image_scale"] = o.image_scale;
   j["fps"] = o.fps;
   writeReport(report, j);
   std::printf("recorded %u frame sets x %zu cameras into %s: %.2f frame sets/s (%.1f s)\n",
@@ -94,6 +95,9 @@ void addSimRecordOptions(CLI::App& record) {
       ->capture_default_str();
   g->add_option("--place", a.place, "X,Y,YAW: where the actor stands (metres, degrees about +Z)");
   g->add_option("--rig", a.sim.rig_path, "rig.json to film through")->check(CLI::ExistingFile);
+  g->add_option("--image-scale", a.sim.image_scale,
+                "scale every camera's image size and intrinsics (0.5: half resolution)")
+      ->capture_default_str();
   g->add_option("--noise", a.sim.noise_sigma, "Gaussian sensor noise, sigma in 8-bit levels")
       ->capture_default_str();
   g->add_option("--samples", a.sim.samples, "antialiasing samples per pixel (1: none)")

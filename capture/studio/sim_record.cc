@@ -82,6 +82,27 @@ nlohmann::json toJson(const SimRecordResult& r) {
           {"actor_height_m", {{"min", r.min_height_m}, {"max", r.max_height_m}}}};
 }
 
+Rig scaleRigImages(Rig rig, double scale) {
+  MUGEN_CHECK(std::isfinite(scale) && scale > 0 && scale <= 4, "record --image-scale",
+              "scale " << scale << " is not in (0, 4]");
+  if (scale == 1) return rig;
+  for (Camera& c : rig.cameras) {
+    const int w = static_cast<int>(std::lround(c.width * scale));
+    const int h = static_cast<int>(std::lround(c.height * scale));
+    MUGEN_CHECK(w > 0 && h > 0, "record --image-scale",
+                "camera " << c.name << " (" << c.width << " x " << c.height << ") would have no pixels at scale " << scale);
+    const double sw = static_cast<double>(w) / c.width, sh = static_cast<double>(h) / c.height;
+    c.width = w;
+    c.height = h;
+    // Pixel centres sit at integer coordinates: the image edge (-0.5) stays the edge.
+    c.fx *= sw;
+    c.fy *= sh;
+    c.cx = (c.cx + 0.5) * sw - 0.5;
+    c.cy = (c.cy + 0.5) * sh - 0.5;
+  }
+  return rig;
+}
+
 SimRecordResult recordSimTake(const SimRecordOptions& o) {
   Stopwatch total;
   MUGEN_CHECK(o.frames >= 1, "record --frames", "needs at least one frame set");
@@ -92,7 +113,7 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   MUGEN_CHECK(!o.out_dir.empty(), "record --out", "needs the take folder to create");
   MUGEN_CHECK(!o.rig_path.empty(), "record --rig", "needs the rig (rig.json) to film through");
 
-  const Rig rig = Rig::load(o.rig_path);
+  const Rig rig = scaleRigImages(Rig::load(o.rig_path), o.image_scale);
   rig.validate(o.rig_path);
   MUGEN_CHECK(!rig.cameras.empty(), o.rig_path, "the rig has no cameras");
   // The cameras must see the whole capture volume; without one in the rig, the actor's

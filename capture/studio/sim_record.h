@@ -23,6 +23,9 @@ struct SimRecordOptions {
   double start_s = 0;
   ActorPlacement placement;
   std::string rig_path;
+  // Scales every camera's image and intrinsics (pixel centres kept), e.g. 0.5 films through the
+  // rig at half resolution: a cheaper take through the same camera layout.
+  double image_scale = 1;
   std::string out_dir;
   double noise_sigma = 0;  // 8-bit levels
   int samples = 4;         // MSAA
@@ -44,6 +47,10 @@ struct SimRecordResult {
 // whose cameras do not see the capture volume, an existing take in out_dir, or a write failure
 // (the take is then finished as "aborted" with the reason).
 SimRecordResult recordSimTake(const SimRecordOptions& options);
+
+// The rig with every camera's image size and intrinsics scaled (SimRecordOptions::image_scale).
+// Throws mugen::Error for a scale outside (0, 4] or one that leaves a camera without pixels.
+Rig scaleRigImages(Rig rig, double scale);
 
 nlohmann::json toJson(const SimRecordResult& r);
 

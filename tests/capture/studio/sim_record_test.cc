@@ -137,6 +137,40 @@ TEST(StudioRecord, BadNumbersAreRejected) {
   o = baseOptions(tmp);
   o.start_s = std::nan("");
   EXPECT_NE(errorOf(o).find("--start"), std::string::npos);
+  o = baseOptions(tmp);
+  o.image_scale = 0;
+  EXPECT_NE(errorOf(o).find("--image-scale"), std::string::npos);
+}
+
+// --image-scale films through the same cameras at another resolution: sizes and intrinsics
+// scale and every world point lands on the same spot of the picture.
+TEST(StudioRecord, ImageScaleShrinksEveryCamera) {
+  const Rig full = Rig::load(test::sourceDir() + "/config/rig-studio4.json");
+  const Rig small = scaleRigImages(full, 0.25);
+  ASSERT_EQ(small.cameras.size(), full.cameras.size());
+  for (size_t c = 0; c < full.cameras.size(); ++c) {
+    const Camera& f = full.cameras[c];
+    const Camera& q = small.cameras[c];
+    EXPECT_EQ(q.width, f.width / 4);
+    EXPECT_EQ(q.height, f.height / 4);
+    EXPECT_DOUBLE_EQ(q.fx, f.fx / 4);
+    EXPECT_EQ(q.distortion.k1, f.distortion.k1);
+    const Eigen::Vector3d p(0.1, -0.2, 1.0);
+    Eigen::Vector2d pf, pq;
+    ASSERT_TRUE(f.project(p, &pf));
+    ASSERT_TRUE(q.project(p, &pq));
+    EXPECT_NEAR((pq.x() + 0.5) * 4, pf.x() + 0.5, 1e-6);
+    EXPECT_NEAR((pq.y() + 0.5) * 4, pf.y() + 0.5, 1e-6);
+  }
+  for (const double bad : {0.0, -1.0, std::nan(""), 5.0, 1e-4}) {
+    try {
+      scaleRigImages(full, bad);
+      ADD_FAILURE() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--image-scale"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(scaleRigImages(full, 1).cameras[0].width, full.cameras[0].width);
 }
 
 TEST(StudioRecord, CommandLineErrorsAreOneLine) {
