@@ -335,7 +335,6 @@ int findRoot(std::vector<int>& p, int x) {
   return x;
 }
 
-
 // Douglas–Peucker over pts[a..b]: appends the indices strictly between a and b that the
 // polyline within `tol` of pts needs, in order.
 void keyPoints(const std::vector<Eigen::Vector3f>& pts, size_t a, size_t b, float tol,
@@ -356,7 +355,6 @@ void keyPoints(const std::vector<Eigen::Vector3f>& pts, size_t a, size_t b, floa
   out.push_back(at);
   keyPoints(pts, at, b, tol, out);
 }
-
 
 // See GraphOptions::continue_limbs. `e` is a part from an endpoint to a junction; returns
 // whether it was continued.

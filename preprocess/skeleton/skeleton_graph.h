@@ -2,8 +2,9 @@
 // 26-adjacent voxels with three or more neighbours, merged into one node), parts (polylines of
 // two-neighbour voxels between them), then simplification: spurs short relative to the body's
 // thickness at their junction are pruned, junctions joined by a part shorter than the local
-// thickness are merged, and each part is oriented with its start at the end nearer the
-// skeleton's centroid (the reference method's order, used by the interpolation of eq. 7-10).
+// thickness are merged, limbs the volume fuses with the body are continued along their axis
+// (continue_limbs), and each part is oriented with its start at the end nearer the skeleton's
+// centroid (the reference method's order, used by the interpolation of eq. 7-10).
 #pragma once
 
 #include <string>
