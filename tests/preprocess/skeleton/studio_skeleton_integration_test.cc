@@ -53,8 +53,11 @@ struct ClipScore {
   double thin_ms = 0;
 };
 
+// With `options` each frame's stored volume is thinned again; without, the clip's stored
+// skeleton is scored (what the reconstruction's hook made).
 ClipScore scoreClip(const std::string& name, const std::string& clip_path,
-                    const std::string& take_dir, const SkeletonOptions& options, bool verbose) {
+                    const std::string& take_dir, const std::optional<SkeletonOptions>& options,
+                    bool verbose) {
   ClipScore c;
   c.name = name;
   ClipReader clip(clip_path);
@@ -64,10 +67,10 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
   if (truth) take.emplace(take_dir);
   int last_parts = -1;
   for (uint32_t i = 0; i < clip.frameCount(); ++i) {
-    const ClipFrame f = clip.read(i, true);
+    const ClipFrame f = clip.read(i, options.has_value());
     SkeletonStats stats;
     const Skeleton s = f.volume.empty() ? f.skeleton
-                                        : skeletonFromVdbStream(f.volume, options, &stats,
+                                        : skeletonFromVdbStream(f.volume, *options, &stats,
                                                                 name + " frame " + std::to_string(i));
     c.thin_ms += stats.thin_ms + stats.graph_ms;
     test::FrameScore fs;
@@ -111,14 +114,16 @@ void print(const ClipScore& c) {
   std::printf(
       "%-14s %3d frames: human %5.1f %%, parts {%s } (modal %d on %5.1f %%, steps equal %5.1f %%), "
       "points within 4 cm %6.2f %% (frames all %5.1f %%, max %.1f cm), limbs >= 80 %% on %5.1f %% "
-      "(worst %.0f %%, mean worst %.0f %%), %.0f ms/frame\n",
+      "(worst %.0f %%, mean worst %.0f %%), %s\n",
       c.name.c_str(), c.frames, 100.0 * c.human / c.frames, parts.c_str(), c.modal_parts,
       100.0 * c.modal_frames / c.frames,
       c.frames > 1 ? 100.0 * c.stable_steps / (c.frames - 1) : 100.0,
       100.0 * double(c.points_near) / double(std::max<size_t>(1, c.points)),
       100.0 * c.frames_all_near / c.frames, c.max_distance * 100,
       100.0 * c.frames_covered / c.frames, c.min_coverage * 100,
-      100.0 * c.sum_min_coverage / c.frames, c.thin_ms / c.frames);
+      100.0 * c.sum_min_coverage / c.frames,
+      c.thin_ms > 0 ? (std::to_string(int(c.thin_ms / c.frames)) + " ms/frame").c_str()
+                    : "stored skeletons");
 }
 
 // Records `frames` frame sets of one motion through the 8-camera studio rig (the demo's; four
@@ -166,7 +171,7 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
                          0.01);
     if (HasFatalFailure()) return;
     scores.push_back(scoreClip(motion, dir.str(std::string("clips/") + motion + ".clip"),
-                               dir.str(std::string("takes/") + motion), {}, true));
+                               dir.str(std::string("takes/") + motion), std::nullopt, true));
     print(scores.back());
   }
   int frames = 0, human = 0;
@@ -200,7 +205,7 @@ TEST(SkeletonStudioIntegration, DISABLED_SoldierWalkAndRunHaveTheHumanTopology) 
                          0.01);
     if (HasFatalFailure()) return;
     scores.push_back(scoreClip(motion, dir.str(std::string("clips/") + motion + ".clip"),
-                               dir.str(std::string("takes/") + motion), {}, true));
+                               dir.str(std::string("takes/") + motion), std::nullopt, true));
     print(scores.back());
   }
   for (const auto& c : scores) {
