@@ -136,15 +136,25 @@ Skeleton skeletonFromParts(const std::vector<std::vector<Vec3>>& parts, const Pa
   Skeleton s;
   std::map<int, int> node_index;  // source node id -> index in s.nodes
   std::map<int, int> degree;
+  // A node shared by several parts sits at the mean of their ends there (they differ where the
+  // interpolated parts do not quite meet), so that no part is bent toward one neighbour's end.
+  std::map<int, Vec3> end_sum;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const int a = nodeAt(pairs.source_start_node, k), b = nodeAt(pairs.source_end_node, k);
+    for (const auto& [id, end] : {std::pair{a, parts[k].front()}, std::pair{b, parts[k].back()}}) {
+      if (id < 0) continue;
+      end_sum.try_emplace(id, Vec3::Zero()).first->second += end;
+      ++degree[id];
+    }
+  }
   auto node = [&](int id, const Vec3& pos) {
     if (id < 0) {  // no id: a node of its own
       s.nodes.push_back({pos, SkeletonNode::Kind::kEndpoint});
       return static_cast<int>(s.nodes.size() - 1);
     }
-    ++degree[id];
     auto it = node_index.find(id);
     if (it != node_index.end()) return it->second;
-    s.nodes.push_back({pos, SkeletonNode::Kind::kEndpoint});
+    s.nodes.push_back({Vec3(end_sum[id] / static_cast<float>(degree[id])), SkeletonNode::Kind::kEndpoint});
     node_index[id] = static_cast<int>(s.nodes.size() - 1);
     return node_index[id];
   };
@@ -194,7 +204,20 @@ TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target
   MUGEN_CHECK(options.frames >= 1, "transition", "needs at least one in-between frame");
   const int f = options.frames;
   std::vector<std::vector<std::vector<Vec3>>> steps(f + 2);
-  for (int j = 0; j < f + 2; ++j) steps[j] = interpolateSkeleton(pairs, easedBlend(static_cast<double>(j) / (f + 1), options.ease));
+  // The skeleton that is written: Eq. 7-10 keeping the source's junctions joined, handed over
+  // along the transition to the parts interpolated on their own, which end exactly on the
+  // target. Where the two skeletons' topologies disagree (carved hulls thin into different
+  // trees) the joined version cannot reach the target: a part starting at a junction starts
+  // where its neighbour ends, not where its own target starts, and the last frame missed the
+  // target by 13-19 cm (mean over the points) on walk transitions.
+  for (int j = 0; j < f + 2; ++j) {
+    const double b = easedBlend(static_cast<double>(j) / (f + 1), options.ease);
+    steps[j] = interpolateSkeleton(pairs, b);
+    const auto free = interpolatePartsFree(pairs, b);
+    const float w = static_cast<float>(b * b * (3 - 2 * b));  // the free parts take over gently at both ends
+    for (size_t k = 0; k < steps[j].size(); ++k)
+      for (size_t p = 0; p < steps[j][k].size(); ++p) steps[j][k][p] = (1 - w) * steps[j][k][p] + w * free[k][p];
+  }
   TransitionFrames out;
   for (int k = 1; k <= f; ++k) {
     out.t.push_back(static_cast<double>(k) / (f + 1));

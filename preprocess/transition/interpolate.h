@@ -63,7 +63,8 @@ struct TransitionFrames {
 // `source` and `target` meshes get normals when they have none; `target` is aligned into the
 // source's coordinates. The first half of the frames has the source's connectivity (the source
 // carried toward the target), the second half the target's (the target carried back), so every
-// frame is closed and whole when both ends are (docs/transitions.md).
+// frame is closed and whole when both ends are (docs/transitions.md). The skeletons keep the
+// source's topology and end on the target's parts.
 TransitionFrames interpolateTransition(const Mesh& source, const Mesh& target,
                                        const PartPairs& pairs, const TransitionOptions& options);
 

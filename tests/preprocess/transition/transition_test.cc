@@ -111,6 +111,46 @@ TEST(SkeletonInterpolation, PartsStayJoinedAtJunctions) {
   }
 }
 
+double meanPointDistance(const Skeleton& s, const std::vector<std::vector<Vec3>>& parts) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < parts.size(); ++k)
+    for (size_t p = 0; p < parts[k].size(); ++p, ++n) sum += (s.parts[k].points[p] - parts[k][p]).norm();
+  return sum / static_cast<double>(n);
+}
+
+TEST(SkeletonInterpolation, TransitionSkeletonsReachTheTargetWhereTopologiesDisagree) {
+  // In the source the branch starts where the trunk ends; in the target it starts 20 cm beside
+  // it (carved hulls thin into different trees). Kept joined all the way, the branch would start
+  // at the trunk's end to the last frame and miss the target by the whole gap.
+  PartPairs p;
+  std::vector<Vec3> trunk, branch_a, branch_b;
+  for (int i = 0; i <= 6; ++i) trunk.push_back({0, 0, 0.1f * i});
+  for (int i = 0; i <= 5; ++i) {
+    branch_a.push_back(trunk.back() + Vec3(0.06f * i, 0, 0));
+    branch_b.push_back(trunk.back() + Vec3(0.2f + 0.06f * i, 0, 0.01f * i));
+  }
+  p.source = {trunk, branch_a};
+  p.target = {trunk, branch_b};
+  p.source_start_node = {0, 1};
+  p.source_end_node = {1, 2};
+  TransitionOptions opt;
+  const TransitionFrames tf = interpolateTransition(Mesh{}, Mesh{}, p, opt);
+  ASSERT_EQ(tf.skeletons.size(), 10u);
+  // Kept joined, the part placed second is bent over its whole length to close the 20 cm gap.
+  const double joined_miss = meanPointDistance(skeletonFromParts(interpolateSkeleton(p, tf.blend.back()), p), p.target);
+  EXPECT_GT(joined_miss, 0.04) << "the joined interpolation alone misses the target";
+  // Handed over to the free parts, only the shared node is left between the two ends (two
+  // points of 13, 10 cm off each); the rest lies on the target.
+  EXPECT_LT(meanPointDistance(tf.skeletons.back(), p.target), 0.02);
+  // The first frame is one small step from the source (blend 0.023 of the branch's 20 cm).
+  EXPECT_LT(meanPointDistance(tf.skeletons.front(), p.source), 0.006);
+  for (const Skeleton& s : tf.skeletons) {
+    EXPECT_EQ(s.junctionCount(), 1);
+    EXPECT_EQ(s.parts[1].points.front(), s.parts[0].points.back()) << "still joined";
+  }
+}
+
 // A closed tube (capsule-ish) of radius r around the polyline, with caps.
 Mesh tube(const std::vector<Vec3>& axis, float r, int ring = 16) {
   Mesh m;
