@@ -17,6 +17,7 @@
 #include "core/fileio.h"
 #include "core/error.h"
 #include "core/graph.h"
+#include "preprocess/link/match.h"
 #include "preprocess/transition/point_grid.h"
 #include "tests/support/test_support.h"
 
@@ -55,7 +56,23 @@ Mesh aligned(const Mesh& m, const Transition& t) {
 struct Measured {
   size_t transitions = 0, frames = 0, open_frames = 0, split_frames = 0, failed_endpoints = 0;
   double worst_first = 0, worst_last = 0, worst_volume = 0, worst_step = 0, mean_step = 0, orig_change = 0;
+  double worst_skeleton_first = 0, worst_skeleton_last = 0;  // mean point distance to the ends' parts
 };
+
+// Mean distance between corresponding points of a transition frame's skeleton and the parts it
+// was interpolated from (same part and point counts).
+double meanPointDistance(const Skeleton& s, const std::vector<std::vector<Eigen::Vector3f>>& parts) {
+  MUGEN_CHECK(s.parts.size() == parts.size(), "transition skeleton",
+              s.parts.size() << " parts, the pairing has " << parts.size());
+  double sum = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    MUGEN_CHECK(s.parts[k].points.size() == parts[k].size(), "transition skeleton",
+                "part " << k << " has " << s.parts[k].points.size() << " points, the pairing " << parts[k].size());
+    for (size_t p = 0; p < parts[k].size(); ++p, ++n) sum += (s.parts[k].points[p] - parts[k][p]).norm();
+  }
+  return n ? sum / static_cast<double>(n) : 0;
+}
 
 class TransitionIntegration : public ::testing::Test {
  protected:
@@ -78,7 +95,10 @@ class TransitionIntegration : public ::testing::Test {
       const fs::path marker = base / "done";
       if (!fs::exists(marker) || readFileText(marker.string()) != key) {
         fs::remove(marker);
-        error_ = runStudioPipeline(base / "run", {"walk", "wave"}, 20);
+        // The walk alone: a wave recorded beside it linked with nothing and was pruned from the
+        // graph (its own transitions dropped with it), so it cost a third of the suite's time and
+        // measured nothing.
+        error_ = runStudioPipeline(base / "run", {"walk"}, 20);
         if (error_.empty()) writeFileAtomic(marker.string(), key);
       }
       ::flock(lock, LOCK_UN);
@@ -164,6 +184,17 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
     const ClipReader tc((graph_dir / t.clip_file).string());
     MUGEN_CHECK(tc.frameCount() == t.length && t.length > 0, "transition " + std::to_string(i),
                 tc.frameCount() << " frames in the clip, " << t.length << " in the graph");
+    // The skeletons against the parts they were interpolated from (as the builder pairs them).
+    link::SkeletonMatch match;
+    match.matched = true;
+    match.yaw = t.yaw;
+    match.translation = t.translation;
+    const link::ResampledPair rp = link::resamplePair(clips[t.from_clip].readSkeleton(t.from_frame),
+                                                      clips[t.to_clip].readSkeleton(t.to_frame), match, 4);
+    const double skel_first = meanPointDistance(tc.readSkeleton(0), rp.parts_source);
+    const double skel_last = meanPointDistance(tc.readSkeleton(tc.frameCount() - 1), rp.parts_target);
+    r.worst_skeleton_first = std::max(r.worst_skeleton_first, skel_first);
+    r.worst_skeleton_last = std::max(r.worst_skeleton_last, skel_last);
     const Mesh src = clips[t.from_clip].read(t.from_frame).mesh;
     const Mesh dst = aligned(clips[t.to_clip].read(t.to_frame).mesh, t);
     const double v_mean = 0.5 * (src.signedVolume() + dst.signedVolume());
@@ -186,9 +217,10 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
       if (k == 0) t_first = meanVertexDistance(m, src);
       if (k + 1 == tc.frameCount()) t_last = meanVertexDistance(m, dst);
     }
-    std::printf("  t_%04zu %s %u -> %s %u: first %.2f mm, last %.2f mm, volume %.1f %%, edge step %.2f x (into frame %d)\n",
+    std::printf("  t_%04zu %s %u -> %s %u: first %.2f mm, last %.2f mm, volume %.1f %%, edge step %.2f x (into frame %d), "
+                "skeleton first %.1f mm, last %.1f mm\n",
                 i, g.clips[t.from_clip].name.c_str(), t.from_frame, g.clips[t.to_clip].name.c_str(), t.to_frame,
-                t_first * 1000, t_last * 1000, t_volume * 100, t_step, t_step_at);
+                t_first * 1000, t_last * 1000, t_volume * 100, t_step, t_step_at, skel_first * 1000, skel_last * 1000);
     r.worst_first = std::max(r.worst_first, t_first);
     r.worst_last = std::max(r.worst_last, t_last);
     r.worst_volume = std::max(r.worst_volume, t_volume);
@@ -218,12 +250,21 @@ TEST_F(TransitionIntegration, FirstAndLastFramesLieWithin5mmOfTheirEnds) {
 
 TEST_F(TransitionIntegration, VolumeStaysWithin10PercentOfTheEndsMean) { EXPECT_LE(m_.worst_volume, 0.10); }
 
-// Disabled: not met yet. Measured (walk 20 frames + wave 20 frames, 4-camera studio, 1 cm voxels;
-// 2026-12-15): the worst step of the mean edge length is 14x the clips' frame-to-frame change
-// (0.022 mm), the mean step 3.9x (21x worst on the end-to-end test's 16 walk transitions). The
-// clips' meshes are all marching-cubes surfaces on one 1 cm grid, so their mean edge hardly moves;
-// a morphed mesh stretches where the two hulls differ (a carved web between the legs, a lifted
-// knee) and the switch of connectivity half way changes it by the two frames' difference.
+// The written skeletons start at the source's parts and end at the target's (mean over the
+// points; kept joined in the source's tree to the end they missed by 13-19 cm where the two trees
+// differ, docs/transitions.md).
+TEST_F(TransitionIntegration, SkeletonsStartAtTheSourceAndEndAtTheTarget) {
+  EXPECT_LE(m_.worst_skeleton_first, 0.03);
+  EXPECT_LE(m_.worst_skeleton_last, 0.03);
+}
+
+// Disabled: not met yet. Measured (walk 20 frames, 4-camera studio, 1 cm voxels; 2026-12-15,
+// session 3): the worst step of the mean edge length is 13.6x the clips' frame-to-frame change
+// (0.022 mm), the mean step 5.3x (session 2: 14x / 3.9x here, 21x on the end-to-end test's 16 walk
+// transitions). The first and last steps are small; the carried meshes swell half way because
+// the landings they blend toward are folded (9-40 % more area than the surface they lie on), and
+// the switch of connectivity half way carries the difference of the two directions' swelling.
+// docs/transitions.md lists what was tried.
 TEST_F(TransitionIntegration, DISABLED_MeanEdgeLengthChangesAtMost3xTheClipsPerStep) { EXPECT_LE(m_.worst_step, 3.0); }
 
 }  // namespace
