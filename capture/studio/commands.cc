@@ -159,13 +159,17 @@ void addStudioCommands(CLI::App& app) {
   static std::vector<double> dist = {spec.distortion.k1, spec.distortion.k2, spec.distortion.p1,
                                      spec.distortion.p2, spec.distortion.k3};
   auto* mk = app.add_subcommand(
-      "make-rig", "write a virtual-studio rig: cameras on a ring, high on the walls, aimed at the "
+      "make-rig", "write a virtual-studio rig: cameras on a ring, in tiers of height, aimed at the "
                   "capture volume (checked to be seen whole by every camera)");
   mk->add_option("--name", spec.name, "rig name")->capture_default_str();
   mk->add_option("--cameras", spec.cameras, "camera count")->capture_default_str()->check(CLI::Range(1, 64));
   mk->add_option("--radius", spec.ring_radius_m, "ring radius, metres")->capture_default_str();
-  mk->add_option("--camera-height", spec.camera_height_m, "camera height, metres")->capture_default_str();
-  mk->add_option("--aim-height", spec.aim_height_m, "height the cameras aim at, metres")->capture_default_str();
+  mk->add_option("--camera-height", spec.camera_heights_m,
+                 "camera heights, metres: camera i hangs at the (i mod count)-th")
+      ->expected(1, 64)->capture_default_str();
+  mk->add_option("--aim-height", spec.aim_heights_m,
+                 "heights the cameras aim at above the centre, metres, cycled like --camera-height")
+      ->expected(1, 64)->capture_default_str();
   mk->add_option("--first-azimuth", spec.first_azimuth_deg, "azimuth of cam00, degrees from +X")->capture_default_str();
   mk->add_option("--width", spec.width, "image width, pixels")->capture_default_str();
   mk->add_option("--height", spec.height, "image height, pixels (not metres)")->capture_default_str();

@@ -1,9 +1,11 @@
-// Virtual studio rigs: cameras on a ring, high on the walls, each aimed at a point above the
-// centre of the capture volume. `mugen-capture make-rig` writes these as rig.json.
+// Virtual studio rigs: cameras on a ring around the capture volume, each at its tier's height
+// and aimed at its tier's point above the centre. `mugen-capture make-rig` writes these as
+// rig.json; its defaults are config/rig-studio8.json.
 #pragma once
 
 #include <Eigen/Geometry>
 #include <string>
+#include <vector>
 
 #include "core/rig.h"
 
@@ -13,22 +15,32 @@ struct RingRigSpec {
   std::string name = "studio8";
   int cameras = 8;
   double ring_radius_m = 2.1;  // horizontal distance of each camera from the centre
-  double camera_height_m = 3.0;
-  double aim_height_m = 1.0;   // the cameras look at (centre.x, centre.y, aim_height)
+  // Camera i hangs at camera_heights_m[i % size] and looks at (centre, aim_heights_m[i % size]):
+  // several values make tiers (high cameras looking down, low ones looking level or up).
+  std::vector<double> camera_heights_m = {2.8, 2.2};
+  std::vector<double> aim_heights_m = {1.3};
   double first_azimuth_deg = 22.5;  // of camera 0, counter-clockwise from +X
-  int width = 1024, height = 768;
-  double hfov_deg = 60;
+  int width = 768, height = 1024;  // portrait: a standing performer is tall, not wide
+  double hfov_deg = 61;
   Distortion distortion = {.k1 = -0.045, .k2 = 0.012, .p1 = 0, .p2 = 0, .k3 = 0};
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-  double volume_half_m = 0.55; // capture volume: centre +- half in x and y ...
-  double volume_top_m = 1.9;   // ... and 0 .. top in z
+  double volume_half_m = 0.9;  // capture volume: centre +- half in x and y ...
+  double volume_top_m = 2.5;   // ... and 0 .. top in z
 };
 
 Rig makeRingRig(const RingRigSpec& spec);
 
-// Throws mugen::Error naming the first camera that does not see the whole box (a corner
-// behind it or projecting outside its image, with the pixel) and the rig's file or name.
+// A capture volume is the box the reconstruction carves; the performer's space inside it is
+// the upright cylinder inscribed in the box (a studio marks the circle on its floor), and
+// that is what every camera must see whole. The box's corners, outside the circle, may be
+// seen by fewer cameras: the carve handles cameras that see part of the box.
+// Throws mugen::Error naming the first camera that does not see the whole cylinder (a point
+// of its rims behind the camera or projecting outside its image, with the pixel) and the
+// rig's file or name.
 void checkRigSeesVolume(const Rig& rig, const Eigen::AlignedBox3d& volume,
                         const std::string& where);
+
+// The same for every corner of a box (an actor's bounds, where the rig has no volume).
+void checkRigSeesBox(const Rig& rig, const Eigen::AlignedBox3d& box, const std::string& where);
 
 }  // namespace mugen::studio

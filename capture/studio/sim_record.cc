@@ -116,7 +116,7 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
       spdlog::warn("actor {} leaves the capture volume of {} in its first pose", o.actor,
                    o.rig_path);
   } else {
-    checkRigSeesVolume(rig, meshBounds(first.mesh), o.rig_path + " (no capture_volume: the actor)");
+    checkRigSeesBox(rig, meshBounds(first.mesh), o.rig_path + " (no capture_volume: the actor)");
   }
 
   const TakeInfo info = simTakeInfo(rig, o.fps);

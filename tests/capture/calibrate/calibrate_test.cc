@@ -259,7 +259,7 @@ TEST(Intrinsics, BoardSpecOfTheWrongSizeIsExplained) {
 // A small take through three cameras, one of them turned to the ceiling.
 TEST(Extrinsics, TakeWithACameraThatNeverSeesTheBoard) {
   test::TempDir dir;
-  studio::RingRigSpec spec;
+  studio::RingRigSpec spec = synth::ringSpec();
   spec.cameras = 3;
   spec.width = 640;
   spec.height = 480;

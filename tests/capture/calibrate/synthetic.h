@@ -12,8 +12,20 @@
 
 namespace mugen::calib::synth {
 
-inline Rig ringRig(int cameras = 8, int width = 1024, int height = 768) {
+// The solver tests' ring: one tier at 3 m aimed at 1 m, a 60 degree lens (the studio rig of
+// session 1; the tests' numbers were tuned on it, and the solver does not care which ring).
+inline studio::RingRigSpec ringSpec() {
   studio::RingRigSpec spec;
+  spec.camera_heights_m = {3.0};
+  spec.aim_heights_m = {1.0};
+  spec.hfov_deg = 60;
+  spec.volume_half_m = 0.55;
+  spec.volume_top_m = 1.9;
+  return spec;
+}
+
+inline Rig ringRig(int cameras = 8, int width = 1024, int height = 768) {
+  studio::RingRigSpec spec = ringSpec();
   spec.cameras = cameras;
   spec.width = width;
   spec.height = height;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "capture/studio/actor.h"
 #include "capture/studio/lens.h"
 #include "capture/studio/rig_builder.h"
 #include "capture/studio/sim_record.h"
@@ -15,21 +16,26 @@
 namespace mugen::studio {
 namespace {
 
-void expectStudioRig(const std::string& file, size_t cameras) {
+struct StudioRigShape {
+  int width, height;  // the sensor as mounted (studio8 is portrait)
+  double hfov_deg;
+};
+
+void expectStudioRig(const std::string& file, size_t cameras, const StudioRigShape& shape) {
   const Rig rig = Rig::load(test::sourceDir() + "/config/" + file);
   ASSERT_EQ(rig.cameras.size(), cameras) << file;
   ASSERT_TRUE(rig.capture_volume.has_value()) << file;
   checkRigSeesVolume(rig, *rig.capture_volume, file);  // throws when not
   const Eigen::Vector3d centre = rig.capture_volume->center();
   for (const Camera& cam : rig.cameras) {
-    EXPECT_EQ(cam.width, 1024);
-    EXPECT_EQ(cam.height, 768);
+    EXPECT_EQ(cam.width, shape.width);
+    EXPECT_EQ(cam.height, shape.height);
     const double hfov = 2 * std::atan(cam.width / 2.0 / cam.fx) * 180 / M_PI;
-    EXPECT_NEAR(hfov, 60, 3) << cam.name;
+    EXPECT_NEAR(hfov, shape.hfov_deg, 1) << cam.name;
     EXPECT_FALSE(cam.distortion.isZero()) << cam.name;
     EXPECT_LT(std::abs(cam.distortion.k1), 0.1) << cam.name << ": small radial distortion";
     const Eigen::Vector3d c = cam.center();
-    EXPECT_GT(c.z(), 2.2) << cam.name << " hangs high";
+    EXPECT_GT(c.z(), 2.0) << cam.name << " hangs above the performer's head";
     const double r = (c - centre).head<2>().norm();
     EXPECT_GT(r, 1.7) << cam.name;
     EXPECT_LT(r, 2.4) << cam.name << ": a room about 4 m across";
@@ -44,20 +50,86 @@ void expectStudioRig(const std::string& file, size_t cameras) {
 }
 
 TEST(StudioRigs, ShippedRigsAreStudioRigs) {
-  expectStudioRig("rig-studio8.json", 8);
-  expectStudioRig("rig-studio4.json", 4);
+  expectStudioRig("rig-studio8.json", 8, {768, 1024, 61});
+  expectStudioRig("rig-studio4.json", 4, {1024, 768, 60});
 }
 
-TEST(StudioRigs, MakeRingRigMatchesTheShippedEightCameraRig) {
-  // config/rig-studio8.json is `mugen-capture make-rig --out config/rig-studio8.json`.
-  const Rig shipped = Rig::load(test::sourceDir() + "/config/rig-studio8.json");
-  const Rig made = makeRingRig({});
-  ASSERT_EQ(made.cameras.size(), shipped.cameras.size());
-  for (size_t i = 0; i < made.cameras.size(); ++i) {
-    EXPECT_EQ(made.cameras[i].name, shipped.cameras[i].name);
-    EXPECT_LT((made.cameras[i].center() - shipped.cameras[i].center()).norm(), 1e-9);
-    EXPECT_NEAR(made.cameras[i].fx, shipped.cameras[i].fx, 1e-9);
+// The eight-camera rig's capture volume holds every built-in motion: the jump's raised hands
+// (2.38 m), the wave's arm swung out sideways, the crouch's and the landing's arms.
+TEST(StudioRigs, EightCameraVolumeHoldsTheBuiltinMotions) {
+  const Rig rig = Rig::load(test::sourceDir() + "/config/rig-studio8.json");
+  const Eigen::AlignedBox3d volume = *rig.capture_volume;
+  const Eigen::Vector2d centre = volume.center().head<2>();
+  const double radius = volume.sizes().head<2>().minCoeff() / 2;  // the performer's cylinder
+  const auto actor = loadActor("builtin", {});
+  for (const MotionInfo& m : actor->motions()) {
+    double reach = 0, top = 0;
+    for (int k = 0; k <= 16; ++k) {
+      const PosedActor p = actor->pose(m.name, m.duration_s * k / 16);
+      for (const Eigen::Vector3f& v : p.mesh.positions) {
+        reach = std::max(reach, (v.head<2>().cast<double>() - centre).norm());
+        top = std::max<double>(top, v.z());
+      }
+    }
+    std::printf("%-8s reaches %.3f m from the centre, %.3f m high\n", m.name.c_str(), reach, top);
+    EXPECT_LE(reach, radius) << m.name;
+    EXPECT_LE(top, volume.max().z()) << m.name;
   }
+}
+
+TEST(StudioRigs, MakeRingRigMatchesTheShippedRigs) {
+  // config/rig-studio8.json is `mugen-capture make-rig --out config/rig-studio8.json`;
+  // rig-studio4.json the command in docs/virtual-studio.md.
+  RingRigSpec four;
+  four.name = "studio4";
+  four.cameras = 4;
+  four.first_azimuth_deg = 45;
+  four.camera_heights_m = {3.0};
+  four.aim_heights_m = {1.0};
+  four.width = 1024;
+  four.height = 768;
+  four.hfov_deg = 60;
+  four.volume_half_m = 0.55;
+  four.volume_top_m = 1.9;
+  for (const auto& [file, spec] : {std::pair<std::string, RingRigSpec>{"rig-studio8.json", {}},
+                                   {"rig-studio4.json", four}}) {
+    const Rig shipped = Rig::load(test::sourceDir() + "/config/" + file);
+    const Rig made = makeRingRig(spec);
+    ASSERT_EQ(made.cameras.size(), shipped.cameras.size()) << file;
+    for (size_t i = 0; i < made.cameras.size(); ++i) {
+      EXPECT_EQ(made.cameras[i].name, shipped.cameras[i].name);
+      EXPECT_LT((made.cameras[i].center() - shipped.cameras[i].center()).norm(), 1e-9) << file;
+      EXPECT_NEAR(made.cameras[i].fx, shipped.cameras[i].fx, 1e-9) << file;
+      EXPECT_EQ(made.cameras[i].width, shipped.cameras[i].width) << file;
+      EXPECT_LT((made.cameras[i].cam_from_world.linear() - shipped.cameras[i].cam_from_world.linear())
+                    .norm(),
+                1e-9)
+          << file;
+    }
+    EXPECT_LT((made.capture_volume->min() - shipped.capture_volume->min()).norm(), 1e-12) << file;
+    EXPECT_LT((made.capture_volume->max() - shipped.capture_volume->max()).norm(), 1e-12) << file;
+  }
+}
+
+// Two tiers: even cameras at the first height, odd ones at the second, each aimed at its own
+// point; every camera sees the performer's cylinder but not every corner of the box.
+TEST(StudioRigs, TiersAndTheCylinderCheck) {
+  const Rig rig = makeRingRig({});
+  for (size_t i = 0; i < rig.cameras.size(); ++i)
+    EXPECT_NEAR(rig.cameras[i].center().z(), i % 2 ? 2.2 : 2.8, 1e-12) << rig.cameras[i].name;
+  checkRigSeesVolume(rig, *rig.capture_volume, "studio8");
+  try {
+    checkRigSeesBox(rig, *rig.capture_volume, "studio8");
+    FAIL() << "every camera sees the box's corners too: the cylinder check is not what decides";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("does not see the whole box"), std::string::npos)
+        << e.what();
+  }
+  RingRigSpec bad;
+  bad.camera_heights_m = {2.8, -1};
+  EXPECT_THROW(makeRingRig(bad), Error);
+  bad.camera_heights_m = {};
+  EXPECT_THROW(makeRingRig(bad), Error);
 }
 
 SimRecordOptions baseOptions(const test::TempDir& tmp) {

@@ -1,10 +1,11 @@
 // The reconstruction against the virtual studio's ground truth: takes recorded through the
-// studio rig config/rig-studio8.json (8 cameras, 1024x768), reconstructed at 5 mm, and compared
-// with the posed actor's surface (ground_truth/frame_N.ply) the studio rendered.
+// studio rig config/rig-studio8.json (8 portrait cameras, 768x1024, in two tiers),
+// reconstructed at 5 mm, and compared with the posed actor's surface (ground_truth/frame_N.ply)
+// the studio rendered.
 //
 // Both comparisons are restricted to the part of the true surface at least one camera sees
 // (a depth map of the ground-truth mesh per camera). The Soldier asset is a layered costume:
-// 42% of its surface area lies under other layers (the body inside the vest and pouches, the
+// about 40% of its surface area lies under other layers (the body inside the vest and pouches, the
 // inner faces of open sheets) or on the floor (the soles), where no camera records anything and
 // no reconstruction from images can put a surface. The numbers over the whole mesh are printed
 // beside the bar's.
@@ -113,11 +114,11 @@ TEST(ReconstructStudioIntegration, SoldierWalkAgainstTheGroundTruthSurface) {
   RecordProperty("gt_to_rec_p95_mm", std::to_string(p1));
   RecordProperty("rec_to_gt_mean_mm", std::to_string(m2));
   RecordProperty("rec_to_gt_p95_mm", std::to_string(p2));
-  // The bar for ground truth -> reconstruction is 10 mm and is NOT met (measured 13.2 mm
-  // on 2026-12-15, docs/reconstruction.md "Measured"): the remainder is where the visual hull
-  // bridges concavities (belt and pouches, crotch, armpits) that these eight downward-looking
-  // cameras never see into. 15 mm guards against regressions until a refinement closes the gap.
-  EXPECT_LE(m1, 15.0);
+  // The bar for ground truth -> reconstruction is 10 mm and is NOT met (10.1 mm on the
+  // two-tier portrait rig, 2026-12-15; 11.6 on the rig before it; docs/reconstruction.md
+  // "Measured"): the remainder is where the visual hull bridges concavities (belt and pouches,
+  // crotch, armpits) that no camera's silhouette cuts. 12 mm guards against regressions.
+  EXPECT_LE(m1, 12.0);
   EXPECT_LE(m2, 20.0);
   EXPECT_EQ(report["frames_closed"], kFrames);
   EXPECT_EQ(report["frames_single_component"], kFrames);
