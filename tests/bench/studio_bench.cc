@@ -1,4 +1,4 @@
-// The virtual studio: time to render one frame set (8 cameras, 1024x768, the rig-studio8 rig)
+// The virtual studio: time to render one frame set (8 cameras, 768x1024, the rig-studio8 rig)
 // of a posed actor, with 4x MSAA and without, and with the actor posed in the same loop. The
 // goal: well under 1 s of wall time per frame set on the 2-core build machine, so that the
 // demo's 5 motions x 50 frame sets render in minutes.
