@@ -75,7 +75,12 @@ MotionGraph assembleGraph(const std::vector<GraphClip>& clips,
     t.to_clip = c.to_clip;
     t.to_frame = c.to_frame;
     t.cost = c.cost;
-    t.translation = c.match.translation;
+    // The match aligns the skeletons' centroids in 3-D (Eq. 2-3), which is right for comparing
+    // poses; for playing the target clip on, only the horizontal part is kept, so that both clips
+    // stand on the studio floor (a crouch's centroid is lower than a stand's, and matching them
+    // must not sink the standing clip into the floor or lift the crouch off it). The transition
+    // clip carries the body between the two heights.
+    t.translation = Eigen::Vector3d(c.match.translation.x(), c.match.translation.y(), 0.0);
     t.yaw = c.match.yaw;
     g.transitions.push_back(t);
   }

@@ -91,7 +91,7 @@ TEST(LinkGraph, LoopsAndAssembly) {
   c.cost = 0.01;
   c.match.matched = true;
   c.match.yaw = 0.25;
-  c.match.translation = Eigen::Vector3d(1, 2, 0);
+  c.match.translation = Eigen::Vector3d(1, 2, 0.3);  // the height is the centroids', not the floor's
   MotionGraph g = assembleGraph({GraphClip{"a", "a.clip", 10, 30}}, {c});
   ASSERT_EQ(g.transitions.size(), 1u);
   EXPECT_EQ(g.transitions[0].yaw, 0.25);
