@@ -191,7 +191,8 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
 }
 
 // DISABLED: measured 2026-12-15 (8 cameras, 1 cm, 6 frames each): human topology on 0/6 (Walk)
-// and 1/6 (Run) frames, part counts 5-18. The Soldier's hulls are blobs (arms fused with the
+// and 1/6 (Run) frames, part counts 5-18; through the two-tier portrait rig 0/6 and 0/6, part
+// counts 4-15. The Soldier's hulls are blobs (arms fused with the
 // torso, a box below the feet) from the segmentation against the studio room; the skeleton
 // cannot make them human. Enable with --gtest_also_run_disabled_tests once the hulls are.
 TEST(SkeletonStudioIntegration, DISABLED_SoldierWalkAndRunHaveTheHumanTopology) {
