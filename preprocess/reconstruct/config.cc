@@ -202,6 +202,7 @@ ReconstructConfig ReconstructConfig::fromJson(const json& j, const std::string& 
     g.integer("smoothing_iterations", &c.surface.smoothing_iterations, 0, 1000);
     g.number("smoothing_lambda", &c.surface.smoothing_lambda, 0, 1);
     g.number("smoothing_mu", &c.surface.smoothing_mu, -1, 0);
+    g.boolean("refine_to_silhouettes", &c.surface.refine_to_silhouettes);
     MUGEN_CHECK(c.surface.smoothing_iterations == 0 ||
                     -c.surface.smoothing_mu > c.surface.smoothing_lambda,
                 g.at("smoothing_mu"),

@@ -72,6 +72,9 @@ struct SurfaceParams {
   int smoothing_iterations = 10;
   double smoothing_lambda = 0.5;
   double smoothing_mu = -0.53;
+  // After meshing (and smoothing), move each vertex along its normal, by at most one voxel, onto
+  // the boundary of the silhouette cones (surface.h, refineToSilhouettes).
+  bool refine_to_silhouettes = true;
 };
 
 struct ColourParams {

@@ -84,6 +84,7 @@ nlohmann::json FrameReport::toJson() const {
           {"components_removed", components_removed},
           {"closed", closed},
           {"vertices_seen", vertices_seen},
+          {"vertices_refined", vertices_refined},
           {"vertices_filled", vertices_filled},
           {"skeleton_valid", skeleton_valid}};
 }
@@ -154,6 +155,8 @@ FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const Reconst
   Stopwatch sw_surface;
   SurfaceStats ss;
   Mesh mesh = hullToMesh(*hull, config.surface, &ss);
+  if (config.surface.refine_to_silhouettes)
+    rep.vertices_refined = refineToSilhouettes(&mesh, rig.cameras, out.silhouettes, config.carve.voxel_size);
   rep.vertices = ss.vertices;
   rep.triangles = ss.triangles;
   rep.components = ss.components_found - ss.components_removed;

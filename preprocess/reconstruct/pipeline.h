@@ -37,6 +37,7 @@ struct FrameReport {
   int components = 0, components_removed = 0;
   bool closed = false;
   size_t vertices_seen = 0, vertices_filled = 0;
+  size_t vertices_refined = 0;  // moved onto the silhouette boundary (refineToSilhouettes)
   bool skeleton_valid = false;
   nlohmann::json toJson() const;
 };

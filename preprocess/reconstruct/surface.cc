@@ -123,6 +123,65 @@ int removeSmallComponents(Mesh* mesh, double min_fraction, int min_triangles,
   return removed;
 }
 
+namespace {
+
+// Silhouette membership with the mask bilinearly interpolated between pixel centres (pixel (x, y)
+// covers [x - 0.5, x + 0.5)): 0.5 is the boundary. Cameras that do not see the point do not vote,
+// as in the carve.
+class SilhouetteTest {
+ public:
+  SilhouetteTest(const std::vector<Camera>& cameras, const std::vector<Mask>& masks)
+      : cameras_(cameras), masks_(masks) {
+    MUGEN_CHECK(cameras.size() == masks.size(), "silhouette refinement",
+                cameras.size() << " cameras but " << masks.size() << " silhouettes");
+  }
+  bool inside(const Eigen::Vector3d& p) const {
+    for (size_t c = 0; c < cameras_.size(); ++c) {
+      const Camera& cam = cameras_[c];
+      const Mask& m = masks_[c];
+      Eigen::Vector2d px;
+      if (!cam.project(p, &px) || !cam.inImage(px) || m.data.empty()) continue;
+      const double x = std::clamp(px.x(), 0.0, m.width - 1.0), y = std::clamp(px.y(), 0.0, m.height - 1.0);
+      const int x0 = std::min(static_cast<int>(x), m.width - 2 < 0 ? 0 : m.width - 2);
+      const int y0 = std::min(static_cast<int>(y), m.height - 2 < 0 ? 0 : m.height - 2);
+      const int x1 = std::min(x0 + 1, m.width - 1), y1 = std::min(y0 + 1, m.height - 1);
+      const double fx = x - x0, fy = y - y0;
+      const double v = (1 - fy) * ((1 - fx) * m.at(x0, y0) + fx * m.at(x1, y0)) +
+                       fy * ((1 - fx) * m.at(x0, y1) + fx * m.at(x1, y1));
+      if (v < 0.5) return false;
+    }
+    return true;
+  }
+
+ private:
+  const std::vector<Camera>& cameras_;
+  const std::vector<Mask>& masks_;
+};
+
+}  // namespace
+
+size_t refineToSilhouettes(Mesh* mesh, const std::vector<Camera>& cameras, const std::vector<Mask>& silhouettes,
+                           double reach, int steps) {
+  const SilhouetteTest test(cameras, silhouettes);
+  if (mesh->normals.size() != mesh->positions.size()) mesh->computeNormals();
+  std::vector<char> moved(mesh->positions.size(), 0);
+  tbb::parallel_for(size_t{0}, mesh->positions.size(), [&](size_t i) {
+    const Eigen::Vector3d p = mesh->positions[i].cast<double>();
+    const Eigen::Vector3d n = mesh->normals[i].cast<double>().normalized();
+    if (!n.allFinite()) return;
+    double in = -reach, out = reach;  // offsets along n: inside the hull at `in`, outside at `out`
+    if (!test.inside(p + in * n) || test.inside(p + out * n)) return;
+    for (int k = 0; k < steps; ++k) {
+      const double mid = 0.5 * (in + out);
+      (test.inside(p + mid * n) ? in : out) = mid;
+    }
+    mesh->positions[i] = (p + 0.5 * (in + out) * n).cast<float>();
+    moved[i] = 1;
+  });
+  mesh->computeNormals();
+  return static_cast<size_t>(std::count(moved.begin(), moved.end(), 1));
+}
+
 Mesh hullToMesh(const HullGrid& hull, const SurfaceParams& params, SurfaceStats* stats) {
   SurfaceStats local;
   SurfaceStats& st = stats ? *stats : local;

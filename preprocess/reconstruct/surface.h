@@ -5,6 +5,9 @@
 
 #include <Eigen/Geometry>  // core/mesh.h needs AlignedBox3f
 
+#include <vector>
+
+#include "core/camera.h"
 #include "core/mesh.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/config.h"
@@ -22,6 +25,16 @@ struct SurfaceStats {
 
 // An empty hull gives an empty mesh. Normals are computed; colours are left empty.
 Mesh hullToMesh(const HullGrid& hull, const SurfaceParams& params, SurfaceStats* stats = nullptr);
+
+// The voxels place the hull's surface only to within half a voxel of where the silhouette cones
+// meet. Moves each vertex along its normal, by at most `reach` metres either way, onto that
+// boundary: the point where it leaves the silhouette (bilinearly interpolated, so the boundary is
+// sub-pixel) of some camera that sees it, found by bisection. A vertex whose normal line does not
+// cross the boundary within reach (thin parts, whose far side is nearer than reach) stays where it
+// is. Topology is untouched, so the mesh stays closed and one piece. Normals are recomputed.
+// Returns how many vertices moved.
+size_t refineToSilhouettes(Mesh* mesh, const std::vector<Camera>& cameras, const std::vector<Mask>& silhouettes,
+                           double reach, int steps = 10);
 
 // Keeps the components with at least `min_fraction` of the largest one's triangles and at least
 // `min_triangles`; drops unreferenced vertices. Returns how many components were removed.

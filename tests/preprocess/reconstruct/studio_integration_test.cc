@@ -114,11 +114,11 @@ TEST(ReconstructStudioIntegration, SoldierWalkAgainstTheGroundTruthSurface) {
   RecordProperty("gt_to_rec_p95_mm", std::to_string(p1));
   RecordProperty("rec_to_gt_mean_mm", std::to_string(m2));
   RecordProperty("rec_to_gt_p95_mm", std::to_string(p2));
-  // The bar for ground truth -> reconstruction is 10 mm and is NOT met (10.1 mm on the
-  // two-tier portrait rig, 2026-12-15; 11.6 on the rig before it; docs/reconstruction.md
-  // "Measured"): the remainder is where the visual hull bridges concavities (belt and pouches,
-  // crotch, armpits) that no camera's silhouette cuts. 12 mm guards against regressions.
-  EXPECT_LE(m1, 12.0);
+  // The bar for ground truth -> reconstruction is 10 mm: 9.92 mm on the two-tier portrait
+  // rig with the vertices refined onto the silhouette cones (10.11 without; 11.6 on the rig
+  // before; docs/reconstruction.md "Measured"). What remains is where the visual hull bridges
+  // concavities (belt and pouches, crotch, armpits) that no camera's silhouette cuts.
+  EXPECT_LE(m1, 10.0);
   EXPECT_LE(m2, 20.0);
   EXPECT_EQ(report["frames_closed"], kFrames);
   EXPECT_EQ(report["frames_single_component"], kFrames);

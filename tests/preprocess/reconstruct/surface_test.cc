@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/colour.h"
 #include "tests/preprocess/reconstruct/synthetic.h"
@@ -55,6 +57,54 @@ TEST(Surface, ClosedOutwardMeshOfTheHull) {
   double worst = 0;
   for (const auto& q : m.positions) worst = std::max(worst, std::abs(q.cast<double>().norm() - 0.3));
   EXPECT_LT(worst, vs);
+}
+
+TEST(Surface, RefinementMovesTheVoxelSurfaceOntoTheSilhouetteCones) {
+  // A 30 cm ball seen by 64 cameras on a ring at its height: near its equator the visual hull is
+  // the ball itself to within 0.4 mm (the hull there is a 64-gon around the circle), so the
+  // distance to the ball is the surface's error. 1 cm voxels put the voxel surface up to half a
+  // voxel off; the refined one lies within a fraction of a pixel (1.8 mm at 2.5 m, f = 1400).
+  const double vs = 0.01, r = 0.3;
+  const std::vector<Sphere> ball = {{{0, 0, 0}, r}};
+  const auto cams = test::ringCameras(64, 2.5, 0.0, Eigen::Vector3d::Zero(), 1280, 960, 1400);
+  std::vector<Mask> masks;
+  for (const auto& c : cams) masks.push_back(test::sphereSilhouette(c, ball));
+  SurfaceParams p;
+  p.smoothing_iterations = 0;
+  const Mesh voxel = hullToMesh(*ballGrid(vs, ball), p);
+  Mesh refined = voxel;
+  const size_t moved = refineToSilhouettes(&refined, cams, masks, vs);
+  EXPECT_GT(moved, voxel.vertexCount() * 9 / 10);
+  EXPECT_EQ(refined.triangles, voxel.triangles);
+  EXPECT_TRUE(refined.isClosed());
+  EXPECT_EQ(refined.connectedComponents(), 1);
+  auto equatorError = [&](const Mesh& m) {
+    double sum = 0;
+    int n = 0;
+    for (const auto& q : m.positions)
+      if (std::abs(q.z()) < 0.05) sum += std::abs(q.cast<double>().norm() - r), ++n;
+    return sum / n;
+  };
+  const double e0 = equatorError(voxel), e1 = equatorError(refined);
+  std::printf("ball equator: voxel surface %.2f mm off, refined %.2f mm\n", e0 * 1e3, e1 * 1e3);
+  EXPECT_LT(e1, 0.6 * e0);
+  EXPECT_LT(e1, 0.001);
+  // Every moved vertex sits on the boundary: just inside it is in every silhouette, just outside
+  // some camera carves it.
+  size_t on_boundary = 0;
+  for (size_t i = 0; i < refined.vertexCount(); ++i) {
+    const Eigen::Vector3d q = refined.positions[i].cast<double>(), n = refined.normals[i].cast<double>();
+    bool in = true, out = false;
+    for (size_t c = 0; c < cams.size(); ++c) {
+      Eigen::Vector2d a, b;
+      cams[c].project(q - 0.002 * n, &a);
+      cams[c].project(q + 0.002 * n, &b);
+      in = in && masks[c].at(static_cast<int>(std::lround(a.x())), static_cast<int>(std::lround(a.y())));
+      out = out || !masks[c].at(static_cast<int>(std::lround(b.x())), static_cast<int>(std::lround(b.y())));
+    }
+    on_boundary += in && out;
+  }
+  EXPECT_GT(on_boundary, refined.vertexCount() * 9 / 10);
 }
 
 TEST(Surface, SmallSpuriousComponentsAreRemoved) {
