@@ -14,6 +14,7 @@ OUT=${2:-out/demo}
 FRAMES=${MUGEN_DEMO_FRAMES:-50}
 RIG=${MUGEN_DEMO_RIG:-config/rig-studio8.json}
 IMAGE_SCALE=${MUGEN_DEMO_IMAGE_SCALE:-1}
+RECORD_ARGS=${MUGEN_DEMO_RECORD_ARGS:-}  # extra options for `mugen-capture record`, word-split
 LINK_ARGS=${MUGEN_DEMO_LINK_ARGS:-}  # extra options for `mugen-preprocess link`, word-split
 VOXEL=${MUGEN_DEMO_VOXEL:-0.01}
 PLAY_FRAMES=${MUGEN_DEMO_PLAY_FRAMES:-900}
@@ -31,8 +32,9 @@ stage() { echo; echo "demo [$(( $(date +%s) - start )) s]: $*"; }
 
 for m in "${MOTIONS[@]}"; do
   stage "recording '$m' ($FRAMES frames through $RIG)"
+  # shellcheck disable=SC2086
   "$CAP" record --backend sim --actor builtin --motion "$m" --frames "$FRAMES" --rig "$RIG" \
-    --image-scale "$IMAGE_SCALE" --out "$OUT/takes/$m" --report "$OUT/reports/record-$m.json"
+    --image-scale "$IMAGE_SCALE" $RECORD_ARGS --out "$OUT/takes/$m" --report "$OUT/reports/record-$m.json"
 done
 
 for m in "${MOTIONS[@]}"; do

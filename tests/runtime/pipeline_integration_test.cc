@@ -44,6 +44,7 @@ class PipelineIntegration : public ::testing::Test {
       const auto t = fs::last_write_time(fs::path(test::binDir()) / prog, ec);
       key += std::to_string(t.time_since_epoch().count()) + " ";
     }
+    key += "studio8@0.5/1spp ";  // the settings below: outputs of other settings are not reused
     const fs::path marker = root / "done";
     std::string done;
     if (fs::exists(marker)) done = readFileText(marker.string());
@@ -56,7 +57,14 @@ class PipelineIntegration : public ::testing::Test {
       std::ofstream(cfg) << R"({"display": {"eye_width": 320, "eye_height": 360, "hz": 30},
         "player": {"mode": "random", "start_clip": "idle", "seed": 5},
         "script": [{"at_s": 3.0, "clip": "wave"}]})";
-      const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_RIG=config/rig-studio4.json " +
+      // The demo's 8-camera studio at half resolution (512 x 384) without antialiasing: its
+      // hulls thin to consistent skeletons, which the 4-camera studio's did not, and it records
+      // in about half the time the 4-camera studio at full resolution with 4x MSAA took (that
+      // pays for the transition clips of a graph that now links every clip). One transition per
+      // clip pair keeps those clips (the bulk of linking) few.
+      const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_RIG=config/rig-studio8.json " +
+                              "MUGEN_DEMO_IMAGE_SCALE=0.5 MUGEN_DEMO_RECORD_ARGS='--samples 1' " +
+                              "MUGEN_DEMO_LINK_ARGS='--transitions-per-pair 1' " +
                               "MUGEN_DEMO_PLAY_FRAMES=300 MUGEN_DEMO_RUNTIME_CONFIG=" + cfg + " " +
                               "tools/demo.sh " + test::binDir() + " " + (root / "demo").string();
       log_.clear();
@@ -80,18 +88,11 @@ std::string PipelineIntegration::root_;
 int PipelineIntegration::rc_ = -1;
 std::string PipelineIntegration::log_;
 
-// Disabled: not met yet. Measured at the end of the first session (4-camera studio, 1 cm voxels,
-// default 7 cm threshold): every frame has a valid skeleton, but no frame of one clip joins a
-// frame of another (0 % transitionable for all 20 ordered pairs; walk, wave and crouch only link
-// with themselves, 80 / 78 / 40 %), so the graph is pruned to 'walk' alone. The skeletons' part
-// counts differ between motions on carved hulls; see the linking and skeleton notes.
-// Measured again in session 2 after the canonical six-part skeletons were merged (b805e65): 3.6 %
-// (idle->wave 38 %, wave->idle 20 %, 16 of 20 pairs 0 %), graph pruned to 'walk' alone. The
-// 4-camera hulls still thin to 6-36 parts per frame (idle 8-18, wave 13 on 40 frames, crouch 12
-// on 24), so only 12 % of frame pairs have equal part counts; linking the same motions' own
-// meshes, voxelised and thinned (LinkIntegration.BuiltinActorVoxelisedAndThinned), gives 6 parts
-// on 237 of 250 frames and 51.9 %, strongly connected.
-TEST_F(PipelineIntegration, DISABLED_GraphIsStronglyConnectedWithEnoughTransitionableFrames) {
+// Issue 8's pipeline bar. Measured in session 3 (8-camera studio at half resolution without
+// MSAA, 1 cm voxels, default 7 cm threshold): 56.0 % transitionable, all five clips strongly
+// connected (119 of 250 frames, 21 transitions). On the 4-camera studio it was 3.6 % and pruned to
+// 'walk': those hulls thinned to 6-36 parts per frame.
+TEST_F(PipelineIntegration, GraphIsStronglyConnectedWithEnoughTransitionableFrames) {
   const auto report = readJsonFile(out("reports/link.json"));
   EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
   EXPECT_EQ(report["graph"]["clips"], 5);
@@ -193,6 +194,8 @@ TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
 // (2026-12-15): the mean edge length changes by up to 21x the clips' frame-to-frame change per step
 // (session 1: 178x); see docs/transitions.md for why. The other bars hold there: first and last
 // frames 3.5 mm from their ends (worst), volume within 6.1 %, every frame closed and whole.
+// Session 3, after the test moved to the 8-camera studio (21 transitions between all five clips):
+// 12.1x; first and last frames 1.8 mm from their ends, volume within 4.0 %.
 TEST_F(PipelineIntegration, DISABLED_TransitionEdgeLengthsChangeAtMost3xTheClips) {
   EXPECT_LE(measureTransitions(out("graph")).worst_edge_ratio, 3.0);
 }

@@ -84,7 +84,11 @@ void expectBar(const nlohmann::json& report) {
   EXPECT_GE(table["mean_percent"].get<double>(), 24.0);
 }
 
-TEST(LinkIntegration, BuiltinActorVoxelisedAndThinned) {
+// Disabled to save test time (about 30 s of CPU) now that the bar is checked on the whole camera
+// pipeline (PipelineIntegration.GraphIsStronglyConnectedWithEnoughTransitionableFrames, 52.1 %).
+// This proxy needs no cameras; it chose the default threshold (docs/linking.md, section 5) and
+// measured 51.9 % in session 2. Run it with --gtest_also_run_disabled_tests.
+TEST(LinkIntegration, DISABLED_BuiltinActorVoxelisedAndThinned) {
   test::TempDir dir;
   const auto actor = studio::makeBuiltinActor(studio::ActorPlacement{});
   constexpr double kVoxel = 0.01;
