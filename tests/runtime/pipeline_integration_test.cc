@@ -57,7 +57,7 @@ class PipelineIntegration : public ::testing::Test {
       std::ofstream(cfg) << R"({"display": {"eye_width": 320, "eye_height": 360, "hz": 30},
         "player": {"mode": "random", "start_clip": "idle", "seed": 5},
         "script": [{"at_s": 3.0, "clip": "wave"}]})";
-      // The demo's 8-camera studio at half resolution (512 x 384) without antialiasing: its
+      // The demo's 8-camera studio at half resolution without antialiasing: its
       // hulls thin to consistent skeletons, which the 4-camera studio's did not, and it records
       // in about half the time the 4-camera studio at full resolution with 4x MSAA took (that
       // pays for the transition clips of a graph that now links every clip). One transition per
@@ -89,8 +89,8 @@ int PipelineIntegration::rc_ = -1;
 std::string PipelineIntegration::log_;
 
 // Issue 8's pipeline bar. Measured in session 3 (8-camera studio at half resolution without
-// MSAA, 1 cm voxels, default 7 cm threshold): 56.0 % transitionable, all five clips strongly
-// connected (119 of 250 frames, 21 transitions). On the 4-camera studio it was 3.6 % and pruned to
+// MSAA, 1 cm voxels, default 7 cm threshold): 51.0 % transitionable, all five clips strongly
+// connected (120 of 250 frames, 22 transitions). On the 4-camera studio it was 3.6 % and pruned to
 // 'walk': those hulls thinned to 6-36 parts per frame.
 TEST_F(PipelineIntegration, GraphIsStronglyConnectedWithEnoughTransitionableFrames) {
   const auto report = readJsonFile(out("reports/link.json"));
@@ -194,8 +194,8 @@ TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
 // (2026-12-15): the mean edge length changes by up to 21x the clips' frame-to-frame change per step
 // (session 1: 178x); see docs/transitions.md for why. The other bars hold there: first and last
 // frames 3.5 mm from their ends (worst), volume within 6.1 %, every frame closed and whole.
-// Session 3, after the test moved to the 8-camera studio (21 transitions between all five clips):
-// 12.1x; first and last frames 1.8 mm from their ends, volume within 4.0 %.
+// Session 3, after the test moved to the 8-camera studio (22 transitions between all five clips):
+// 38x; first and last frames 2.1 mm from their ends, volume within 6.0 %.
 TEST_F(PipelineIntegration, DISABLED_TransitionEdgeLengthsChangeAtMost3xTheClips) {
   EXPECT_LE(measureTransitions(out("graph")).worst_edge_ratio, 3.0);
 }
