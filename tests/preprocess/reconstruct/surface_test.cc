@@ -66,7 +66,7 @@ TEST(Surface, RefinementMovesTheVoxelSurfaceOntoTheSilhouetteCones) {
   // voxel off; the refined one lies within a fraction of a pixel (1.8 mm at 2.5 m, f = 1400).
   const double vs = 0.01, r = 0.3;
   const std::vector<Sphere> ball = {{{0, 0, 0}, r}};
-  const auto cams = test::ringCameras(64, 2.5, 0.0, Eigen::Vector3d::Zero(), 1280, 960, 1400);
+  const auto cams = test::ringCameras(64, 2.5, 0.0, Eigen::Vector3d::Zero(), 400, 400, 1400);  // the ball spans 336 px
   std::vector<Mask> masks;
   for (const auto& c : cams) masks.push_back(test::sphereSilhouette(c, ball));
   SurfaceParams p;
