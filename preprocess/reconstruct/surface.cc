@@ -134,26 +134,32 @@ class SilhouetteTest {
       : cameras_(cameras), masks_(masks) {
     MUGEN_CHECK(cameras.size() == masks.size(), "silhouette refinement",
                 cameras.size() << " cameras but " << masks.size() << " silhouettes");
+    for (size_t c = 0; c < cameras.size(); ++c)
+      MUGEN_CHECK(masks[c].width == cameras[c].width && masks[c].height == cameras[c].height &&
+                      cameras[c].width >= 2 && cameras[c].height >= 2,
+                  "silhouette refinement, camera " + cameras[c].name,
+                  "silhouette is " << masks[c].width << "x" << masks[c].height << ", camera image is "
+                                   << cameras[c].width << "x" << cameras[c].height);
   }
   bool inside(const Eigen::Vector3d& p) const {
     for (size_t c = 0; c < cameras_.size(); ++c) {
-      const Camera& cam = cameras_[c];
-      const Mask& m = masks_[c];
       Eigen::Vector2d px;
-      if (!cam.project(p, &px) || !cam.inImage(px) || m.data.empty()) continue;
-      const double x = std::clamp(px.x(), 0.0, m.width - 1.0), y = std::clamp(px.y(), 0.0, m.height - 1.0);
-      const int x0 = std::min(static_cast<int>(x), m.width - 2 < 0 ? 0 : m.width - 2);
-      const int y0 = std::min(static_cast<int>(y), m.height - 2 < 0 ? 0 : m.height - 2);
-      const int x1 = std::min(x0 + 1, m.width - 1), y1 = std::min(y0 + 1, m.height - 1);
-      const double fx = x - x0, fy = y - y0;
-      const double v = (1 - fy) * ((1 - fx) * m.at(x0, y0) + fx * m.at(x1, y0)) +
-                       fy * ((1 - fx) * m.at(x0, y1) + fx * m.at(x1, y1));
-      if (v < 0.5) return false;
+      if (!cameras_[c].project(p, &px) || !cameras_[c].inImage(px)) continue;
+      if (interpolate(masks_[c], px) < 0.5) return false;
     }
     return true;
   }
 
  private:
+  // The 0/1 mask bilinearly interpolated at pixel coordinates (pixel centres at integers).
+  static double interpolate(const Mask& m, const Eigen::Vector2d& px) {
+    const double x = std::clamp(px.x(), 0.0, m.width - 1.0), y = std::clamp(px.y(), 0.0, m.height - 1.0);
+    const int x0 = std::min(static_cast<int>(x), m.width - 2), y0 = std::min(static_cast<int>(y), m.height - 2);
+    const double fx = x - x0, fy = y - y0;
+    return (1 - fy) * ((1 - fx) * m.at(x0, y0) + fx * m.at(x0 + 1, y0)) +
+           fy * ((1 - fx) * m.at(x0, y0 + 1) + fx * m.at(x0 + 1, y0 + 1));
+  }
+
   const std::vector<Camera>& cameras_;
   const std::vector<Mask>& masks_;
 };
