@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "preprocess/transition/morph.h"
+#include "preprocess/transition/refine.h"
 
 namespace mugen::transition {
 
@@ -250,6 +251,18 @@ TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target
   out.unfacing_vertices = forward.unfacing() + backward.unfacing();
   const bool colours = source.colors.size() == source.positions.size() &&
                        target.colors.size() == target.positions.size();
+  // The half with fewer triangles is refined step by step toward the other frame's count,
+  // reaching it next to the switch (refine.h: otherwise the mean edge length jumps there by the
+  // square root of the counts' ratio). The target's half can only be refined when it has frames.
+  const int half = (f + 1) / 2;  // frames 1 .. half have the source's connectivity
+  const bool refine_source = source.triangles.size() < target.triangles.size();
+  const size_t count_gap = refine_source ? target.triangles.size() - source.triangles.size()
+                                         : source.triangles.size() - target.triangles.size();
+  std::vector<EdgeSplit> splits;
+  if (options.refine && (refine_source || half < f))
+    splits = planSplits(refine_source ? source : target, count_gap / 2);
+  // A half's own blend (0 at its own frame) at frame k.
+  auto own_blend = [&](int k) { return 2 * k <= f + 1 ? blend[k] : 1 - blend[k]; };
   for (int k = 1; k <= f; ++k) {
     const double t = blend[k];
     const bool first_half = 2 * k <= f + 1;
@@ -270,6 +283,13 @@ TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target
       const Rgb& b = other.colors[morph.partner()[i]];
       for (int c = 0; c < 3; ++c)
         m.colors[i][c] = static_cast<uint8_t>(std::lround((1 - w_other) * a[c] + w_other * b[c]));
+    }
+    if (!splits.empty() && first_half == refine_source) {
+      // The share of the splits follows the half's own blend: none at its own frame, all at its
+      // frame next to the switch.
+      const double at_switch = own_blend(first_half ? half : half + 1);
+      const double share = at_switch > 0 ? std::clamp(own_blend(k) / at_switch, 0.0, 1.0) : 1.0;
+      m = applySplits(m, splits, static_cast<size_t>(std::lround(share * static_cast<double>(splits.size()))));
     }
     m.computeNormals();
     out.meshes.push_back(std::move(m));

@@ -45,6 +45,8 @@ struct TransitionOptions {
   // so that with ease > 0 the performer leaves the source frame and reaches the target gently
   // instead of at the transition's full speed (0: the reference method's even steps).
   double ease = 1.0;
+  // Refine the half with fewer triangles toward the other's count by edge splits (refine.h).
+  bool refine = true;
   MorphOptions morph;
 };
 
@@ -56,14 +58,17 @@ struct TransitionFrames {
   std::vector<double> blend;  // its blend of source and target (eased, see TransitionOptions)
   std::vector<Mesh> meshes;
   std::vector<Skeleton> skeletons;
+  // Frames 0 .. switch_after - 1 (of `meshes`) have the source's triangles, the rest the target's.
+  int switch_after = 0;
   // Diagnostics: vertices that found no facing skeleton point (fell back to the nearest).
   size_t unfacing_vertices = 0;
 };
 
 // `source` and `target` meshes get normals when they have none; `target` is aligned into the
 // source's coordinates. The first half of the frames has the source's connectivity (the source
-// carried toward the target), the second half the target's (the target carried back), so every
-// frame is closed and whole when both ends are (docs/transitions.md). The skeletons keep the
+// carried toward the target), the second half the target's (the target carried back), the half
+// with fewer triangles refined by edge splits toward the other's count, so every frame is closed
+// and whole when both ends are (docs/transitions.md). The skeletons keep the
 // source's topology and end on the target's parts.
 TransitionFrames interpolateTransition(const Mesh& source, const Mesh& target,
                                        const PartPairs& pairs, const TransitionOptions& options);

@@ -96,6 +96,11 @@ std::vector<std::vector<uint32_t>> vertexAdjacency(const Mesh& m) {
   return adj;
 }
 
+int smoothingPasses(double reach, double edge) {
+  if (!(edge > 0) || !(reach > 0)) return 0;
+  return static_cast<int>(std::lround((reach / edge) * (reach / edge)));
+}
+
 void smoothOverMesh(const std::vector<std::vector<uint32_t>>& adj, int passes, std::vector<Vec3>* values) {
   MUGEN_CHECK(adj.size() == values->size(), "mesh smoothing",
               values->size() << " values for " << adj.size() << " vertices");
@@ -122,6 +127,10 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
   MUGEN_CHECK(to.normals.size() == to.positions.size(), "transition", "the target mesh needs vertex normals");
   const size_t last = path.steps() - 1, npts = path.points();
   adjacency_ = vertexAdjacency(from);
+  for (const Triangle& t : from.triangles)
+    for (int e = 0; e < 3; ++e) edge_ += (from.positions[t[e]] - from.positions[t[(e + 1) % 3]]).norm();
+  edge_ /= std::max<size_t>(1, 3 * from.triangles.size());
+  const int field_passes = smoothingPasses(options.field_reach, edge_);
 
   // Why transported frames and not Eq. 16's motion direction: on carved hulls many skeleton
   // points hardly move (the trunk in a wave) or reverse (a swinging limb), and the direction of
@@ -214,14 +223,14 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
     // Coarse to fine: the first rounds smooth over whole limbs (passes grow as the square of the
     // reach), so that a part that moved far is carried as a piece; the last over a few rings.
     const double u = options.rounds > 1 ? static_cast<double>(round) / (options.rounds - 1) : 1.0;
-    const int passes = static_cast<int>(std::lround(options.first_field_smoothing *
-                                                    std::pow(static_cast<double>(options.field_smoothing) /
-                                                                 std::max(1, options.first_field_smoothing), u)));
+    const int first = smoothingPasses(options.first_field_reach, edge_);
+    const int passes = static_cast<int>(std::lround(
+        first * std::pow(static_cast<double>(field_passes) / std::max(1, first), u)));
     smoothOverMesh(adjacency_, passes, &correction);
     for (size_t i = 0; i < n; ++i) disp[i] = carried[i] + correction[i] - from.positions[i];
     // Where neighbours follow different skeleton points (an armpit) their carries differ; a
     // light smoothing of the whole displacement joins them.
-    smoothOverMesh(adjacency_, options.field_smoothing, &disp);
+    smoothOverMesh(adjacency_, field_passes, &disp);
     for (size_t i = 0; i < n; ++i) guess[i] = from.positions[i] + disp[i];
     if (round + 1 < options.rounds) {
       // Normals of the landed surface for the next round.
@@ -232,50 +241,16 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
       guess_normal = landed.normals;
     }
   }
-  // Smoothing pulls landings off the target surface where the field bends, and the partners
-  // stretch the mesh where they bunch: relax the landed mesh on the target surface so that its
-  // edges take their source lengths scaled to the target's mean edge (so that the mean edge length
-  // goes from the source's to the target's evenly along the transition instead of swelling by
-  // 15 % half way), each pass put back onto the tangent plane of the nearest target vertex.
-  auto meanEdge = [](const std::vector<Vec3>& pos, const std::vector<Triangle>& tris) {
-    double s = 0;
-    for (const Triangle& t : tris)
-      for (int e = 0; e < 3; ++e) s += (pos[t[e]] - pos[t[(e + 1) % 3]]).norm();
-    return tris.empty() ? 1.0 : s / (3.0 * tris.size());
-  };
-  const float scale = static_cast<float>(meanEdge(to.positions, to.triangles) / meanEdge(from.positions, from.triangles));
+  // The smoothed field is the landing; it is not put back onto the target surface. Projected
+  // (each vertex onto the tangent plane of its nearest target vertex) and relaxed there, landings
+  // crumpled wherever part of the mesh had landed in the wrong place (an arm pressed onto the
+  // trunk): up to 38 % more area than the surface they lay on, and the frames blended toward them
+  // swelled half way (docs/transitions.md). Unprojected they lie 5-8 mm off the surface on
+  // average, with areas within -8 to +5 % of its; the other half of the transition starts from
+  // the target's own vertices anyway.
   landing_ = guess;
   partner_.resize(n);
-  auto project = [&](std::vector<Vec3>* pos) {
-    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-      const Vec3 p = (*pos)[i];
-      const int64_t u = all.nearest(p);
-      const Vec3& nu = to.normals[u];
-      (*pos)[i] = p - nu.dot(p - to.positions[u]) * nu;
-      partner_[i] = static_cast<uint32_t>(u);
-    });
-  };
-  project(&landing_);
-  std::vector<Vec3> next(n);
-  for (int pass = 0; pass < options.relax_passes; ++pass) {
-    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-      const auto& nb = adjacency_[i];
-      if (nb.empty()) {
-        next[i] = landing_[i];
-        return;
-      }
-      Vec3 s = Vec3::Zero();
-      for (uint32_t j : nb) {
-        const Vec3 d = landing_[i] - landing_[j];
-        const float len = d.norm();
-        const float rest = scale * (from.positions[i] - from.positions[j]).norm();
-        s += len > 1e-9f ? Vec3(landing_[j] + d * (rest / len)) : landing_[i];
-      }
-      next[i] = 0.5f * landing_[i] + 0.5f * s / static_cast<float>(nb.size());
-    });
-    landing_.swap(next);
-    project(&landing_);
-  }
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) { partner_[i] = static_cast<uint32_t>(all.nearest(landing_[i])); });
 }
 
 size_t OneWayMorph::trustedPoints() const {
@@ -302,7 +277,7 @@ std::vector<Vec3> OneWayMorph::positionsAt(size_t j) const {
     straight[i] = (1 - t) * start_[i] + t * landing_[i];
     dev[i] = p - straight[i];
   });
-  smoothOverMesh(adjacency_, options_.path_smoothing, &dev);
+  smoothOverMesh(adjacency_, smoothingPasses(options_.path_reach, edge_), &dev);
   for (size_t i = 0; i < n; ++i) straight[i] += dev[i];
   return straight;
 }

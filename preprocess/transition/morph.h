@@ -7,10 +7,11 @@
 // the .cc for why the motion direction of Eq. 16 is not used). Its partner on the other mesh is
 // the nearest vertex, among those that follow the same skeleton part, to where the vertex would be
 // if it moved rigidly with its point. The resulting displacement field is smoothed over the mesh
-// so that neighbours land together, and the landing positions are put back onto the other
-// surface. In-between positions blend the two ends in the point's moving frame (Eq. 17-18); their
-// departure from the straight blend is smoothed over the mesh too, so that vertices following
-// different points (an armpit: arm and trunk) do not pull apart on the way.
+// so that neighbours land together; the landing is not projected onto the other surface
+// (docs/transitions.md says why). In-between positions blend the two ends in the point's moving
+// frame (Eq. 17-18); their departure from the straight blend is smoothed over the mesh too, so
+// that vertices following different points (an armpit: arm and trunk) do not pull apart on the
+// way.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,10 +41,11 @@ SkeletonPath makePath(const std::vector<std::vector<std::vector<Eigen::Vector3f>
 
 struct MorphOptions {
   int rounds = 4;                   // of finding partners and smoothing the field
-  int first_field_smoothing = 300;  // Laplacian passes over the displacement in the first round,
-  int field_smoothing = 10;         // ... in the last (geometric in between)
-  int path_smoothing = 8;    // passes over each frame's departure from the straight blend
-  int relax_passes = 20;     // spring passes of the landed mesh on the target surface
+  // Smoothing over the mesh is given as a reach in metres, so that it means the same on meshes
+  // of any resolution: passes = (reach / the mesh's mean edge)^2 (1 cm hulls: 9 mm edges).
+  float first_field_reach = 0.156f;  // of the displacement's smoothing in the first round (300 passes),
+  float field_reach = 0.057f;        // ... in the last (40 passes; geometric in between)
+  float path_reach = 0.11f;          // of each frame's departure from the straight blend (150 passes)
   float grid_cell = 0.03f;   // metres, of the nearest-vertex grids
   // A part's pairing is trusted when its points move on average at most trust_ratio times their
   // mean distance to the other skeleton's nearest points, plus trust_margin metres; a point's,
@@ -75,6 +77,7 @@ class OneWayMorph {
   SkeletonPath path_;
   MorphOptions options_;
   std::vector<std::vector<uint32_t>> adjacency_;
+  double edge_ = 0;  // from's mean edge length
   std::vector<int> follow_;
   std::vector<uint8_t> trusted_;                        // [point]
   std::vector<std::vector<Eigen::Vector3f>> origin_;   // [step][point]: the point's place
@@ -90,6 +93,9 @@ std::vector<int> followPoints(const Mesh& m, const std::vector<Eigen::Vector3f>&
 
 // Vertex-to-vertex adjacency through the triangles.
 std::vector<std::vector<uint32_t>> vertexAdjacency(const Mesh& m);
+
+// Passes of smoothOverMesh that reach about `reach` metres on a mesh of mean edge `edge`.
+int smoothingPasses(double reach, double edge);
 
 // `passes` of Laplacian smoothing (each value halfway to its neighbours' mean).
 void smoothOverMesh(const std::vector<std::vector<uint32_t>>& adjacency, int passes,

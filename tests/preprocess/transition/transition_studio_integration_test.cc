@@ -1,6 +1,7 @@
-// The transition bars of issue 9 on real virtual-studio data: the built-in actor recorded through
-// the 4-camera studio, reconstructed as carved hulls (1 cm voxels) and linked; every transition
-// clip in the graph is measured. MUGEN_TRANSITION_GRAPH=<graph folder> measures an existing graph
+// The transition bars of issue 9 on real virtual-studio data: the built-in actor's walk and idle
+// motions recorded through the 8-camera studio at half resolution (as the end-to-end test records
+// the demo), reconstructed as carved hulls (1 cm voxels) and linked; every transition clip in the
+// graph is measured. MUGEN_TRANSITION_GRAPH=<graph folder> measures an existing graph
 // instead (e.g. the demo's) without recording anything.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -87,7 +88,7 @@ class TransitionIntegration : public ::testing::Test {
       fs::create_directories(base);
       const int lock = ::open((base / "lock").c_str(), O_CREAT | O_RDWR, 0644);
       ::flock(lock, LOCK_EX);
-      std::string key;
+      std::string key = "walk+idle studio8@0.5/1spp ";  // outputs of other settings are not reused
       for (const char* prog : {"capture/mugen-capture", "preprocess/mugen-preprocess"}) {
         std::error_code ec;
         key += std::to_string(fs::last_write_time(fs::path(test::binDir()) / prog, ec).time_since_epoch().count()) + " ";
@@ -95,10 +96,11 @@ class TransitionIntegration : public ::testing::Test {
       const fs::path marker = base / "done";
       if (!fs::exists(marker) || readFileText(marker.string()) != key) {
         fs::remove(marker);
-        // The walk alone: a wave recorded beside it linked with nothing and was pruned from the
-        // graph (its own transitions dropped with it), so it cost a third of the suite's time and
-        // measured nothing.
-        error_ = runStudioPipeline(base / "run", {"walk"}, 20);
+        // The walk and the idle motion through the 8-camera studio at half resolution. The walk
+        // alone links only with itself there, and only between frames of the very same pose
+        // (walk(t) = walk(0.5 s - t): frames 5 and 10 at 30 fps), which measures nothing; with the
+        // idle motion the graph has transitions between different poses both ways.
+        error_ = runStudioPipeline(base / "run", {"walk", "idle"}, 20);
         if (error_.empty()) writeFileAtomic(marker.string(), key);
       }
       ::flock(lock, LOCK_UN);
@@ -135,8 +137,8 @@ std::string TransitionIntegration::runStudioPipeline(const fs::path& root, const
   for (const std::string& m : motions) {
     const std::string take = (root / "takes" / m).string(), clip = (root / (m + ".clip")).string();
     if (test::runCommand(bin + "/capture/mugen-capture record --backend sim --actor builtin --motion " + m +
-                             " --frames " + std::to_string(frames) + " --rig " + src + "/config/rig-studio4.json --out " +
-                             take,
+                             " --frames " + std::to_string(frames) + " --rig " + src +
+                             "/config/rig-studio8.json --image-scale 0.5 --samples 1 --out " + take,
                          &log) != 0)
       return "record " + m + ": " + log;
     if (test::runCommand(bin + "/preprocess/mugen-preprocess reconstruct " + take + " --out " + clip +
@@ -258,13 +260,13 @@ TEST_F(TransitionIntegration, SkeletonsStartAtTheSourceAndEndAtTheTarget) {
   EXPECT_LE(m_.worst_skeleton_last, 0.03);
 }
 
-// Disabled: not met yet. Measured (walk 20 frames, 4-camera studio, 1 cm voxels; 2026-12-15,
-// session 3): the worst step of the mean edge length is 13.6x the clips' frame-to-frame change
-// (0.022 mm), the mean step 5.3x (session 2: 14x / 3.9x here, 21x on the end-to-end test's 16 walk
-// transitions). The first and last steps are small; the carried meshes swell half way because
-// the landings they blend toward are folded (9-40 % more area than the surface they lie on), and
-// the switch of connectivity half way carries the difference of the two directions' swelling.
-// docs/transitions.md lists what was tried.
+// Disabled: not met yet. Measured (walk and idle, 20 frames each, 8-camera studio at half
+// resolution, 1 cm voxels; 2026-12-15, session 4): the worst step of the mean edge length is
+// 7.6x the clips' frame-to-frame change (0.018 mm), the mean step 1.05x; the walk's
+// self-transition joins two frames of one pose (0.0x), the three between walk and idle make
+// 4.6, 4.0 and 7.6x, each at the change of connectivity half way, where the two carried meshes
+// still disagree in shape (areas up to 3.5 % apart). Session 3 (walk alone, 4-camera studio):
+// 13.6x / 5.3x. docs/transitions.md lists what was tried.
 TEST_F(TransitionIntegration, DISABLED_MeanEdgeLengthChangesAtMost3xTheClipsPerStep) { EXPECT_LE(m_.worst_step, 3.0); }
 
 }  // namespace

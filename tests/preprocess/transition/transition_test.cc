@@ -1,9 +1,12 @@
 #include "preprocess/transition/interpolate.h"
+#include "preprocess/transition/refine.h"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/clip.h"
 #include "core/error.h"
@@ -252,16 +255,37 @@ TEST(MeshInterpolation, AMeshWithItselfStaysItself) {
 
 TEST(MeshInterpolation, EachHalfStartsFromTheVerticesOfTheFrameItJoins) {
   // The first half carries the source's vertices, the second the target's: the first and last
-  // frames lie a small step from the ends, whatever the meshes' vertex counts.
+  // frames lie a small step from the ends, whatever the meshes' vertex counts. The source has
+  // fewer triangles, so its half is refined step by step up to the target's count at the switch.
   const auto a = arm(0.0, 0.0, 10), b = arm(0.5, 0.2, 14);
   const Mesh ma = tube(a, 0.05f, 16), mb = tube(b, 0.05f, 20);
+  ASSERT_LT(ma.triangles.size(), mb.triangles.size());
   TransitionOptions opt;
   opt.frames = 9;
   PartPairs p = onePart(a, link::resamplePolyline(b, static_cast<int>(a.size())));
   const TransitionFrames tf = interpolateTransition(ma, mb, p, opt);
   ASSERT_EQ(tf.meshes.size(), 9u);
-  for (size_t k = 0; k < tf.meshes.size(); ++k)
-    EXPECT_EQ(tf.meshes[k].positions.size(), (k < 5 ? ma : mb).positions.size()) << "frame " << k;
+  size_t prev = ma.triangles.size();
+  for (size_t k = 0; k < 5; ++k) {
+    const Mesh& m = tf.meshes[k];
+    EXPECT_GE(m.triangles.size(), prev) << "frame " << k;
+    EXPECT_EQ(m.positions.size() - ma.positions.size(), (m.triangles.size() - ma.triangles.size()) / 2) << "frame " << k;
+    // The source's own vertices come first, in order (the splits' midpoints are appended).
+    for (size_t i = 0; i < ma.triangles.size(); ++i)
+      if (m.triangles[i] != ma.triangles[i]) {
+        // A split triangle keeps its first corner or its second and gains a new vertex.
+        const auto& t = m.triangles[i];
+        EXPECT_TRUE(*std::max_element(t.begin(), t.end()) >= ma.positions.size()) << "frame " << k << " triangle " << i;
+      }
+    EXPECT_TRUE(m.isClosed()) << "frame " << k;
+    prev = m.triangles.size();
+  }
+  EXPECT_LT(tf.meshes[0].triangles.size(), ma.triangles.size() + (mb.triangles.size() - ma.triangles.size()) / 4);
+  EXPECT_NEAR(static_cast<double>(tf.meshes[4].triangles.size()), static_cast<double>(mb.triangles.size()), 2.0);
+  for (size_t k = 5; k < tf.meshes.size(); ++k) {
+    EXPECT_EQ(tf.meshes[k].positions.size(), mb.positions.size()) << "frame " << k;
+    EXPECT_EQ(tf.meshes[k].triangles, mb.triangles) << "frame " << k;
+  }
   // The arm's tip moves about 19 cm; a tenth of it is the step.
   EXPECT_LT(meanDistanceToVertices(tf.meshes.front(), ma), 0.012);
   EXPECT_LT(meanDistanceToVertices(tf.meshes.back(), mb), 0.012);
@@ -287,6 +311,53 @@ TEST(MeshInterpolation, EasedTimingLeavesAndReachesTheEndsGently) {
   EXPECT_LT(ts.blend[0], te.blend[0]);
   EXPECT_LT(meanDistanceToVertices(ts.meshes.front(), ma), 0.5 * meanDistanceToVertices(te.meshes.front(), ma));
   EXPECT_LT(meanDistanceToVertices(ts.meshes.back(), mb), 0.5 * meanDistanceToVertices(te.meshes.back(), mb));
+}
+
+TEST(EdgeSplits, KeepTheShapeClosedAndWholeAndAnyPrefixApplies) {
+  const auto a = arm(0.7, 0.2, 10);
+  Mesh m = tube(a, 0.05f, 12);
+  m.colors.assign(m.positions.size(), Rgb{10, 200, 30});
+  const std::vector<EdgeSplit> plan = planSplits(m, 40);
+  ASSERT_EQ(plan.size(), 40u);
+  // Longest first, and no two splits touch one triangle.
+  std::vector<int> uses(m.triangles.size(), 0);
+  float prev = std::numeric_limits<float>::max();
+  for (const EdgeSplit& e : plan) {
+    ++uses[e.first];
+    ++uses[e.second];
+    const Triangle& t = m.triangles[e.first];
+    const float len = (m.positions[t[e.first_corner]] - m.positions[t[(e.first_corner + 1) % 3]]).norm();
+    EXPECT_LE(len, prev);
+    prev = len;
+  }
+  EXPECT_EQ(*std::max_element(uses.begin(), uses.end()), 1);
+  for (size_t n : {size_t{0}, size_t{1}, size_t{17}, size_t{40}}) {
+    const Mesh r = applySplits(m, plan, n);
+    EXPECT_EQ(r.triangles.size(), m.triangles.size() + 2 * n);
+    EXPECT_EQ(r.positions.size(), m.positions.size() + n);
+    EXPECT_TRUE(r.isClosed()) << n;
+    EXPECT_EQ(r.connectedComponents(), 1) << n;
+    // Midpoints on the edges: the surface is the same one.
+    EXPECT_NEAR(r.area(), m.area(), 1e-6 * m.area()) << n;
+    EXPECT_NEAR(r.signedVolume(), m.signedVolume(), 1e-5 * m.signedVolume()) << n;
+    EXPECT_EQ(r.colors.size(), r.positions.size());
+    if (n > 0) {
+      EXPECT_EQ(r.colors.back(), (Rgb{10, 200, 30}));
+      EXPECT_LT(meanEdgeLength(r), meanEdgeLength(m)) << n;
+    }
+  }
+  // Asking for more splits than there are independent edges gives what there is.
+  EXPECT_LE(planSplits(m, 100000).size(), m.triangles.size() / 2);
+}
+
+TEST(EdgeSplits, RefuseAPlanThatDoesNotFitTheMesh) {
+  const Mesh m = tube(arm(0.0, 0.0, 6), 0.05f, 8);
+  const std::vector<EdgeSplit> plan = planSplits(m, 3);
+  EXPECT_THROW(applySplits(m, plan, 4), Error);
+  // The plan of another mesh: its triangles do not share the planned edges.
+  Mesh other = m;
+  std::reverse(other.triangles.begin(), other.triangles.end());
+  EXPECT_THROW(applySplits(other, plan, 3), Error);
 }
 
 TEST(PointGrid, FindsTheSameNearestPointAsABruteForceScan) {
