@@ -238,6 +238,17 @@ void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
   g.joinAllDegreeTwo();
   while (true) {
     const auto deg = g.degrees();
+    // A short spur is a limb where it ends above the highest junction (the head) or at the
+    // bottom of the body (a foot below a thick knee in a deep crouch).
+    float top_junction = -std::numeric_limits<float>::infinity();
+    float bottom = std::numeric_limits<float>::infinity(), top = -bottom;
+    for (int n = 0; n < int(g.nodes.size()); ++n) {
+      if (!g.nodes[n].alive) continue;
+      if (deg[n] >= 3) top_junction = std::max(top_junction, g.nodes[n].pos.z());
+      bottom = std::min(bottom, g.nodes[n].pos.z());
+      top = std::max(top, g.nodes[n].pos.z());
+    }
+    const float foot_level = bottom + float(o.short_limb_foot_fraction) * (top - bottom);
     // The shortest candidate first, so that a later decision sees the earlier ones' result.
     int best = -1, kind = 0;
     float best_len = std::numeric_limits<float>::infinity();
@@ -253,8 +264,13 @@ void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
       const bool a_tip = deg[e.a] == 1, b_tip = deg[e.b] == 1;
       if (a_tip != b_tip) {
         const int junction = a_tip ? e.b : e.a;
+        const int tip = a_tip ? e.a : e.b;
+        const float z = g.nodes[tip].pos.z();
+        const float ratio = z > top_junction || z <= foot_level
+                                ? float(o.spur_ratio)
+                                : float(std::max(o.spur_ratio, o.short_limb_ratio));
         const float limit =
-            std::max(float(o.spur_ratio) * g.nodes[junction].radius, float(o.min_spur_length));
+            std::max(ratio * g.nodes[junction].radius, float(o.min_spur_length));
         if (deg[junction] >= 3 && len < limit) best = i, kind = 1, best_len = len;
       } else if (!a_tip && !b_tip) {
         const float r = std::max(g.nodes[e.a].radius, g.nodes[e.b].radius);

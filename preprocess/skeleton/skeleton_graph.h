@@ -21,6 +21,14 @@ struct GraphOptions {
   // radius; the shortest limb, the head, is about 2.5 times the radius at the shoulders.
   double spur_ratio = 2.2;
   double min_spur_length = 0.0;  // metres
+  // A spur shorter than short_limb_ratio times its junction's radius (but above spur_ratio) is
+  // kept only where its end lies higher (+Z) than every junction: the head, the one short limb,
+  // is the body's top end, while the hull's other long spurs of that size (a fold between the
+  // thighs and the belly in a crouch, a flap between the legs) end low. 0: off.
+  double short_limb_ratio = 5.0;
+  // ... or where it ends within this fraction of the body's height above its lowest point (a
+  // foot, short beside a thick knee in a deep crouch).
+  double short_limb_foot_fraction = 0.1;
   // Two junctions joined by a part shorter than merge_ratio times the larger of their radii are
   // one junction (the thinning splits a wide crossing into two close ones).
   double merge_ratio = 1.0;

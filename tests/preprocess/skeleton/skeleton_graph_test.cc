@@ -255,6 +255,36 @@ TEST(SkeletonGraph, FusedArmIsContinuedUpToItsShoulder) {
   }
 }
 
+// A hull grows flaps and folds where few cameras see between limbs (between the thighs and the
+// belly in a crouch, behind the knees in a squat); their spurs are as long, relative to the
+// body's radius at their junction, as the head. The performer defaults keep such a short spur
+// only where it ends at the top of the body (the head) or at its bottom (a foot): the flap goes,
+// the head stays.
+TEST(SkeletonGraph, ShortSpurEndingLowIsPrunedTheHeadKept) {
+  VoxelVolume v = fusedArmFigure();
+  const Eigen::Vector3d lo = v.world_origin;
+  // A flap hanging back from the hips, between the legs' height and the hands'.
+  drawCapsule(v, (Eigen::Vector3d(0, 0.08, 0.98) - lo) / 0.01,
+              (Eigen::Vector3d(0, 0.17, 0.70) - lo) / 0.01, 0.035 / 0.01);
+  SkeletonOptions length_only;
+  length_only.graph.short_limb_ratio = 0;
+  const Skeleton before = skeletonFromVolume(v, length_only, nullptr, "synthetic");
+  SkeletonStats stats;
+  const Skeleton after = skeletonFromVolume(v, {}, &stats, "synthetic");
+  expectConsistent(after);
+  EXPECT_EQ(endpoints(before), 6) << "the flap is not long enough to survive the spur ratio";
+  EXPECT_EQ(endpoints(after), 5);
+  EXPECT_EQ(after.parts.size(), 6u);
+  bool head = false, flap = false;
+  for (const auto& n : after.nodes) {
+    if (n.kind != SkeletonNode::Kind::kEndpoint) continue;
+    head |= n.position.z() > 1.6f;
+    flap |= n.position.y() > 0.1f && n.position.z() > 0.6f && n.position.z() < 0.9f;
+  }
+  EXPECT_TRUE(head) << "the head was pruned";
+  EXPECT_FALSE(flap) << "the flap survived";
+}
+
 // The opening removes what a ball of its radius cannot reach (a thin rod, a ridge) and leaves
 // the body, also where the body touches the box's edge.
 TEST(SkeletonMorphology, OpeningRemovesThinRodsKeepsTheBody) {

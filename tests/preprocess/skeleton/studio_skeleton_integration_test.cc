@@ -225,6 +225,7 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_OPEN", o.open_radius);
   env("MUGEN_SKELETON_SPUR", o.graph.spur_ratio);
   env("MUGEN_SKELETON_MERGE", o.graph.merge_ratio);
+  env("MUGEN_SKELETON_SHORT_LIMB", o.graph.short_limb_ratio);
   env("MUGEN_SKELETON_LOOP", o.graph.loop_ratio);
   env("MUGEN_SKELETON_TIP", o.thin.min_tip_radius_voxels);
   env("MUGEN_SKELETON_CONT_OFFSET", o.graph.continue_offset_ratio);
