@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "core/clip.h"
+#include "core/mesh.h"
 #include "core/fileio.h"
 #include "core/take.h"
 #include "preprocess/reconstruct/pipeline.h"
@@ -39,6 +40,114 @@ bool haveStudio() {
          out.find("--actor") != std::string::npos;
 }
 
+// The solid a closed mesh bounds, at `voxel` metres: along each column of voxel centres, the
+// winding number of the triangles beyond a point (a triangle facing along the column counts +1,
+// one facing against it -1) is positive inside. Unlike the parity of crossings this stays right
+// where the closed shells of a multi-piece model (armour over a body) overlap; columns along the
+// three axes vote (two of three), so that a column through one of a model's small holes does not
+// streak.
+VoxelVolume truthSolid(const Mesh& mesh, double voxel) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  for (const auto& p : mesh.positions) {
+    lo = lo.cwiseMin(p.cast<double>());
+    hi = hi.cwiseMax(p.cast<double>());
+  }
+  lo = (lo / voxel).array().floor() * voxel - 2 * voxel;  // on the hulls' lattice
+  hi += Eigen::Vector3d::Constant(2 * voxel);
+  const Eigen::Vector3i n = ((hi - lo) / voxel).array().ceil().cast<int>();
+  VoxelVolume v(n.x(), n.y(), n.z(), voxel, lo);
+  std::vector<uint8_t> votes(v.size(), 0);
+  const double outward = mesh.signedVolume() >= 0 ? 1 : -1;
+  const double eps = 1.234e-5;  // off the lattice, so no column runs through an edge
+  for (int axis = 0; axis < 3; ++axis) {
+    const int ax = (axis + 1) % 3, ay = (axis + 2) % 3;  // the column's cross-section axes
+    std::vector<std::vector<std::pair<double, int>>> cross(size_t(n[ax]) * n[ay]);
+    for (const Triangle& t : mesh.triangles) {
+      const Eigen::Vector3d a = mesh.positions[t[0]].cast<double>(),
+                            b = mesh.positions[t[1]].cast<double>(),
+                            c = mesh.positions[t[2]].cast<double>();
+      const double det = (b[ax] - a[ax]) * (c[ay] - a[ay]) - (c[ax] - a[ax]) * (b[ay] - a[ay]);
+      if (std::abs(det) < 1e-16) continue;
+      const int along = det * outward > 0 ? 1 : -1;
+      const int i0 = std::max(0, int(std::floor((std::min({a[ax], b[ax], c[ax]}) - lo[ax]) / voxel)));
+      const int i1 = std::min(n[ax] - 1, int(std::ceil((std::max({a[ax], b[ax], c[ax]}) - lo[ax]) / voxel)));
+      const int j0 = std::max(0, int(std::floor((std::min({a[ay], b[ay], c[ay]}) - lo[ay]) / voxel)));
+      const int j1 = std::min(n[ay] - 1, int(std::ceil((std::max({a[ay], b[ay], c[ay]}) - lo[ay]) / voxel)));
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
+          const double x = lo[ax] + i * voxel + eps, y = lo[ay] + j * voxel + eps;
+          const double u = ((x - a[ax]) * (c[ay] - a[ay]) - (c[ax] - a[ax]) * (y - a[ay])) / det;
+          const double w = ((b[ax] - a[ax]) * (y - a[ay]) - (x - a[ax]) * (b[ay] - a[ay])) / det;
+          if (u < 0 || w < 0 || u + w > 1) continue;
+          cross[size_t(j) * n[ax] + i].push_back(
+              {a[axis] + u * (b[axis] - a[axis]) + w * (c[axis] - a[axis]), along});
+        }
+    }
+    for (int j = 0; j < n[ay]; ++j)
+      for (int i = 0; i < n[ax]; ++i) {
+        auto& zs = cross[size_t(j) * n[ax] + i];
+        std::sort(zs.begin(), zs.end());
+        int winding = 0;  // of the crossings beyond the current voxel
+        for (const auto& z : zs) winding += z.second;
+        size_t next = 0;
+        for (int k = 0; k < n[axis]; ++k) {
+          const double zc = lo[axis] + k * voxel;
+          while (next < zs.size() && zs[next].first < zc) winding -= zs[next++].second;
+          if (winding <= 0) continue;
+          int ijk[3];
+          ijk[axis] = k, ijk[ax] = i, ijk[ay] = j;
+          ++votes[v.index(ijk[0], ijk[1], ijk[2])];
+        }
+      }
+  }
+  for (size_t i = 0; i < votes.size(); ++i) v.inside[i] = votes[i] >= 2;
+  return v;
+}
+
+// How close the ground-truth surface brings an arm to the torso, and one leg to the other:
+// vertices are given to their nearest bone; "arm" is the forearm, the hand and the upper arm's
+// distal half (the armpit is where arm and torso meet anyway), "leg" the lower leg, the foot and
+// the thigh's distal half. Metres, the least vertex distance over both sides.
+struct TruthGaps {
+  double arm_torso = 1e9, leg_leg = 1e9;
+};
+TruthGaps truthGaps(const Mesh& mesh, const std::vector<test::TruthJoint>& joints) {
+  enum { kOther, kTorso, kArmL, kArmR, kLegL, kLegR };
+  std::vector<int> cls(mesh.positions.size(), kOther);
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    const Eigen::Vector3d p = mesh.positions[v].cast<double>();
+    int bone = -1;
+    test::nearestBone(joints, p, &bone);
+    if (bone < 0) continue;
+    const auto& J = joints[bone];
+    double t = 0;
+    test::pointSegment(p, joints[J.parent].position, J.position, &t);
+    const bool distal = J.distal || J.limb_bone == 2 || J.limb_bone == 4 ||
+                        ((J.limb_bone == 1 || J.limb_bone == 3) && t > 0.5);
+    switch (J.region) {
+      case test::Region::kTorso: cls[v] = kTorso; break;
+      case test::Region::kLeftArm: cls[v] = distal ? kArmL : kOther; break;
+      case test::Region::kRightArm: cls[v] = distal ? kArmR : kOther; break;
+      case test::Region::kLeftLeg: cls[v] = distal ? kLegL : kOther; break;
+      case test::Region::kRightLeg: cls[v] = distal ? kLegR : kOther; break;
+      default: break;
+    }
+  }
+  auto gap = [&](int a, int b) {
+    double best = 1e9;
+    for (size_t i = 0; i < cls.size(); ++i) {
+      if (cls[i] != a) continue;
+      for (size_t j = 0; j < cls.size(); ++j)
+        if (cls[j] == b) best = std::min(best, double((mesh.positions[i] - mesh.positions[j]).norm()));
+    }
+    return best;
+  };
+  TruthGaps g;
+  g.arm_torso = std::min(gap(kArmL, kTorso), gap(kArmR, kTorso));
+  g.leg_leg = gap(kLegL, kLegR);
+  return g;
+}
+
 struct ClipScore {
   std::string name;
   int frames = 0, human = 0;
@@ -51,6 +160,9 @@ struct ClipScore {
   int frames_covered = 0;  // frames whose every limb bone is >= 80 % covered
   double min_coverage = 1, sum_min_coverage = 0;
   double thin_ms = 0;
+  // MUGEN_SKELETON_TRUTH_SOLID: frames whose ground truth brings an arm (a leg) within one
+  // voxel (1 cm) of the torso (the other leg).
+  int frames_arm_touching = 0, frames_legs_touching = 0;
 };
 
 // With `options` each frame's stored volume is thinned again; without, the clip's stored
@@ -65,13 +177,29 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
   const bool truth = fs::exists(take_dir);
   std::optional<TakeReader> take;
   if (truth) take.emplace(take_dir);
+  // MUGEN_SKELETON_TRUTH_SOLID=VOXEL: the ground-truth mesh's own solid at VOXEL metres is
+  // thinned instead of the hull (what the skeleton gives from a perfect volume), and the
+  // ground truth's arm-torso and leg-leg gaps are printed per frame.
+  const char* solid = std::getenv("MUGEN_SKELETON_TRUTH_SOLID");
   int last_parts = -1;
   for (uint32_t i = 0; i < clip.frameCount(); ++i) {
     const ClipFrame f = clip.read(i, options.has_value());
     SkeletonStats stats;
-    const Skeleton s = f.volume.empty() ? f.skeleton
-                                        : skeletonFromVdbStream(f.volume, *options, &stats,
-                                                                name + " frame " + std::to_string(i));
+    const std::string where = name + " frame " + std::to_string(i);
+    Skeleton s;
+    if (solid && truth && options) {
+      const Mesh mesh = readPly(take->groundTruthMeshPath(f.source_frame));
+      s = skeletonFromVolume(truthSolid(mesh, std::atof(solid)), *options, &stats, where);
+      const TruthGaps g = truthGaps(
+          mesh, test::truthJoints(readJsonFile(take->groundTruthJointsPath(f.source_frame))));
+      c.frames_arm_touching += g.arm_torso <= 0.01;
+      c.frames_legs_touching += g.leg_leg <= 0.01;
+      if (verbose)
+        std::printf("  %s frame %u: ground truth gaps arm-torso %.1f cm, leg-leg %.1f cm\n",
+                    name.c_str(), i, g.arm_torso * 100, g.leg_leg * 100);
+    } else {
+      s = f.volume.empty() ? f.skeleton : skeletonFromVdbStream(f.volume, *options, &stats, where);
+    }
     c.thin_ms += stats.thin_ms + stats.graph_ms;
     test::FrameScore fs;
     if (truth) {
@@ -124,6 +252,9 @@ void print(const ClipScore& c) {
       100.0 * c.sum_min_coverage / c.frames,
       c.thin_ms > 0 ? (std::to_string(int(c.thin_ms / c.frames)) + " ms/frame").c_str()
                     : "stored skeletons");
+  if (std::getenv("MUGEN_SKELETON_TRUTH_SOLID"))
+    std::printf("%-14s ground truth within 1 cm: arm-torso on %d, leg-leg on %d of %d frames\n",
+                c.name.c_str(), c.frames_arm_touching, c.frames_legs_touching, c.frames);
 }
 
 // Records `frames` frame sets of one motion through the 8-camera studio rig (the demo's; four
@@ -223,6 +354,7 @@ SkeletonOptions surveyOptions() {
     if (const char* v = std::getenv(name)) value = std::atof(v);
   };
   env("MUGEN_SKELETON_OPEN", o.open_radius);
+  env("MUGEN_SKELETON_WORKING_VOXEL", o.working_voxel);
   env("MUGEN_SKELETON_SPUR", o.graph.spur_ratio);
   env("MUGEN_SKELETON_MERGE", o.graph.merge_ratio);
   env("MUGEN_SKELETON_SHORT_LIMB", o.graph.short_limb_ratio);
