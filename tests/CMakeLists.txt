@@ -24,6 +24,8 @@ mugen_add_test_binary(test_gl gl mugen_gl ${OpenCV_LIBS})
 mugen_add_test_binary(test_capture capture mugen_capture_lib)
 mugen_add_test_binary(test_preprocess preprocess mugen_preprocess_lib mugen_capture_lib)
 mugen_add_test_binary(test_runtime runtime mugen_runtime_lib)
+# After the discovered tests: ordering and fixtures for the slow shared cases.
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/schedule.cmake)
 
 if(MUGEN_BUILD_BENCH)
   add_subdirectory(bench)
