@@ -49,17 +49,10 @@ size_t dropSmallComponents(VoxelVolume& v, double fraction) {
   return dropped;
 }
 
-Skeleton skeletonFromVolume(const VoxelVolume& volume, const SkeletonOptions& options,
-                            SkeletonStats* out, const std::string& where) {
-  volume.validate(where);
-  SkeletonStats stats;
-  stats.volume_voxels = volume.insideCount();
-  Skeleton s;
-  if (stats.volume_voxels == 0) {
-    s.valid = false;
-    if (out) *out = stats;
-    return s;
-  }
+namespace {
+
+ThinResult prepareAndThin(const VoxelVolume& volume, const SkeletonOptions& options,
+                          SkeletonStats& stats, const std::string& where) {
   Stopwatch thin_clock;
   const VoxelVolume* input = &volume;
   VoxelVolume kept;
@@ -93,9 +86,33 @@ Skeleton skeletonFromVolume(const VoxelVolume& volume, const SkeletonOptions& op
     }
     input = &kept;
   }
-  const ThinResult t = thin(*input, options.thin, where);
+  ThinResult t = thin(*input, options.thin, where);
   stats.thin_ms = thin_clock.seconds() * 1e3;
   stats.skeleton_voxels = t.voxels.size();
+  return t;
+}
+
+}  // namespace
+
+ThinResult thinForSkeleton(const VoxelVolume& volume, const SkeletonOptions& options,
+                           const std::string& where) {
+  volume.validate(where);
+  SkeletonStats stats;
+  return prepareAndThin(volume, options, stats, where);
+}
+
+Skeleton skeletonFromVolume(const VoxelVolume& volume, const SkeletonOptions& options,
+                            SkeletonStats* out, const std::string& where) {
+  volume.validate(where);
+  SkeletonStats stats;
+  stats.volume_voxels = volume.insideCount();
+  Skeleton s;
+  if (stats.volume_voxels == 0) {
+    s.valid = false;
+    if (out) *out = stats;
+    return s;
+  }
+  const ThinResult t = prepareAndThin(volume, options, stats, where);
   Stopwatch graph_clock;
   s = buildSkeleton(t, options.graph, &stats.graph);
   stats.graph_ms = graph_clock.seconds() * 1e3;

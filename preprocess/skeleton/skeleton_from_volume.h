@@ -67,6 +67,12 @@ Skeleton skeletonFromVdbStream(const std::vector<uint8_t>& vdb_stream,
                                const SkeletonOptions& options = {}, SkeletonStats* stats = nullptr,
                                const std::string& where = "volume");
 
+// The first half of skeletonFromVolume: the working voxels, the clean-up and the thinning (what
+// buildSkeleton(result, options.graph) turns into the skeleton). For comparing graph options on
+// one thinning.
+ThinResult thinForSkeleton(const VoxelVolume& volume, const SkeletonOptions& options = {},
+                           const std::string& where = "volume");
+
 // Drops 26-components smaller than `fraction` of the largest; returns the voxels dropped.
 size_t dropSmallComponents(VoxelVolume& v, double fraction);
 

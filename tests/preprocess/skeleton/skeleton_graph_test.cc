@@ -235,17 +235,17 @@ float armPartDistance(const Skeleton& s, int side, const Eigen::Vector3f& q) {
 // The thinning's curve leaves such an arm where the fusion starts and cuts straight to the
 // chest; the performer defaults continue it up the arm to its shoulder, keeping the six parts.
 TEST(SkeletonGraph, FusedArmIsContinuedUpToItsShoulder) {
-  const VoxelVolume v = fusedArmFigure();
-  SkeletonOptions cut_short;
-  cut_short.graph.continue_limbs = false;
-  const Skeleton before = skeletonFromVolume(v, cut_short, nullptr, "synthetic");
-  SkeletonStats stats;
-  const Skeleton after = skeletonFromVolume(v, {}, &stats, "synthetic");
+  const ThinResult thinned = thinForSkeleton(fusedArmFigure(), {}, "synthetic");
+  GraphOptions cut_short;
+  cut_short.continue_limbs = false;
+  const Skeleton before = buildSkeleton(thinned, cut_short);
+  GraphStats stats;
+  const Skeleton after = buildSkeleton(thinned, GraphOptions{}, &stats);
   expectConsistent(after);
   EXPECT_EQ(before.parts.size(), 6u);
   EXPECT_EQ(after.parts.size(), 6u);
   EXPECT_EQ(endpoints(after), 5);
-  EXPECT_EQ(stats.graph.continued_limbs, 2);
+  EXPECT_EQ(stats.continued_limbs, 2);
   for (int side : {-1, 1}) {
     const Eigen::Vector3f shoulder(side * 0.2f, 0, 1.42f);
     const float cut = armPartDistance(before, side, shoulder);
@@ -266,11 +266,11 @@ TEST(SkeletonGraph, ShortSpurEndingLowIsPrunedTheHeadKept) {
   // A flap hanging back from the hips, between the legs' height and the hands'.
   drawCapsule(v, (Eigen::Vector3d(0, 0.08, 0.98) - lo) / 0.01,
               (Eigen::Vector3d(0, 0.17, 0.70) - lo) / 0.01, 0.035 / 0.01);
-  SkeletonOptions length_only;
-  length_only.graph.short_limb_ratio = 0;
-  const Skeleton before = skeletonFromVolume(v, length_only, nullptr, "synthetic");
-  SkeletonStats stats;
-  const Skeleton after = skeletonFromVolume(v, {}, &stats, "synthetic");
+  const ThinResult thinned = thinForSkeleton(v, {}, "synthetic");
+  GraphOptions length_only;
+  length_only.short_limb_ratio = 0;
+  const Skeleton before = buildSkeleton(thinned, length_only);
+  const Skeleton after = buildSkeleton(thinned, GraphOptions{});
   expectConsistent(after);
   EXPECT_EQ(endpoints(before), 6) << "the flap is not long enough to survive the spur ratio";
   EXPECT_EQ(endpoints(after), 5);
