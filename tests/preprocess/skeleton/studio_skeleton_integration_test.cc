@@ -321,11 +321,12 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   }
 }
 
-// DISABLED: measured 2026-12-15 (8 cameras, 1 cm, 6 frames each): human topology on 0/6 (Walk)
-// and 1/6 (Run) frames, part counts 5-18; through the two-tier portrait rig 0/6 and 0/6, part
-// counts 4-15. The Soldier's hulls are blobs (arms fused with the
-// torso, a box below the feet) from the segmentation against the studio room; the skeleton
-// cannot make them human. Enable with --gtest_also_run_disabled_tests once the hulls are.
+// DISABLED: measured 2026-12-15 (8 cameras, 1 cm): human topology on 0/12 (Walk) and 0/12 (Run)
+// frames of the dense survey, part counts 1-9; 0/24 from 5 mm hulls too. The Soldier's arm
+// armour touches its vest: the ground-truth surface brings an arm within 1 cm of the torso on
+// 20/24 frames, so no 1 cm hull separates them, and even the ground truth's own solid thins to
+// the human topology on only 8/24 (docs/skeletons.md, "The Soldier"). Enable with
+// --gtest_also_run_disabled_tests once the hulls can be.
 TEST(SkeletonStudioIntegration, DISABLED_SoldierWalkAndRunHaveTheHumanTopology) {
   MUGEN_REQUIRE_SHARED(soldier, "gltf/Soldier.glb");
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
