@@ -5,6 +5,7 @@
 #include <map>
 
 #include "capture/studio/lens.h"
+#include "capture/studio/lighting.h"
 #include "capture/studio/renderer_shaders.h"
 #include "core/error.h"
 #include "core/fileio.h"
@@ -31,15 +32,6 @@ std::string withLighting(const char* body) {
 
 Eigen::Matrix4f toMatrix4f(const Eigen::Isometry3d& t) { return t.matrix().cast<float>(); }
 
-struct Light {
-  Eigen::Vector3d key_dir = Eigen::Vector3d(0.35, 0.2, -1.0).normalized();
-  Eigen::Vector3f key_color = {1.05f, 0.98f, 0.9f};
-  Eigen::Vector3f sky_color = {0.30f, 0.31f, 0.34f};
-  Eigen::Vector3f ground_color = {0.13f, 0.11f, 0.10f};
-  Eigen::Vector3f fill_color = {0.55f, 0.55f, 0.52f};
-  Eigen::Vector3f fill_pos[4];
-};
-
 // The part of a material's texture that identifies it between frames: actors hand out a copy of
 // their textures with every pose, and uploading (and mip-mapping) them again each frame would
 // cost more than drawing.
@@ -58,7 +50,7 @@ struct StudioRenderer::Impl {
   Rig rig;
   RenderOptions options;
   Room room;
-  Light light;
+  StudioLight light;
   std::unique_ptr<gl::EglOffscreenContext> context;
   std::vector<LensLimits> lenses;
 
@@ -104,7 +96,8 @@ struct StudioRenderer::Impl {
     return t;
   }
 
-  void setLightingUniforms(const gl::ShaderProgram& p) const {
+  // `taps`: the shadow lookups per fragment of this program (lighting.h).
+  void setLightingUniforms(const gl::ShaderProgram& p, int taps) const {
     p.set("u_key_dir", Eigen::Vector3f(light.key_dir.cast<float>()));
     p.set("u_key_color", light.key_color);
     p.set("u_sky_color", light.sky_color);
@@ -116,6 +109,10 @@ struct StudioRenderer::Impl {
     p.set("u_shadow_map", 1);
     p.set("u_shadow_from_world", shadow_from_world);
     p.set("u_pcf_radius", pcf_radius);
+    for (int i = 0; i < kPoissonTaps; ++i)
+      p.set("u_poisson[" + std::to_string(i) + "]", kPoisson[i]);
+    p.set("u_shadow_taps", taps);
+    p.set("u_shadow_offset", static_cast<float>(kActorShadowOffsetM));
   }
 
   void setCameraUniforms(const gl::ShaderProgram& p, size_t cam_index) const {
@@ -136,32 +133,13 @@ struct StudioRenderer::Impl {
 
   // Fits the shadow map's orthographic box around the actor as seen from the key light.
   void prepareShadow(const PosedActor& actor) {
+    const ShadowProjection sp = fitShadow(light, actor.mesh, options.shadow_softness_m);
+    shadow_from_world = sp.shadow_from_world.cast<float>();
+    pcf_radius = static_cast<float>(sp.pcf_radius);
     const Eigen::Vector3d f = light.key_dir;
-    const Eigen::Vector3d side = (std::abs(f.z()) < 0.9 ? Eigen::Vector3d::UnitZ()
-                                                        : Eigen::Vector3d::UnitX())
-                                     .cross(f)
-                                     .normalized();
-    const Eigen::Vector3d up = f.cross(side);
-    Eigen::Matrix3d light_from_world;
-    light_from_world.row(0) = side;
-    light_from_world.row(1) = up;
-    light_from_world.row(2) = f;
-    Eigen::AlignedBox3d box;
-    for (const auto& p : actor.mesh.positions) box.extend(light_from_world * p.cast<double>());
-    const double pad = 0.05 + 2 * options.shadow_softness_m;
-    Eigen::Vector3d lo = box.min() - Eigen::Vector3d(pad, pad, 0.05);
-    Eigen::Vector3d hi = box.max() + Eigen::Vector3d(pad, pad, 0.05);
-    // Square texels: equal extents in x and y.
-    const double ext = std::max(hi.x() - lo.x(), hi.y() - lo.y());
-    const Eigen::Vector2d mid = (lo.head<2>() + hi.head<2>()) / 2;
-    lo.head<2>() = mid - Eigen::Vector2d::Constant(ext / 2);
-    hi.head<2>() = mid + Eigen::Vector2d::Constant(ext / 2);
-    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-    const Eigen::Vector3d scale = (hi - lo).cwiseInverse();
-    m.topLeftCorner<3, 3>() = scale.asDiagonal() * light_from_world;
-    m.topRightCorner<3, 1>() = -scale.cwiseProduct(lo);
-    shadow_from_world = m.cast<float>();
-    pcf_radius = static_cast<float>(options.shadow_softness_m / ext);
+    const Eigen::Vector3d side = sp.light_from_world.row(0).transpose();
+    const Eigen::Vector3d up = sp.light_from_world.row(1).transpose();
+    const Eigen::Vector3d lo = sp.lo, hi = sp.hi;
 
     // Where the shadow map's box meets the floor, along the light: a parallelogram, clipped to
     // the room and tessellated for the lens distortion.
@@ -201,7 +179,7 @@ struct StudioRenderer::Impl {
     if (shadow_floor->triangleCount() == 0) return;
     shadow_floor_prog->use();
     setCameraUniforms(*shadow_floor_prog, cam);
-    setLightingUniforms(*shadow_floor_prog);
+    setLightingUniforms(*shadow_floor_prog, kFloorShadowTaps);
     shadow_fb->depthTexture().bind(1);
     glEnable(GL_BLEND);
     glBlendFunc(GL_DST_COLOR, GL_ZERO);
@@ -214,7 +192,7 @@ struct StudioRenderer::Impl {
   void drawRoom(size_t cam) {
     room_prog->use();
     setCameraUniforms(*room_prog, cam);
-    setLightingUniforms(*room_prog);
+    setLightingUniforms(*room_prog, kFloorShadowTaps);  // (the room takes no shadow lookups)
     room_prog->set("u_albedo", 0);
     for (size_t s = 0; s < room_meshes.size(); ++s) {
       room_textures[s].bind(0);
@@ -274,7 +252,7 @@ struct StudioRenderer::Impl {
   void drawActor(const PosedActor& actor, size_t cam) {
     actor_prog->use();
     setCameraUniforms(*actor_prog, cam);
-    setLightingUniforms(*actor_prog);
+    setLightingUniforms(*actor_prog, kActorShadowTaps);
     actor_prog->set("u_albedo", 0);
     if (shadow_fb) shadow_fb->depthTexture().bind(1);
     for (const MaterialRange& r : actor_ranges) {
@@ -357,10 +335,7 @@ StudioRenderer::StudioRenderer(const Rig& rig, const RenderOptions& options)
   for (const Camera& cam : rig.cameras) s.lenses.push_back(lensLimits(cam));
   s.room = roomAroundRig(rig);
   const Eigen::Vector3d lo = s.room.box.min(), hi = s.room.box.max();
-  const double inset = 0.6;
-  for (int i = 0; i < 4; ++i)
-    s.light.fill_pos[i] = Eigen::Vector3f(i & 1 ? hi.x() - inset : lo.x() + inset,
-                                          i & 2 ? hi.y() - inset : lo.y() + inset, hi.z() - 0.1);
+  s.light = StudioLight::forRoom(s.room.box);
 
   s.context = std::make_unique<gl::EglOffscreenContext>();
   s.room_prog = std::make_unique<gl::ShaderProgram>(
@@ -428,6 +403,13 @@ StudioRenderer::~StudioRenderer() {
 
 const Room& StudioRenderer::room() const { return impl_->room; }
 const Rig& StudioRenderer::rig() const { return impl_->rig; }
+const StudioLight& StudioRenderer::light() const { return impl_->light; }
+
+std::vector<Rgb> StudioRenderer::litActorColours(const PosedActor& actor) const {
+  return studio::litActorColours(actor.mesh, impl_->light,
+                                 {.map_size = impl_->options.shadow_map_size,
+                                  .softness_m = impl_->options.shadow_softness_m});
+}
 
 Image StudioRenderer::renderBackground(size_t camera) {
   Impl& s = *impl_;

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>  // before core/mesh.h (AlignedBox3f)
 
 #include "capture/studio/actor.h"
+#include "capture/studio/lighting.h"
 #include "capture/studio/room.h"
 #include "core/image.h"
 #include "core/rig.h"
@@ -43,6 +44,12 @@ class StudioRenderer {
 
   const Room& room() const;
   const Rig& rig() const;
+  const StudioLight& light() const;
+
+  // The colour these cameras record for each vertex of the actor (lighting.h: the shader's light
+  // and this renderer's shadow settings, evaluated on the CPU). Needs no GL: callable from any
+  // thread, e.g. while the next frame renders.
+  std::vector<Rgb> litActorColours(const PosedActor& actor) const;
 
   // The empty room from one camera (what a studio records before the performer walks in).
   Image renderBackground(size_t camera);

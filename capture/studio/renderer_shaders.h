@@ -46,22 +46,21 @@ uniform int u_shadows;
 uniform sampler2DShadow u_shadow_map;
 uniform mat4 u_shadow_from_world;  // world -> [0,1]^3 of the shadow map
 uniform float u_pcf_radius;        // in shadow-map uv units
+// The light's constants come from one C++ definition (lighting.h), which the ground truth's lit
+// colours evaluate too: the Poisson taps, how many this program takes, the lamps above.
+uniform vec2 u_poisson[12];
+uniform int u_shadow_taps;
 
-const vec2 kPoisson[12] = vec2[](
-  vec2(-0.326, -0.406), vec2(-0.840, -0.074), vec2(-0.696, 0.457), vec2(-0.203, 0.621),
-  vec2(0.962, -0.195), vec2(0.473, -0.480), vec2(0.519, 0.767), vec2(0.185, -0.893),
-  vec2(0.507, 0.064), vec2(0.896, 0.412), vec2(-0.322, -0.933), vec2(-0.792, -0.598));
-
-// Percentage-closer filtering over `taps` points of a Poisson disk, each a bilinear 2x2
+// Percentage-closer filtering over u_shadow_taps points of a Poisson disk, each a bilinear 2x2
 // comparison: a soft shadow edge about 2 * u_pcf_radius wide.
-float keyVisibility(vec3 p_world, int taps) {
+float keyVisibility(vec3 p_world) {
   if (u_shadows == 0) return 1.0;
   vec3 c = (u_shadow_from_world * vec4(p_world, 1.0)).xyz;
   float ref = min(c.z, 1.0);
   float lit = 0.0;
-  for (int i = 0; i < taps; ++i)
-    lit += texture(u_shadow_map, vec3(c.xy + kPoisson[i] * u_pcf_radius, ref));
-  return lit / float(taps);
+  for (int i = 0; i < u_shadow_taps; ++i)
+    lit += texture(u_shadow_map, vec3(c.xy + u_poisson[i] * u_pcf_radius, ref));
+  return lit / float(u_shadow_taps);
 }
 
 vec3 shade(vec3 albedo, vec3 p, vec3 n, float visibility) {
@@ -132,7 +131,7 @@ in vec3 v_world;
 in vec3 v_ratio;
 layout(location = 0) out vec4 o_color;
 void main() {
-  o_color = vec4(mix(v_ratio, vec3(1.0), keyVisibility(v_world, 12)), 1.0);
+  o_color = vec4(mix(v_ratio, vec3(1.0), keyVisibility(v_world)), 1.0);
 }
 )";
 
@@ -145,6 +144,7 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_color;
 layout(location = 3) in vec2 a_uv;
 uniform vec3 u_camera_center;
+uniform float u_shadow_offset;
 out vec3 v_shadow_pos;
 out vec3 v_color;
 out vec2 v_uv;
@@ -155,9 +155,7 @@ void main() {
   float len = length(n);
   n = len > 1e-8 ? n / len : vec3(0.0, 0.0, 1.0);
   if (dot(n, u_camera_center - a_position) < 0.0) n = -n;
-  // The shadow is looked up a little off the surface so that the actor does not shadow itself
-  // where it is lit (acne), while arms still shadow the torso.
-  v_shadow_pos = a_position + n * 0.015;
+  v_shadow_pos = a_position + n * u_shadow_offset;
   v_color = a_color;
   v_uv = a_uv;
   v_lit = pow(shade(vec3(1.0), a_position, n, 1.0), vec3(1.0 / 2.2));
@@ -178,7 +176,7 @@ layout(location = 0) out vec4 o_color;
 layout(location = 1) out float o_mask;
 void main() {
   vec3 albedo = u_textured != 0 ? texture(u_albedo, v_uv).rgb : v_color;
-  vec3 light = mix(v_unlit, v_lit, keyVisibility(v_shadow_pos, 4));
+  vec3 light = mix(v_unlit, v_lit, keyVisibility(v_shadow_pos));
   o_color = vec4(clamp(albedo * light, 0.0, 1.0), 1.0);
   o_mask = 1.0;
 }

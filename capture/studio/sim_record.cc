@@ -71,6 +71,10 @@ std::string groundTruthMaskPath(const std::string& take_dir, const std::string& 
       .string();
 }
 
+std::string groundTruthLitMeshPath(const std::string& take_dir, uint32_t frame) {
+  return (fs::path(take_dir) / "ground_truth" / "lit" / frameName(frame, "ply")).string();
+}
+
 nlohmann::json toJson(const SimRecordResult& r) {
   return {{"frame_sets", r.frame_sets},
           {"cameras", r.cameras},
@@ -156,6 +160,7 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   tbb::task_group pose_tasks, write_tasks;
   try {
     fs::create_directories(gt);
+    if (o.lit_ground_truth) fs::create_directories(gt / "lit");
     if (o.masks)
       for (const Camera& c : rig.cameras) fs::create_directories(gt / "masks" / c.name);
     for (size_t c = 0; c < rig.cameras.size(); ++c)
@@ -192,6 +197,14 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
           for (auto& v : frame->views) images.emplace_back(std::move(v.color));
           writer.writeSet(i, t, images);
           writePly((gt / frameName(i, "ply")).string(), frame->posed.mesh);
+          // The same surface in the colours the cameras record: what a reconstruction from
+          // these pictures can be held to (the albedo above is what it cannot separate from light).
+          if (o.lit_ground_truth) {
+            std::vector<Rgb> lit_colours = renderer.litActorColours(frame->posed);
+            Mesh lit = std::move(frame->posed.mesh);
+            lit.colors = std::move(lit_colours);
+            writePly(groundTruthLitMeshPath(o.out_dir, i), lit);
+          }
           writeJsonAtomic((gt / frameName(i, "json")).string(), jointsJson(frame->posed, i, t));
           if (o.masks)
             for (size_t c = 0; c < frame->views.size(); ++c)

@@ -30,6 +30,10 @@ struct SimRecordOptions {
   double noise_sigma = 0;  // 8-bit levels
   int samples = 4;         // MSAA
   bool masks = true;       // ground_truth/masks/<cam>/frame_NNNNNN.png
+  // ground_truth/lit/frame_NNNNNN.ply: the actor's surface in the colours the studio's light
+  // gives it (lighting.h), what colour from the pictures can be held to. Off by default: about
+  // 50 ms of CPU per frame set (the key light's shadow map rasterized on the CPU).
+  bool lit_ground_truth = false;
   uint32_t seed = 1;
   bool progress = true;
 };
@@ -54,9 +58,12 @@ Rig scaleRigImages(Rig rig, double scale);
 
 nlohmann::json toJson(const SimRecordResult& r);
 
-// ground_truth/ file names for frame set i.
+// ground_truth/ file names for frame set i: the actor's mask per camera, and its surface in the
+// colours the studio's cameras record (lit by the studio's light, lighting.h; the albedo is in
+// TakeReader::groundTruthMeshPath).
 std::string groundTruthMaskPath(const std::string& take_dir, const std::string& camera,
                                 uint32_t frame);
+std::string groundTruthLitMeshPath(const std::string& take_dir, uint32_t frame);
 
 // take.json's header for a virtual-studio take through `rig`: one RGB8 camera per rig camera,
 // serial "sim:NAME", ground truth present.

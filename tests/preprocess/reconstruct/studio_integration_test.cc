@@ -39,6 +39,7 @@ std::string recordTake(const test::TempDir& dir, const std::string& actor,
   o.rig_path = test::sourceDir() + "/config/rig-studio8.json";
   o.out_dir = dir.str("take");
   o.masks = false;
+  o.lit_ground_truth = true;
   o.progress = false;
   studio::recordSimTake(o);
   return o.out_dir;
@@ -124,13 +125,26 @@ TEST(ReconstructStudioIntegration, SoldierWalkAgainstTheGroundTruthSurface) {
   EXPECT_EQ(report["frames_single_component"], kFrames);
 }
 
+// The colour at a surface point of `mesh` (barycentric interpolation of its vertex colours).
+Eigen::Vector3d colourAt(const Mesh& mesh, const test::SurfacePoint& s) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const Rgb& v = mesh.colors[mesh.triangles[s.triangle][i]];
+    c += s.bary[i] * Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  return c;
+}
+
 // The studio's pictures are lit (albedo x the light, docs/virtual-studio.md "Shading"), and no
-// reconstruction from pictures can tell albedo from light: against the albedo in the ground
-// truth the error is the lighting (the images are 20-40 levels darker than the albedo on
-// average). The honest ground truth is the true surface's colour as the studio's cameras
-// record it: the pixel where the most frontal camera that sees the true point (depth maps of the
-// ground-truth mesh) images it. That leaves what reconstruction decides: geometry, visibility,
-// the choice of camera and the sampling.
+// reconstruction from pictures can tell albedo from light. The ground truth is therefore the
+// true surface in the colours the studio's light gives it (ground_truth/lit/, computed in C++
+// from the renderer's own light model, capture/studio/lighting.h, and checked against rendered
+// pixels by StudioRenderer.LitColoursInCppMatchTheRenderedPixels): independent of the pictures,
+// of the cameras and of how the reconstruction picks them. Each reconstructed vertex is compared
+// with the lit colour at the nearest point of the true surface, where at least one camera sees
+// that point (depth maps of the ground-truth mesh). Printed beside it: the error against the
+// albedo, and against the pixel of the most frontal camera that sees the true point (the rule
+// the reconstruction colours by, hence not the bar).
 TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   test::TempDir dir;
   const std::string take_dir = recordTake(dir, "builtin", "wave", 0.5, 0, 1);
@@ -143,7 +157,10 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   const TakeReader take(take_dir);
   const ClipFrame f = ClipReader(dir.str("builtin.clip")).read(0);
   const Mesh gt = readPly(take.groundTruthMeshPath(f.source_frame));
+  const Mesh lit = readPly(studio::groundTruthLitMeshPath(take_dir, f.source_frame));
   ASSERT_EQ(gt.colors.size(), gt.vertexCount()) << "ground truth without colours";
+  ASSERT_EQ(lit.colors.size(), gt.vertexCount()) << "lit ground truth without colours";
+  ASSERT_EQ(lit.triangles, gt.triangles) << "the lit ground truth is another surface";
   const test::NearestSurface gt_surface(gt, 0.02);
   const auto& cams = take.rig().cameras;
   const GroundTruthViews views(gt, cams);
@@ -153,7 +170,7 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
     images.push_back(img.format == PixelFormat::kRgb8 ? img : toRgb8(img));
   }
 
-  std::vector<double> err, err_euclid, err_albedo;
+  std::vector<double> err, err_euclid, err_albedo, err_pixel;
   size_t unseen = 0;
   for (size_t v = 0; v < f.mesh.vertexCount(); ++v) {
     const test::SurfacePoint s = gt_surface.query(f.mesh.positions[v].cast<double>());
@@ -162,38 +179,44 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
     const Eigen::Vector3d b = gt.positions[tri[1]].cast<double>();
     const Eigen::Vector3d c = gt.positions[tri[2]].cast<double>();
     const Eigen::Vector3d q = s.bary.x() * a + s.bary.y() * b + s.bary.z() * c;
+    if (!views.seen(q)) {
+      ++unseen;
+      continue;
+    }
+    const Eigen::Vector3d got(f.mesh.colors[v][0], f.mesh.colors[v][1], f.mesh.colors[v][2]);
+    const Eigen::Vector3d truth = colourAt(lit, s);
+    err.push_back((got - truth).cwiseAbs().mean());
+    err_euclid.push_back((got - truth).norm());
+    err_albedo.push_back((got - colourAt(gt, s)).cwiseAbs().mean());
+
     const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
     int best = -1;
-    double best_cos = 0.2;  // grazing views image a blend of surface and background
+    double best_cos = 0.2;
     for (size_t k = 0; k < cams.size(); ++k) {
       if (!visibleIn(views.depths[k], cams[k], q, 0.005)) continue;
       const double cosang = std::abs(n.dot((cams[k].center() - q).normalized()));
       if (cosang > best_cos) best_cos = cosang, best = static_cast<int>(k);
     }
-    if (best < 0) {
-      ++unseen;
-      continue;
-    }
+    if (best < 0) continue;
     Eigen::Vector2d px;
     cams[best].project(q, &px);
     const Image& img = images[best];
     const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, img.width - 1);
     const int y = std::clamp(static_cast<int>(std::lround(px.y())), 0, img.height - 1);
     const uint8_t* t = img.data.data() + (static_cast<size_t>(y) * img.width + x) * 3;
-    const Eigen::Vector3d truth(t[0], t[1], t[2]);
-    const Eigen::Vector3d got(f.mesh.colors[v][0], f.mesh.colors[v][1], f.mesh.colors[v][2]);
-    err.push_back((got - truth).cwiseAbs().mean());
-    err_euclid.push_back((got - truth).norm());
-    err_albedo.push_back((got - gt_surface.colourAt(s)).cwiseAbs().mean());
+    err_pixel.push_back((got - Eigen::Vector3d(t[0], t[1], t[2])).cwiseAbs().mean());
   }
   ASSERT_GT(err.size(), f.mesh.vertexCount() / 2);
-  std::printf("built-in actor: colour error against the recorded ground-truth colour mean %.2f "
-              "per channel (95th %.2f), Euclidean RGB mean %.2f, over %zu vertices (%zu where "
-              "no camera sees the truth); against the unlit albedo %.2f\n",
+  std::printf("built-in actor: colour error against the lit ground truth mean %.2f per channel "
+              "(95th %.2f), Euclidean RGB mean %.2f, over %zu vertices (%zu where no camera sees "
+              "the truth); against the unlit albedo %.2f; against the most frontal camera's pixel "
+              "%.2f (95th %.2f)\n",
               mean(err), percentile(err, 0.95), mean(err_euclid), err.size(), unseen,
-              mean(err_albedo));
+              mean(err_albedo), mean(err_pixel), percentile(err_pixel, 0.95));
   RecordProperty("colour_error_mean", std::to_string(mean(err)));
+  RecordProperty("colour_error_p95", std::to_string(percentile(err, 0.95)));
   RecordProperty("colour_error_vs_albedo_mean", std::to_string(mean(err_albedo)));
+  RecordProperty("colour_error_vs_pixel_mean", std::to_string(mean(err_pixel)));
   EXPECT_LE(mean(err), 12.0);
 }
 
