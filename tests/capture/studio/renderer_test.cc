@@ -130,17 +130,6 @@ void addBall(PosedActor* a, const Eigen::Vector3d& c, double r, Rgb colour) {
     }
 }
 
-Eigen::Vector3d sampleRgb(const Image& img, const Eigen::Vector2d& px) {
-  const int x0 = static_cast<int>(std::floor(px.x())), y0 = static_cast<int>(std::floor(px.y()));
-  const double fx = px.x() - x0, fy = px.y() - y0;
-  auto at = [&](int x, int y) {
-    const uint8_t* p = img.data.data() + (static_cast<size_t>(y) * img.width + x) * 3;
-    return Eigen::Vector3d(p[0], p[1], p[2]);
-  };
-  return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) +
-         fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
-}
-
 // The light of lighting.h evaluated in C++ against what the renderer draws where a camera sees
 // the surface frontally: lit, in the shadow a ball casts on the body, and in its penumbra. The
 // pixel nearest a vertex is emulated as the shaders compute it (light per vertex, interpolated
