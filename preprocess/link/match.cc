@@ -194,44 +194,73 @@ MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
 
 namespace {
 
-// The hot loop of the whole search: built twice, for AVX2 and for plain x86-64, and picked when
-// the program loads. Sums over every stride-th source point.
-__attribute__((target_clones("avx2", "default"))) double costStrided(const MatchSkeleton& source,
-                                                                    const MatchSkeleton& target,
-                                                                    double yaw, double bail,
-                                                                    int stride) {
-  // |a - R b| = |R^T a - b|: turning the source back is cheaper than turning the target.
-  const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
+// Squared distances from four source points (already turned back by the yaw) to their nearest
+// of the target's m points (a multiple of kLanes): four independent minimum chains over the
+// same target loads, so the loop is bound by arithmetic, not by the latency of one chain. Each
+// distance is the same float expression as nearestSquared's, so the result is identical.
+inline void nearestSquared4(const float* ax, const float* ay, const float* az, const float* X,
+                            const float* Y, const float* Z, int m, float* out) {
+  v8f best[4];
+  for (int k = 0; k < 4; ++k) best[k] = v8f{} + 3.4e38f;
+  for (int j = 0; j < m; j += 8) {
+    const v8f x = load8(X + j), y = load8(Y + j), z = load8(Z + j);
+    for (int k = 0; k < 4; ++k) {
+      const v8f dx = x - ax[k], dy = y - ay[k], dz = z - az[k];
+      const v8f d = dx * dx + dy * dy + dz * dz;
+      best[k] = d < best[k] ? d : best[k];
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    float b = best[k][0];
+    for (int l = 1; l < 8; ++l) b = best[k][l] < b ? best[k][l] : b;
+    out[k] = b;
+  }
+}
+
+// The sum over n source points (coordinates px, py, pz) of the distance to the nearest target
+// point once the source is turned back by the yaw (c, s): |a - R b| = |R^T a - b|, and turning
+// the source back is cheaper than turning the target. Summed in point order, so the value is
+// the same however the points are grouped. With a bail, stops once the sum exceeds it (checked
+// every four points: a stopped sum is above the bail either way, which is all its callers use).
+// Built for AVX2 and for plain x86-64, picked when the program loads.
+__attribute__((target_clones("avx2", "default"))) double nearestSum(
+    const float* px, const float* py, const float* pz, int n, const MatchSkeleton& target,
+    float c, float s, double bail) {
   const int m = static_cast<int>(target.x.size());
   const float* X = target.x.data();
   const float* Y = target.y.data();
   const float* Z = target.z.data();
   double sum = 0;
-  for (int i = 0; i < source.size; i += stride) {
-    const float ax = c * source.x[i] + s * source.y[i];
-    const float ay = -s * source.x[i] + c * source.y[i];
-    sum += std::sqrt(nearestSquared(ax, ay, source.z[i], X, Y, Z, m));
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    float ax[4], ay[4], d[4];
+    for (int k = 0; k < 4; ++k) {
+      ax[k] = c * px[i + k] + s * py[i + k];
+      ay[k] = -s * px[i + k] + c * py[i + k];
+    }
+    nearestSquared4(ax, ay, pz + i, X, Y, Z, m, d);
+    for (int k = 0; k < 4; ++k) sum += std::sqrt(d[k]);
+    if (sum > bail) return sum;
+  }
+  for (; i < n; ++i) {
+    const float ax = c * px[i] + s * py[i];
+    const float ay = -s * px[i] + c * py[i];
+    sum += std::sqrt(nearestSquared(ax, ay, pz[i], X, Y, Z, m));
     if (sum > bail) return sum;
   }
   return sum;
 }
 
-// The coarse pass: the same sum over the source's coarse points only.
-__attribute__((target_clones("avx2", "default"))) double coarseCost(const MatchSkeleton& source,
-                                                                   const MatchSkeleton& target,
-                                                                   double yaw, double bail) {
+// The one-point-at-a-time scan the fast paths are checked against (costAtYawReference).
+double costStridedReference(const MatchSkeleton& source, const MatchSkeleton& target, double yaw) {
   const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
   const int m = static_cast<int>(target.x.size());
-  const float* X = target.x.data();
-  const float* Y = target.y.data();
-  const float* Z = target.z.data();
   double sum = 0;
-  const int n = static_cast<int>(source.cx.size());
-  for (int i = 0; i < n; ++i) {
-    const float ax = c * source.cx[i] + s * source.cy[i];
-    const float ay = -s * source.cx[i] + c * source.cy[i];
-    sum += std::sqrt(nearestSquared(ax, ay, source.cz[i], X, Y, Z, m));
-    if (sum > bail) return sum;
+  for (int i = 0; i < source.size; ++i) {
+    const float ax = c * source.x[i] + s * source.y[i];
+    const float ay = -s * source.x[i] + c * source.y[i];
+    sum += std::sqrt(nearestSquared(ax, ay, source.z[i], target.x.data(), target.y.data(),
+                                    target.z.data(), m));
   }
   return sum;
 }
@@ -251,7 +280,12 @@ double predictedYaw(const MatchSkeleton& source, const MatchSkeleton& target) {
 
 double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
                  double bail) {
-  return costStrided(source, target, yaw, bail, 1);
+  return nearestSum(source.x.data(), source.y.data(), source.z.data(), source.size, target,
+                    static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw)), bail);
+}
+
+double costAtYawReference(const MatchSkeleton& source, const MatchSkeleton& target, double yaw) {
+  return costStridedReference(source, target, yaw);
 }
 
 SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& target,
@@ -276,7 +310,10 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
                      : 0;
   for (int o = 0; o < K; ++o) {
     const int k = (k0 + ((o & 1) ? (o + 1) / 2 : K - o / 2)) % K;
-    f[k] = coarseCost(source, target, k * step, best * kSecondBasin);
+    f[k] = nearestSum(source.cx.data(), source.cy.data(), source.cz.data(),
+                      static_cast<int>(source.cx.size()), target,
+                      static_cast<float>(std::cos(k * step)), static_cast<float>(std::sin(k * step)),
+                      best * kSecondBasin);
     best = std::min(best, f[k]);
   }
   std::vector<int> candidates;

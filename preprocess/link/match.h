@@ -58,6 +58,10 @@ inline bool matchable(const MatchSkeleton& a, const MatchSkeleton& b) {
 double costAtYaw(const MatchSkeleton& source, const MatchSkeleton& target, double yaw,
                  double bail = 1e30);
 
+// The same sum, one source point at a time, with no bail: the plain definition the fast
+// evaluations are tested against.
+double costAtYawReference(const MatchSkeleton& source, const MatchSkeleton& target, double yaw);
+
 struct SkeletonMatch {
   bool matched = false;  // false: not matchable (invalid, part counts differ)
   double cost = 0;       // Eq. 4: sum of distances over the source's points, metres
@@ -92,7 +96,7 @@ class CylinderBound {
   static constexpr float kCell = 0.01f;  // metres
   static constexpr int kRadiusCells = 128;
   static constexpr int kHeightCells = 256;  // centred on the centroid's height
-  static constexpr float kCap = 0.10f;  // distances are tabulated up to this, then capped
+  static constexpr float kCap = 0.1275f;  // distances are tabulated up to this, then capped
   // Distances are stored in whole units of kUnit, rounded down (table) or up (the source
   // point's offset from its cell centre), so that the table is 32 KiB, stays in the L1 cache
   // while every source frame is bounded against it, and the bound stays a bound.

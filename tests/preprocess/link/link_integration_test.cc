@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 
 #include "capture/studio/builtin_actor.h"
 #include "core/clip.h"
@@ -82,6 +83,42 @@ void expectBar(const nlohmann::json& report) {
   EXPECT_EQ(report["graph"]["clips"], 5);
   EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
   EXPECT_GE(table["mean_percent"].get<double>(), 24.0);
+}
+
+// The fast evaluations (four source points per pass, the coarse pass's bail checked every four
+// points) against the plain one-point-at-a-time definition, on real skeletons: the built-in
+// actor's mesh voxelised and thinned by the project's skeleton code. Same float operations in
+// the same order, so the sums must be identical, not just close.
+TEST(LinkMatchActor, FastEvaluationEqualsTheReference) {
+  const auto actor = studio::makeBuiltinActor(studio::ActorPlacement{});
+  const MatchParams mp;
+  std::vector<MatchSkeleton> s;
+  const std::pair<const char*, double> poses[] = {{"walk", 0.2}, {"wave", 0.5}, {"crouch", 0.9}, {"jump", 0.4}};
+  for (const auto& [motion, t] : poses) {
+    s.push_back(prepareForMatch(skeleton::skeletonFromVolume(voxelise(actor->pose(motion, t).mesh, 0.015)), mp));
+    ASSERT_TRUE(s.back().valid) << motion;
+    ASSERT_GT(s.back().size, 20) << motion;
+  }
+  constexpr double kDeg = std::numbers::pi / 180;
+  for (const auto& a : s)
+    for (const auto& b : s) {
+      for (int k = 0; k < 72; ++k) {
+        const double yaw = (k * 5 + 0.37) * kDeg;
+        const double ref = costAtYawReference(a, b, yaw);
+        EXPECT_EQ(costAtYaw(a, b, yaw), ref) << "yaw " << yaw;
+        // A bail stops the sum above the bail, and never below the reference's full sum.
+        const double bail = 0.5 * ref;
+        const double stopped = costAtYaw(a, b, yaw, bail);
+        EXPECT_GT(stopped, bail);
+        EXPECT_LE(stopped, ref);
+      }
+      if (!matchable(a, b)) continue;
+      const SkeletonMatch m = matchSkeletons(a, b, mp);
+      ASSERT_TRUE(m.matched);
+      // The reported yaw is wrapped into (-pi, pi], so its sine and cosine round differently.
+      EXPECT_NEAR(m.cost, costAtYawReference(a, b, m.yaw), 1e-6 * m.cost);
+      EXPECT_LE(m.cost, matchSkeletonsBruteForce(a, b, 1 * kDeg).cost * 1.0005 + 1e-6);
+    }
 }
 
 // Disabled to save test time (about 30 s of CPU) now that the bar is checked on the whole camera
