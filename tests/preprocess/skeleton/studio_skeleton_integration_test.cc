@@ -314,6 +314,13 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   }
   EXPECT_GE(human, 0.8 * frames) << human << " of " << frames << " frames human";
   EXPECT_GE(parts[6], 0.8 * frames) << "fewer than 80 % of the frames have the six parts";
+  // The deep crouch's hull folds the thighs into the belly; the short-limb rule prunes the fold's
+  // spur and keeps the head (session 3's rules left 8 parts there).
+  for (const auto& c : scores) {
+    if (c.name == "crouch") {
+      EXPECT_EQ(c.human, c.frames) << "crouch: a frame is not human";
+    }
+  }
   for (const auto& c : scores) {
     if (c.name == "jump" || c.name == "crouch") continue;  // see docs/skeletons.md "Measured"
     EXPECT_EQ(c.frames_all_near, c.frames) << c.name << ": a point beyond 4 cm of every bone";
