@@ -360,8 +360,8 @@ SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchS
 // ---- CylinderBound ----------------------------------------------------------------------------
 
 void CylinderBound::build(const MatchSkeleton& target) {
-  constexpr uint8_t kCapUnits = static_cast<uint8_t>(kCap / kUnit);
-  static_assert(kCap / kUnit <= 255);
+  constexpr Units kCapUnits = static_cast<Units>(kCap / kUnit);
+  static_assert(kCap / kUnit <= std::numeric_limits<Units>::max());
   table_.assign(static_cast<size_t>(kRadiusCells) * kHeightCells, kCapUnits);
   const int reach = static_cast<int>(std::ceil(kCap / kCell));
   for (int j = 0; j < target.size; ++j) {
@@ -371,12 +371,12 @@ void CylinderBound::build(const MatchSkeleton& target) {
     const int ih = static_cast<int>(std::floor(h / kCell)) + kHeightCells / 2;
     for (int ph = std::max(0, ih - reach); ph <= std::min(kHeightCells - 1, ih + reach); ++ph) {
       const float dh = (ph - kHeightCells / 2 + 0.5f) * kCell - h;
-      uint8_t* row = table_.data() + static_cast<size_t>(ph) * kRadiusCells;
+      Units* row = table_.data() + static_cast<size_t>(ph) * kRadiusCells;
       for (int pr = std::max(0, ir - reach); pr <= std::min(kRadiusCells - 1, ir + reach); ++pr) {
         const float dr = (pr + 0.5f) * kCell - r;
         // Rounded down, and a little below that, so that float rounding never lifts it.
         const float units = std::sqrt(dr * dr + dh * dh) / kUnit - 1e-2f;
-        const uint8_t d = units <= 0 ? 0 : static_cast<uint8_t>(std::min<float>(units, kCapUnits));
+        const Units d = units <= 0 ? 0 : static_cast<Units>(std::min<float>(units, kCapUnits));
         if (d < row[pr]) row[pr] = d;
       }
     }
@@ -395,11 +395,11 @@ CylinderBound::Source CylinderBound::locate(const MatchSkeleton& source) {
                               kHeightCells - 1);
     const float dr = r - (ir + 0.5f) * kCell;
     const float dh = h - (ih - kHeightCells / 2 + 0.5f) * kCell;
-    s.cell[i] = static_cast<uint16_t>(ih * kRadiusCells + ir);
+    s.cell[i] = static_cast<Cell>(ih * kRadiusCells + ir);
     // Rounded up, with a little slack for float rounding (a point clamped to the table's edge
     // can be far from its cell; its offset then saturates and it adds nothing to the bound).
     const float units = std::ceil(std::sqrt(dr * dr + dh * dh) / kUnit + 1e-2f);
-    s.offset[i] = static_cast<uint8_t>(std::min(units, 255.0f));
+    s.offset[i] = static_cast<Units>(std::min<float>(units, std::numeric_limits<Units>::max()));
   }
   return s;
 }
@@ -408,9 +408,9 @@ double CylinderBound::bound(const Source& source) const {
   // Integer sums: exact, so the bound is the same whatever the order or vector width.
   int sum = 0;
   const size_t n = source.cell.size();
-  const uint16_t* cell = source.cell.data();
-  const uint8_t* off = source.offset.data();
-  const uint8_t* table = table_.data();
+  const Cell* cell = source.cell.data();
+  const Units* off = source.offset.data();
+  const Units* table = table_.data();
   for (size_t i = 0; i < n; ++i) {
     const int v = static_cast<int>(table[cell[i]]) - static_cast<int>(off[i]);
     sum += v > 0 ? v : 0;

@@ -96,19 +96,27 @@ class CylinderBound {
   static constexpr float kCell = 0.01f;  // metres
   static constexpr int kRadiusCells = 128;
   static constexpr int kHeightCells = 256;  // centred on the centroid's height
-  static constexpr float kCap = 0.1275f;  // distances are tabulated up to this, then capped
+  // Distances are tabulated up to this, then capped. A cap is what most weakens the bound on
+  // pairs that are far apart: 10 cm needed 50,396 exact matches on the 8-camera demo's clips,
+  // 12.75 cm 46,742, 25 cm 43,441, 40 cm 42,656 (each point's square of cells costs more to
+  // stamp as the cap grows).
+  static constexpr float kCap = 0.25f;
   // Distances are stored in whole units of kUnit, rounded down (table) or up (the source
-  // point's offset from its cell centre), so that the table is 32 KiB, stays in the L1 cache
-  // while every source frame is bounded against it, and the bound stays a bound.
-  static constexpr float kUnit = 0.0005f;
+  // point's offset from its cell centre), so that the sums are exact integers, the table is
+  // 64 KiB (it stays in the L2 cache while every source frame is bounded against it), and the
+  // bound stays a bound.
+  static constexpr float kUnit = 0.0001f;
+  using Units = uint16_t;
+  using Cell = uint16_t;
+  static_assert(kRadiusCells * kHeightCells <= 65536);
 
   // Builds the table for a target skeleton (reuses this object's memory).
   void build(const MatchSkeleton& target);
 
   // Per source skeleton: each point's cell and its distance from the cell's centre.
   struct Source {
-    std::vector<uint16_t> cell;
-    std::vector<uint8_t> offset;  // kUnit, rounded up
+    std::vector<Cell> cell;
+    std::vector<Units> offset;  // kUnit, rounded up
   };
   static Source locate(const MatchSkeleton& source);
 
@@ -116,7 +124,7 @@ class CylinderBound {
   double bound(const Source& source) const;
 
  private:
-  std::vector<uint8_t> table_;  // kUnit, rounded down
+  std::vector<Units> table_;  // kUnit, rounded down
 };
 
 // Part correspondence for interpolation (issue 9): for skeletons with equal part counts, after the
