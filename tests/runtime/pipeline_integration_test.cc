@@ -195,7 +195,8 @@ TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
 // (session 1: 178x); see docs/transitions.md for why. The other bars hold there: first and last
 // frames 3.5 mm from their ends (worst), volume within 6.1 %, every frame closed and whole.
 // Session 3, after the test moved to the 8-camera studio (22 transitions between all five clips):
-// 38x; first and last frames 2.1 mm from their ends, volume within 6.0 %.
+// 38x; first and last frames 2.1 mm from their ends, volume within 6.0 %. Session 4 (landings
+// unprojected, coarser half refined): 12.9x; 2.1 mm, 4.1 %.
 TEST_F(PipelineIntegration, DISABLED_TransitionEdgeLengthsChangeAtMost3xTheClips) {
   EXPECT_LE(measureTransitions(out("graph")).worst_edge_ratio, 3.0);
 }
