@@ -145,12 +145,11 @@ SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const Se
   res.stats.seconds_bound = sw_bound.seconds();
 
   // 3. Exact similarities where a window could still pass. Every window lies on one diagonal of
-  // its clip pair's matrix, so each diagonal is walked on its own, in order: a pair is matched
-  // exactly only if some window containing it is still at or under the threshold with the values
-  // known so far (exact where computed, the bound elsewhere). Exact values are never below the
-  // bound, so a window over the threshold stays over it, and a window that ends under it had all
-  // of its pairs matched exactly. The walk's order is fixed, so the result does not depend on the
-  // thread count.
+  // its clip pair's matrix, so each diagonal is walked on its own, window by window, with the
+  // values known so far (exact where computed, the bound elsewhere). Exact values are never below
+  // the bound, so a window over the threshold stays over it, and a window that ends under it had
+  // all of its pairs matched exactly. The walk's order is fixed, so the result does not depend on
+  // the thread count.
   Stopwatch sw_exact;
   if (params.prune) {
     struct Diagonal {
@@ -167,19 +166,32 @@ SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const Se
         const int* pts = points.data() + offset[p.from_clip];
         const int i0 = std::max(0, -d), j0 = i0 + d;
         const int L = std::min(p.rows - i0, p.cols - j0);
-        for (int t = 0; t < L; ++t) {
-          const int i = i0 + t, j = j0 + t;
-          const size_t k = static_cast<size_t>(i) * p.cols + j;
-          if (!std::isfinite(p.pair_cost[k])) continue;
-          bool needed = false, unused;
-          for (int w = std::max(0, t - R.window); w <= std::min(L - 1, t + R.window) && !needed; ++w) {
-            if (p.excluded(i0 + w, j0 + w)) continue;
-            needed = windowCost(p, st, pts, i0 + w, j0 + w, R, &unused) <= T;
+        // Window by window along the diagonal: while a window can still pass with what is known,
+        // match exactly the last of its pairs still at its bound (the one the most windows still
+        // to come share). A window is left either over the threshold (and stays so: exact values
+        // are never below their bounds) or with every pair exact. Walking pair by pair instead,
+        // matching each pair that some window could still need, matches nearly every pair: the
+        // window that starts at a pair has only bounds in it then, and bounds of about half the
+        // exact cost rarely exceed the threshold alone.
+        bool unused;
+        for (int w = 0; w < L; ++w) {
+          if (p.excluded(i0 + w, j0 + w)) continue;
+          while (windowCost(p, st, pts, i0 + w, j0 + w, R, &unused) <= T) {
+            int pick = -1;
+            for (int t = std::min(L - 1, w + R.window); t >= std::max(0, w - R.window); --t) {
+              const size_t k = static_cast<size_t>(i0 + t) * p.cols + (j0 + t);
+              if (std::isfinite(p.pair_cost[k]) && st[k] != kExact) {
+                pick = t;
+                break;
+              }
+            }
+            if (pick < 0) break;
+            const int i = i0 + pick, j = j0 + pick;
+            const size_t k = static_cast<size_t>(i) * p.cols + j;
+            const int gi = offset[p.from_clip] + i, gj = offset[p.to_clip] + j;
+            p.pair_cost[k] = static_cast<float>(matchSkeletons(prep[gi], prep[gj], params.match).meanCost());
+            st[k] = kExact;
           }
-          if (!needed) continue;
-          const int gi = offset[p.from_clip] + i, gj = offset[p.to_clip] + j;
-          p.pair_cost[k] = static_cast<float>(matchSkeletons(prep[gi], prep[gj], params.match).meanCost());
-          st[k] = kExact;
         }
       }
       if (progress) progress(rg.size());
