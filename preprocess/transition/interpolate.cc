@@ -176,23 +176,70 @@ Skeleton skeletonFromParts(const std::vector<std::vector<Vec3>>& parts, const Pa
 
 namespace {
 
-// Eq. 7-10 for each part on its own, from the blend of its start points: exact at both ends,
-// which the junction-keeping version is not where the two skeletons' topologies disagree. The
-// mesh rides this one.
+// Eq. 7-10 for each part on its own: exact at both ends, which the junction-keeping version is
+// not where the two skeletons' topologies disagree. A part joined to others at either end is
+// built from both ends (a chain from the blend of its start points, one from the blend of its end
+// points, blended along the part), so that neither end swings away: rooted at its free start
+// alone, an arm thinned from the hand to the shoulder and straightened by 85 degrees pushed its
+// shoulder end into the trunk, which lost 10 % of its volume half way (rooted at the junction
+// end alone, the suite's worst edge step was 3.3x against 2.1x). A part on its own is rooted at
+// its start. The mesh rides this one.
 std::vector<std::vector<Vec3>> interpolatePartsFree(const PartPairs& pairs, double t) {
+  std::map<int, int> degree;
+  for (size_t k = 0; k < pairs.source.size(); ++k) {
+    if (k < pairs.source_start_node.size() && pairs.source_start_node[k] >= 0) ++degree[pairs.source_start_node[k]];
+    if (k < pairs.source_end_node.size() && pairs.source_end_node[k] >= 0) ++degree[pairs.source_end_node[k]];
+  }
+  auto junction = [&](const std::vector<int>& nodes, size_t k) {
+    return k < nodes.size() && nodes[k] >= 0 && degree[nodes[k]] >= 2;
+  };
   std::vector<std::vector<Vec3>> out(pairs.source.size());
   for (size_t k = 0; k < pairs.source.size(); ++k) {
     const auto& ps = pairs.source[k];
     const auto& pt = pairs.target[k];
     auto& q = out[k];
-    q.resize(ps.size());
-    q[0] = (1 - t) * ps[0] + t * pt[0];
-    for (size_t p = 1; p < ps.size(); ++p) q[p] = q[p - 1] + blendSegment(ps[p] - ps[p - 1], pt[p] - pt[p - 1], t);
+    const size_t n = ps.size();
+    q.resize(n);
+    if (n == 0) continue;
+    const bool at_start = junction(pairs.source_start_node, k), at_end = junction(pairs.source_end_node, k);
+    std::vector<Vec3> from_start(n), from_end(n);
+    from_start[0] = (1 - t) * ps[0] + t * pt[0];
+    for (size_t p = 1; p < n; ++p)
+      from_start[p] = from_start[p - 1] + blendSegment(ps[p] - ps[p - 1], pt[p] - pt[p - 1], t);
+    from_end[n - 1] = (1 - t) * ps[n - 1] + t * pt[n - 1];
+    for (size_t p = n - 1; p-- > 0;) from_end[p] = from_end[p + 1] + blendSegment(ps[p] - ps[p + 1], pt[p] - pt[p + 1], t);
+    for (size_t p = 0; p < n; ++p) {
+      // A part joined to others is held at both ends (the chains blended along the part); a
+      // part on its own is rooted at its start.
+      const float w = (at_start || at_end) && n > 1 ? static_cast<float>(p) / static_cast<float>(n - 1) : 0.0f;
+      q[p] = (1 - w) * from_start[p] + w * from_end[p];
+    }
   }
   return out;
 }
 
 }  // namespace
+
+size_t orientTargetParts(PartPairs* pairs) {
+  MUGEN_CHECK(pairs->source.size() == pairs->target.size(), "transition",
+              pairs->source.size() << " source parts, " << pairs->target.size() << " target parts");
+  size_t turned = 0;
+  for (size_t k = 0; k < pairs->source.size(); ++k) {
+    const auto& s = pairs->source[k];
+    auto& t = pairs->target[k];
+    if (s.size() != t.size() || s.size() < 2) continue;
+    double forward = 0, backward = 0;
+    for (size_t p = 0; p < s.size(); ++p) {
+      forward += (s[p] - t[p]).norm();
+      backward += (s[p] - t[t.size() - 1 - p]).norm();
+    }
+    if (backward < forward) {
+      std::reverse(t.begin(), t.end());
+      ++turned;
+    }
+  }
+  return turned;
+}
 
 double easedBlend(double t, double ease) {
   const double s = t * t * (3 - 2 * t);

@@ -31,6 +31,12 @@ struct PartPairs {
   std::vector<int> source_start_node, source_end_node;
 };
 
+// Turns round every target part that runs the other way to its source part (its points nearer
+// the source's taken backwards than forwards; the linker's part correspondence does not orient
+// parts: an idle frame's arm from the hand to the shoulder was paired with a walk frame's arm from
+// the shoulder to the hand). Returns how many parts it turned.
+size_t orientTargetParts(PartPairs* pairs);
+
 // The interpolated skeleton's parts at blend t in [0, 1] (Eq. 7-10, with each segment vector's
 // direction turned and its length blended, which keeps lengths exactly where Eq. 8's straight
 // blend would shorten a segment that turns).

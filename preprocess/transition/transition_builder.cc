@@ -62,6 +62,7 @@ void TransitionClipBuilder::build(const MotionGraph& graph, size_t index, Transi
     pairs.source_start_node.push_back(p.start_node);
     pairs.source_end_node.push_back(p.end_node);
   }
+  orientTargetParts(&pairs);
   const Mesh target = alignMesh(b.mesh, t.yaw, t.translation);
   const TransitionFrames frames = interpolateTransition(a.mesh, target, pairs, options_.interpolation);
 

@@ -196,7 +196,8 @@ TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
 // frames 3.5 mm from their ends (worst), volume within 6.1 %, every frame closed and whole.
 // Session 3, after the test moved to the 8-camera studio (22 transitions between all five clips):
 // 38x; first and last frames 2.1 mm from their ends, volume within 6.0 %. Session 4 (landings
-// unprojected, coarser half refined): 12.9x; 2.1 mm, 4.1 %.
+// unprojected, coarser half refined, target parts oriented, parts held at both ends): 5.5x;
+// 1.9 / 1.8 mm, 3.7 % (refined alone: 12.9x).
 TEST_F(PipelineIntegration, DISABLED_TransitionEdgeLengthsChangeAtMost3xTheClips) {
   EXPECT_LE(measureTransitions(out("graph")).worst_edge_ratio, 3.0);
 }

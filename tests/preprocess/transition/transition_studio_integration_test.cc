@@ -19,6 +19,7 @@
 #include "core/error.h"
 #include "core/graph.h"
 #include "preprocess/link/match.h"
+#include "preprocess/transition/interpolate.h"
 #include "preprocess/transition/point_grid.h"
 #include "tests/support/test_support.h"
 
@@ -193,8 +194,12 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
     match.translation = t.translation;
     const link::ResampledPair rp = link::resamplePair(clips[t.from_clip].readSkeleton(t.from_frame),
                                                       clips[t.to_clip].readSkeleton(t.to_frame), match, 4);
-    const double skel_first = meanPointDistance(tc.readSkeleton(0), rp.parts_source);
-    const double skel_last = meanPointDistance(tc.readSkeleton(tc.frameCount() - 1), rp.parts_target);
+    transition::PartPairs pairs;
+    pairs.source = rp.parts_source;
+    pairs.target = rp.parts_target;
+    transition::orientTargetParts(&pairs);
+    const double skel_first = meanPointDistance(tc.readSkeleton(0), pairs.source);
+    const double skel_last = meanPointDistance(tc.readSkeleton(tc.frameCount() - 1), pairs.target);
     r.worst_skeleton_first = std::max(r.worst_skeleton_first, skel_first);
     r.worst_skeleton_last = std::max(r.worst_skeleton_last, skel_last);
     const Mesh src = clips[t.from_clip].read(t.from_frame).mesh;
@@ -260,14 +265,12 @@ TEST_F(TransitionIntegration, SkeletonsStartAtTheSourceAndEndAtTheTarget) {
   EXPECT_LE(m_.worst_skeleton_last, 0.03);
 }
 
-// Disabled: not met yet. Measured (walk and idle, 20 frames each, 8-camera studio at half
-// resolution, 1 cm voxels; 2026-12-15, session 4): the worst step of the mean edge length is
-// 7.6x the clips' frame-to-frame change (0.018 mm), the mean step 1.05x; the walk's
-// self-transition joins two frames of one pose (0.0x), the three between walk and idle make
-// 4.6, 4.0 and 7.6x, each at the change of connectivity half way, where the two carried meshes
-// still disagree in shape (areas up to 3.5 % apart). Session 3 (walk alone, 4-camera studio):
-// 13.6x / 5.3x. docs/transitions.md lists what was tried.
-TEST_F(TransitionIntegration, DISABLED_MeanEdgeLengthChangesAtMost3xTheClipsPerStep) { EXPECT_LE(m_.worst_step, 3.0); }
+// Measured (walk and idle, 20 frames each, 8-camera studio at half resolution, 1 cm voxels;
+// 2026-12-15, session 4): the worst step of the mean edge length is 2.1x the clips'
+// frame-to-frame change (0.018 mm), the mean step 0.95x (0.0, 1.75, 1.7, 2.1x per transition).
+// Before the target's parts were oriented and the parts' chains rooted at both ends: 7.6x; in
+// session 3 (walk alone, 4-camera studio) 13.6x. docs/transitions.md has the figures.
+TEST_F(TransitionIntegration, MeanEdgeLengthChangesAtMost3xTheClipsPerStep) { EXPECT_LE(m_.worst_step, 3.0); }
 
 }  // namespace
 }  // namespace mugen

@@ -313,6 +313,19 @@ TEST(MeshInterpolation, EasedTimingLeavesAndReachesTheEndsGently) {
   EXPECT_LT(meanDistanceToVertices(ts.meshes.back(), mb), 0.5 * meanDistanceToVertices(te.meshes.back(), mb));
 }
 
+TEST(SkeletonInterpolation, TargetPartsRunningTheOtherWayAreTurnedRound) {
+  const auto a = arm(0.3, 0.1, 10), b = arm(0.5, 0.2, 10), c = arm(0.0, 0.0, 10);
+  PartPairs p;
+  p.source = {a, c};
+  p.target = {std::vector<Vec3>(b.rbegin(), b.rend()), c};  // the first paired end to end
+  EXPECT_EQ(orientTargetParts(&p), 1u);
+  EXPECT_EQ(p.target[0], b);
+  EXPECT_EQ(p.target[1], c);
+  EXPECT_EQ(orientTargetParts(&p), 0u);  // already oriented
+  p.target.pop_back();
+  EXPECT_THROW(orientTargetParts(&p), Error);
+}
+
 TEST(EdgeSplits, KeepTheShapeClosedAndWholeAndAnyPrefixApplies) {
   const auto a = arm(0.7, 0.2, 10);
   Mesh m = tube(a, 0.05f, 12);
