@@ -61,7 +61,7 @@ VoxelVolume truthSolid(const Mesh& mesh, double voxel) {
   const double eps = 1.234e-5;  // off the lattice, so no column runs through an edge
   for (int axis = 0; axis < 3; ++axis) {
     const int ax = (axis + 1) % 3, ay = (axis + 2) % 3;  // the column's cross-section axes
-    std::vector<std::vector<std::pair<double, int>>> cross(size_t(n[ax]) * n[ay]);
+    std::vector<std::vector<std::pair<double, int>>> cross(static_cast<size_t>(n[ax]) * n[ay]);
     for (const Triangle& t : mesh.triangles) {
       const Eigen::Vector3d a = mesh.positions[t[0]].cast<double>(),
                             b = mesh.positions[t[1]].cast<double>(),
