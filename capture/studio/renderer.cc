@@ -1,5 +1,6 @@
 #include "capture/studio/renderer.h"
 
+#include <cstdio>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -23,11 +24,25 @@ namespace {
 constexpr const char* kVersion = "#version 410 core\n";
 constexpr double kNear = 0.05, kFar = 50.0;
 
-std::string withProjection(const char* body) {
-  return std::string(kVersion) + shaders::kProjection + shaders::kLighting + body;
+// The lighting code's constants from lighting.h, written as GLSL constants for a program that
+// takes `taps` shadow lookups per fragment (%.9g prints every float exactly).
+std::string lightingConstants(int taps) {
+  char buf[64];
+  std::string s = "const int kShadowTaps = " + std::to_string(taps) + ";\n";
+  std::snprintf(buf, sizeof buf, "const float kShadowOffset = %.9g;\n", kActorShadowOffsetM);
+  s += buf;
+  s += "const vec2 kPoisson[" + std::to_string(kPoissonTaps) + "] = vec2[](";
+  for (int i = 0; i < kPoissonTaps; ++i) {
+    std::snprintf(buf, sizeof buf, "%svec2(%.9g, %.9g)", i ? ", " : "", kPoisson[i].x(), kPoisson[i].y());
+    s += buf;
+  }
+  return s + ");\n";
 }
-std::string withLighting(const char* body) {
-  return std::string(kVersion) + shaders::kLighting + body;
+std::string withProjection(const char* body, int taps) {
+  return std::string(kVersion) + shaders::kProjection + lightingConstants(taps) + shaders::kLighting + body;
+}
+std::string withLighting(const char* body, int taps) {
+  return std::string(kVersion) + lightingConstants(taps) + shaders::kLighting + body;
 }
 
 Eigen::Matrix4f toMatrix4f(const Eigen::Isometry3d& t) { return t.matrix().cast<float>(); }
@@ -96,8 +111,7 @@ struct StudioRenderer::Impl {
     return t;
   }
 
-  // `taps`: the shadow lookups per fragment of this program (lighting.h).
-  void setLightingUniforms(const gl::ShaderProgram& p, int taps) const {
+  void setLightingUniforms(const gl::ShaderProgram& p) const {
     p.set("u_key_dir", Eigen::Vector3f(light.key_dir.cast<float>()));
     p.set("u_key_color", light.key_color);
     p.set("u_sky_color", light.sky_color);
@@ -109,10 +123,6 @@ struct StudioRenderer::Impl {
     p.set("u_shadow_map", 1);
     p.set("u_shadow_from_world", shadow_from_world);
     p.set("u_pcf_radius", pcf_radius);
-    for (int i = 0; i < kPoissonTaps; ++i)
-      p.set("u_poisson[" + std::to_string(i) + "]", kPoisson[i]);
-    p.set("u_shadow_taps", taps);
-    p.set("u_shadow_offset", static_cast<float>(kActorShadowOffsetM));
   }
 
   void setCameraUniforms(const gl::ShaderProgram& p, size_t cam_index) const {
@@ -179,7 +189,7 @@ struct StudioRenderer::Impl {
     if (shadow_floor->triangleCount() == 0) return;
     shadow_floor_prog->use();
     setCameraUniforms(*shadow_floor_prog, cam);
-    setLightingUniforms(*shadow_floor_prog, kFloorShadowTaps);
+    setLightingUniforms(*shadow_floor_prog);
     shadow_fb->depthTexture().bind(1);
     glEnable(GL_BLEND);
     glBlendFunc(GL_DST_COLOR, GL_ZERO);
@@ -192,7 +202,7 @@ struct StudioRenderer::Impl {
   void drawRoom(size_t cam) {
     room_prog->use();
     setCameraUniforms(*room_prog, cam);
-    setLightingUniforms(*room_prog, kFloorShadowTaps);  // (the room takes no shadow lookups)
+    setLightingUniforms(*room_prog);
     room_prog->set("u_albedo", 0);
     for (size_t s = 0; s < room_meshes.size(); ++s) {
       room_textures[s].bind(0);
@@ -252,7 +262,7 @@ struct StudioRenderer::Impl {
   void drawActor(const PosedActor& actor, size_t cam) {
     actor_prog->use();
     setCameraUniforms(*actor_prog, cam);
-    setLightingUniforms(*actor_prog, kActorShadowTaps);
+    setLightingUniforms(*actor_prog);
     actor_prog->set("u_albedo", 0);
     if (shadow_fb) shadow_fb->depthTexture().bind(1);
     for (const MaterialRange& r : actor_ranges) {
@@ -339,12 +349,12 @@ StudioRenderer::StudioRenderer(const Rig& rig, const RenderOptions& options)
 
   s.context = std::make_unique<gl::EglOffscreenContext>();
   s.room_prog = std::make_unique<gl::ShaderProgram>(
-      "studio.room", gl::ShaderSources{withProjection(shaders::kRoomVs),
-                                       withLighting(shaders::kRoomFs)});
+      "studio.room", gl::ShaderSources{withProjection(shaders::kRoomVs, kFloorShadowTaps),
+                                       withLighting(shaders::kRoomFs, kFloorShadowTaps)});
   // (the vertex stages carry the lighting code too: the room is lit per vertex)
   s.actor_prog = std::make_unique<gl::ShaderProgram>(
-      "studio.actor", gl::ShaderSources{withProjection(shaders::kActorVs),
-                                        withLighting(shaders::kActorFs)});
+      "studio.actor", gl::ShaderSources{withProjection(shaders::kActorVs, kActorShadowTaps),
+                                        withLighting(shaders::kActorFs, kActorShadowTaps)});
   s.shadow_prog = std::make_unique<gl::ShaderProgram>(
       "studio.shadow", gl::ShaderSources{std::string(kVersion) + shaders::kShadowVs,
                                          std::string(kVersion) + shaders::kShadowFs});
@@ -353,8 +363,8 @@ StudioRenderer::StudioRenderer(const Rig& rig, const RenderOptions& options)
       gl::ShaderSources{gl::FullscreenTriangle::vertexShader(),
                         std::string(kVersion) + shaders::kNoiseFs});
   s.shadow_floor_prog = std::make_unique<gl::ShaderProgram>(
-      "studio.shadow_floor", gl::ShaderSources{withProjection(shaders::kShadowFloorVs),
-                                               withLighting(shaders::kShadowFloorFs)});
+      "studio.shadow_floor", gl::ShaderSources{withProjection(shaders::kShadowFloorVs, kFloorShadowTaps),
+                                               withLighting(shaders::kShadowFloorFs, kFloorShadowTaps)});
   s.shadow_floor = std::make_unique<gl::GpuMesh>();
   s.fullscreen = std::make_unique<gl::FullscreenTriangle>();
 

@@ -47,20 +47,21 @@ uniform sampler2DShadow u_shadow_map;
 uniform mat4 u_shadow_from_world;  // world -> [0,1]^3 of the shadow map
 uniform float u_pcf_radius;        // in shadow-map uv units
 // The light's constants come from one C++ definition (lighting.h), which the ground truth's lit
-// colours evaluate too: the Poisson taps, how many this program takes, the lamps above.
-uniform vec2 u_poisson[12];
-uniform int u_shadow_taps;
+// colours evaluate too: the lamps above as uniforms; the Poisson taps (kPoisson), how many this
+// program takes (kShadowTaps) and the lookup's offset (kShadowOffset) as constants the renderer
+// writes into the source, so that llvmpipe unrolls the loop (as uniforms they cost ~40 % more
+// time per recorded frame).
 
-// Percentage-closer filtering over u_shadow_taps points of a Poisson disk, each a bilinear 2x2
+// Percentage-closer filtering over kShadowTaps points of a Poisson disk, each a bilinear 2x2
 // comparison: a soft shadow edge about 2 * u_pcf_radius wide.
 float keyVisibility(vec3 p_world) {
   if (u_shadows == 0) return 1.0;
   vec3 c = (u_shadow_from_world * vec4(p_world, 1.0)).xyz;
   float ref = min(c.z, 1.0);
   float lit = 0.0;
-  for (int i = 0; i < u_shadow_taps; ++i)
-    lit += texture(u_shadow_map, vec3(c.xy + u_poisson[i] * u_pcf_radius, ref));
-  return lit / float(u_shadow_taps);
+  for (int i = 0; i < kShadowTaps; ++i)
+    lit += texture(u_shadow_map, vec3(c.xy + kPoisson[i] * u_pcf_radius, ref));
+  return lit / float(kShadowTaps);
 }
 
 vec3 shade(vec3 albedo, vec3 p, vec3 n, float visibility) {
@@ -144,7 +145,6 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_color;
 layout(location = 3) in vec2 a_uv;
 uniform vec3 u_camera_center;
-uniform float u_shadow_offset;
 out vec3 v_shadow_pos;
 out vec3 v_color;
 out vec2 v_uv;
@@ -155,7 +155,7 @@ void main() {
   float len = length(n);
   n = len > 1e-8 ? n / len : vec3(0.0, 0.0, 1.0);
   if (dot(n, u_camera_center - a_position) < 0.0) n = -n;
-  v_shadow_pos = a_position + n * u_shadow_offset;
+  v_shadow_pos = a_position + n * kShadowOffset;
   v_color = a_color;
   v_uv = a_uv;
   v_lit = pow(shade(vec3(1.0), a_position, n, 1.0), vec3(1.0 / 2.2));
