@@ -246,6 +246,85 @@ double easedBlend(double t, double ease) {
   return (1 - ease) * t + ease * s;
 }
 
+SwitchPlan planSwitch(const Mesh& source, const Mesh& target, const std::vector<std::vector<Vec3>>& from_source,
+                      const std::vector<std::vector<Vec3>>& from_target, bool refine) {
+  const int f = static_cast<int>(from_source.size()) - 1;
+  MUGEN_CHECK(f >= 1 && static_cast<int>(from_target.size()) == f + 1, "transition switch",
+              "positions for " << from_source.size() << " and " << from_target.size() << " frames");
+  SwitchPlan best;
+  best.first_target = f == 1 ? 2 : (f + 1) / 2 + 1;  // the middle (frame 1 alone: all the source's)
+  best.splits.assign(f + 1, 0);
+  if (f == 1) return best;
+  std::vector<double> edge_source(f + 1), edge_target(f + 1);
+  for (int k = 1; k <= f; ++k) {
+    edge_source[k] = meanEdgeLength(source.triangles, from_source[k]);
+    edge_target[k] = meanEdgeLength(target.triangles, from_target[k]);
+  }
+  const double edge_first = meanEdgeLength(source.triangles, source.positions);
+  const double edge_last = meanEdgeLength(target.triangles, target.positions);
+  // At most one split per four triangles (about 20 % off the mean edge); hulls of two poses
+  // need 1-4 %.
+  if (refine) {
+    best.source_splits = planSplits(source, source.triangles.size() / 4);
+    best.target_splits = planSplits(target, target.triangles.size() / 4);
+  }
+  // Each switch from frame 2 to frame f (the first frame is always the source's, the last the
+  // target's, so that both ends start from the very vertices of the frames they join), refined
+  // to meet there, scored by its largest change of the mean edge from frame to frame (source and
+  // target frames included).
+  struct Option {
+    int first_target;
+    std::vector<size_t> splits;
+    double worst;
+  };
+  std::vector<Option> options;
+  for (int s = 2; s <= f; ++s) {
+    Option o{s, std::vector<size_t>(f + 1, 0), 0};
+    std::vector<double> e(f + 2);
+    e[0] = edge_first;
+    e[f + 1] = edge_last;
+    for (int k = 1; k <= f; ++k) e[k] = k < s ? edge_source[k] : edge_target[k];
+    if (refine) {
+      // Splits can only shorten edges. The schedule is the highest one under every frame's own
+      // mean edge whose steps are all at most delta, with the ends fixed: delta is the least that
+      // lets the ends be reached (a frame below both ends sets it by its depth over its distance to
+      // them), and the schedule at frame k the least of e[j] + delta |k - j|.
+      double delta = std::abs(e[f + 1] - e[0]) / (f + 1);
+      for (int j = 1; j <= f; ++j)
+        delta = std::max({delta, (e[0] - e[j]) / j, (e[f + 1] - e[j]) / (f + 1 - j)});
+      std::vector<double> schedule(f + 2);
+      for (int k = 0; k <= f + 1; ++k) {
+        schedule[k] = e[k];
+        for (int j = 0; j <= f + 1; ++j) schedule[k] = std::min(schedule[k], e[j] + delta * std::abs(k - j));
+      }
+      for (int k = 1; k <= f; ++k) {
+        const bool src = k < s;
+        const auto& tris = src ? source.triangles : target.triangles;
+        const auto& pos = src ? from_source[k] : from_target[k];
+        const auto& plan = src ? best.source_splits : best.target_splits;
+        o.splits[k] = splitsToMeanEdge(tris, pos, plan, schedule[k]);
+        if (o.splits[k] > 0) e[k] = meanEdgeAfterSplits(tris, pos, plan, o.splits[k]);
+      }
+    }
+    for (int k = 1; k <= f + 1; ++k) o.worst = std::max(o.worst, std::abs(e[k] - e[k - 1]));
+    options.push_back(std::move(o));
+  }
+  // The most central switch among those within 10 % of the smallest worst change: away from the
+  // middle, one half's mesh is carried further than the other's.
+  double least = std::numeric_limits<double>::max();
+  for (const Option& o : options) least = std::min(least, o.worst);
+  const Option* pick = nullptr;
+  const double middle = (f + 1) / 2 + 1;
+  for (const Option& o : options)
+    if (o.worst <= 1.1 * least + 1e-12 &&
+        (!pick || std::abs(o.first_target - middle) < std::abs(pick->first_target - middle)))
+      pick = &o;
+  best.first_target = pick->first_target;
+  best.splits = pick->splits;
+  best.worst_edge_step = pick->worst;
+  return best;
+}
+
 TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target_in,
                                        const PartPairs& pairs, const TransitionOptions& options) {
   checkPairs(pairs);
@@ -298,28 +377,26 @@ TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target
   out.unfacing_vertices = forward.unfacing() + backward.unfacing();
   const bool colours = source.colors.size() == source.positions.size() &&
                        target.colors.size() == target.positions.size();
-  // The half with fewer triangles is refined step by step toward the other frame's count,
-  // reaching it next to the switch (refine.h: otherwise the mean edge length jumps there by the
-  // square root of the counts' ratio). The target's half can only be refined when it has frames.
-  const int half = (f + 1) / 2;  // frames 1 .. half have the source's connectivity
-  const bool refine_source = source.triangles.size() < target.triangles.size();
-  const size_t count_gap = refine_source ? target.triangles.size() - source.triangles.size()
-                                         : source.triangles.size() - target.triangles.size();
-  std::vector<EdgeSplit> splits;
-  if (options.refine && (refine_source || half < f))
-    splits = planSplits(refine_source ? source : target, count_gap / 2);
-  // A half's own blend (0 at its own frame) at frame k.
-  auto own_blend = [&](int k) { return 2 * k <= f + 1 ? blend[k] : 1 - blend[k]; };
+  // Where the connectivity switches, and how the half with the longer edges there is refined.
+  // Every frame's positions of both halves first: frame k (1 .. f) carried from the source is
+  // the forward morph's step k, carried from the target the backward morph's step f + 1 - k.
+  std::vector<std::vector<Vec3>> from_source(f + 1), from_target(f + 1);
+  for (int k = 1; k <= f; ++k) {
+    from_source[k] = forward.positionsAt(static_cast<size_t>(k));
+    from_target[k] = backward.positionsAt(static_cast<size_t>(f + 1 - k));
+  }
+  const SwitchPlan plan = planSwitch(source, target, from_source, from_target, options.refine);
+  out.switch_after = plan.first_target - 1;
   for (int k = 1; k <= f; ++k) {
     const double t = blend[k];
-    const bool first_half = 2 * k <= f + 1;
+    const bool first_half = k < plan.first_target;
     const Mesh& own = first_half ? source : target;
     const Mesh& other = first_half ? target : source;
     const OneWayMorph& morph = first_half ? forward : backward;
     const double w_other = first_half ? t : 1 - t;  // weight of the other mesh's colour
     Mesh m;
     m.triangles = own.triangles;
-    m.positions = morph.positionsAt(static_cast<size_t>(first_half ? k : f + 1 - k));
+    m.positions = first_half ? std::move(from_source[k]) : std::move(from_target[k]);
     m.colors.resize(m.positions.size());
     for (size_t i = 0; i < m.positions.size(); ++i) {
       if (!colours) {
@@ -331,13 +408,7 @@ TransitionFrames interpolateTransition(const Mesh& source_in, const Mesh& target
       for (int c = 0; c < 3; ++c)
         m.colors[i][c] = static_cast<uint8_t>(std::lround((1 - w_other) * a[c] + w_other * b[c]));
     }
-    if (!splits.empty() && first_half == refine_source) {
-      // The share of the splits follows the half's own blend: none at its own frame, all at its
-      // frame next to the switch.
-      const double at_switch = own_blend(first_half ? half : half + 1);
-      const double share = at_switch > 0 ? std::clamp(own_blend(k) / at_switch, 0.0, 1.0) : 1.0;
-      m = applySplits(m, splits, static_cast<size_t>(std::lround(share * static_cast<double>(splits.size()))));
-    }
+    if (plan.splits[k] > 0) m = applySplits(m, first_half ? plan.source_splits : plan.target_splits, plan.splits[k]);
     m.computeNormals();
     out.meshes.push_back(std::move(m));
   }

@@ -19,6 +19,7 @@
 #include "core/mesh.h"
 #include "core/skeleton.h"
 #include "preprocess/transition/morph.h"
+#include "preprocess/transition/refine.h"
 
 namespace mugen::transition {
 
@@ -51,7 +52,8 @@ struct TransitionOptions {
   // so that with ease > 0 the performer leaves the source frame and reaches the target gently
   // instead of at the transition's full speed (0: the reference method's even steps).
   double ease = 1.0;
-  // Refine the half with fewer triangles toward the other's count by edge splits (refine.h).
+  // Edge splits (refine.h) that put the frames' mean edge lengths on an even schedule from the
+  // source's to the target's, and the switch of connectivity chosen for it (planSwitch).
   bool refine = true;
   MorphOptions morph;
 };
@@ -64,17 +66,39 @@ struct TransitionFrames {
   std::vector<double> blend;  // its blend of source and target (eased, see TransitionOptions)
   std::vector<Mesh> meshes;
   std::vector<Skeleton> skeletons;
-  // Frames 0 .. switch_after - 1 (of `meshes`) have the source's triangles, the rest the target's.
+  // Frames 0 .. switch_after - 1 (of `meshes`) have the source's triangles, the rest the target's
+  // (planSwitch).
   int switch_after = 0;
   // Diagnostics: vertices that found no facing skeleton point (fell back to the nearest).
   size_t unfacing_vertices = 0;
 };
 
+// Where a transition's connectivity switches from the source's to the target's, and the edge
+// splits that make the two meet there. Frames 1 .. first_target - 1 (of f) are the source carried
+// forward, first_target .. f the target carried back. The half whose mean edge is the longer at
+// the switch is refined step by step (none at its own end) until it has the other's there;
+// otherwise the mean edge jumps at the switch, by the square root of the triangle counts' ratio
+// and by how much the two carried surfaces differ in area half way (a walk hull carried toward
+// another pose keeps the walk's area, 3 % below the others', and the other pose's mesh carried
+// back takes it on). Of the switches from frame 2 to frame f, the most central one whose largest
+// change of the mean edge from frame to frame (the source and target frames included) is within
+// 10 % of the smallest is taken.
+struct SwitchPlan {
+  int first_target = 0;
+  std::vector<EdgeSplit> source_splits, target_splits;  // planned on each frame's own mesh
+  std::vector<size_t> splits;  // [k], k = 0 .. f: how many of its half's splits frame k applies
+  double worst_edge_step = 0;  // metres
+};
+// from_source[k] / from_target[k] (k = 1 .. f; [0] unused): the positions of frame k carried from
+// each end. `refine` false: no splits, the switch still chosen.
+SwitchPlan planSwitch(const Mesh& source, const Mesh& target, const std::vector<std::vector<Eigen::Vector3f>>& from_source,
+                      const std::vector<std::vector<Eigen::Vector3f>>& from_target, bool refine);
+
 // `source` and `target` meshes get normals when they have none; `target` is aligned into the
-// source's coordinates. The first half of the frames has the source's connectivity (the source
-// carried toward the target), the second half the target's (the target carried back), the half
-// with fewer triangles refined by edge splits toward the other's count, so every frame is closed
-// and whole when both ends are (docs/transitions.md). The skeletons keep the
+// source's coordinates. The first frames have the source's connectivity (the source carried toward
+// the target), the others the target's (the target carried back), switching where planSwitch
+// says, with edge splits where they bring a frame's mean edge onto an even schedule, so every
+// frame is closed and whole when both ends are (docs/transitions.md). The skeletons keep the
 // source's topology and end on the target's parts.
 TransitionFrames interpolateTransition(const Mesh& source, const Mesh& target,
                                        const PartPairs& pairs, const TransitionOptions& options);

@@ -1,6 +1,7 @@
 #include "preprocess/transition/refine.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <unordered_map>
 
@@ -82,6 +83,59 @@ Mesh applySplits(const Mesh& m, const std::vector<EdgeSplit>& splits, size_t n) 
   }
   if (!m.normals.empty()) out.computeNormals();
   return out;
+}
+
+double meanEdgeLength(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions) {
+  double sum = 0;
+  for (const Triangle& t : triangles)
+    for (int e = 0; e < 3; ++e) sum += (positions[t[e]] - positions[t[(e + 1) % 3]]).norm();
+  return triangles.empty() ? 0 : sum / (3.0 * static_cast<double>(triangles.size()));
+}
+
+namespace {
+
+// What split s adds to the sum of the triangles' edges: twice |mc| + |md|.
+double splitAddition(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
+                     const std::vector<EdgeSplit>& splits, size_t s) {
+  const EdgeSplit& e = splits[s];
+  MUGEN_CHECK(e.first < triangles.size() && e.second < triangles.size(), "edge splits",
+              "split " << s << " names triangle " << std::max(e.first, e.second) << " of " << triangles.size());
+  const Triangle& t0 = triangles[e.first];
+  const Triangle& t1 = triangles[e.second];
+  const Eigen::Vector3f mid = 0.5f * (positions[t0[e.first_corner]] + positions[t0[(e.first_corner + 1) % 3]]);
+  return 2.0 * ((mid - positions[t0[(e.first_corner + 2) % 3]]).norm() +
+                (mid - positions[t1[(e.second_corner + 2) % 3]]).norm());
+}
+
+}  // namespace
+
+double meanEdgeAfterSplits(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
+                           const std::vector<EdgeSplit>& splits, size_t n) {
+  MUGEN_CHECK(n <= splits.size(), "edge splits", n << " asked for, " << splits.size() << " planned");
+  double sum = meanEdgeLength(triangles, positions) * 3.0 * static_cast<double>(triangles.size());
+  for (size_t s = 0; s < n; ++s) sum += splitAddition(triangles, positions, splits, s);
+  const double edges = 3.0 * static_cast<double>(triangles.size()) + 6.0 * static_cast<double>(n);
+  return edges > 0 ? sum / edges : 0;
+}
+
+size_t splitsToMeanEdge(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
+                        const std::vector<EdgeSplit>& splits, double target) {
+  double sum = meanEdgeLength(triangles, positions) * 3.0 * static_cast<double>(triangles.size());
+  double edges = 3.0 * static_cast<double>(triangles.size());
+  double best_gap = std::abs(sum / std::max(edges, 1.0) - target);
+  size_t best = 0;
+  for (size_t s = 0; s < splits.size(); ++s) {
+    sum += splitAddition(triangles, positions, splits, s);
+    edges += 6;
+    const double gap = std::abs(sum / edges - target);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = s + 1;
+    } else if (sum / edges < target) {
+      break;  // past it: splits only shorten the mean from here on (longest edges first)
+    }
+  }
+  return best;
 }
 
 }  // namespace mugen::transition

@@ -35,4 +35,19 @@ std::vector<EdgeSplit> planSplits(const Mesh& m, size_t count);
 // four with the same winding. Normals are recomputed when the mesh had them.
 Mesh applySplits(const Mesh& m, const std::vector<EdgeSplit>& splits, size_t n);
 
+// The mean over the triangles' edges (each triangle's three; an edge shared by two counts twice).
+double meanEdgeLength(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions);
+
+// How many of `splits` (planned on a mesh with these triangles) to apply, at these positions, for
+// the mean edge length (as meanEdgeLength) to come nearest `target`; 0 when it is already at or
+// below it. A split of edge ab between triangles abc and bad adds twice |mc| + |md| to the sum of
+// the triangles' edges and six edges to their count, so the count follows without applying any.
+// The mean edge length (as meanEdgeLength) after the first n of `splits`, at these positions,
+// without applying them.
+double meanEdgeAfterSplits(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
+                           const std::vector<EdgeSplit>& splits, size_t n);
+
+size_t splitsToMeanEdge(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
+                        const std::vector<EdgeSplit>& splits, double target);
+
 }  // namespace mugen::transition

@@ -188,18 +188,11 @@ TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
   EXPECT_LE(f.worst_first, 0.005);
   EXPECT_LE(f.worst_last, 0.005);
   EXPECT_LE(f.worst_volume, 0.10);
-}
-
-// Disabled: not met yet. Measured on the 16 walk self-transitions of the 4-camera pipeline
-// (2026-12-15): the mean edge length changes by up to 21x the clips' frame-to-frame change per step
-// (session 1: 178x); see docs/transitions.md for why. The other bars hold there: first and last
-// frames 3.5 mm from their ends (worst), volume within 6.1 %, every frame closed and whole.
-// Session 3, after the test moved to the 8-camera studio (22 transitions between all five clips):
-// 38x; first and last frames 2.1 mm from their ends, volume within 6.0 %. Session 4 (landings
-// unprojected, coarser half refined, target parts oriented, parts held at both ends): 5.5x;
-// 1.9 / 1.8 mm, 3.7 % (refined alone: 12.9x).
-TEST_F(PipelineIntegration, DISABLED_TransitionEdgeLengthsChangeAtMost3xTheClips) {
-  EXPECT_LE(measureTransitions(out("graph")).worst_edge_ratio, 3.0);
+  // No tearing: the mean edge length changes from frame to frame by at most 3x what the clips'
+  // does. History (docs/transitions.md): 178x (session 1), 21x, 38x (all five clips), 5.5x
+  // (session 4), 4.3x with the switch refined to meet; the even schedule of refinement and the
+  // chosen switch (session 5) brought it under the bar.
+  EXPECT_LE(f.worst_edge_ratio, 3.0);
 }
 
 TEST_F(PipelineIntegration, HeadlessPlaybackShowsTheAvatar) {

@@ -254,44 +254,65 @@ TEST(MeshInterpolation, AMeshWithItselfStaysItself) {
 }
 
 TEST(MeshInterpolation, EachHalfStartsFromTheVerticesOfTheFrameItJoins) {
-  // The first half carries the source's vertices, the second the target's: the first and last
+  // The first frames carry the source's vertices, the others the target's: the first and last
   // frames lie a small step from the ends, whatever the meshes' vertex counts. The source has
-  // fewer triangles, so its half is refined step by step up to the target's count at the switch.
-  const auto a = arm(0.0, 0.0, 10), b = arm(0.5, 0.2, 14);
-  const Mesh ma = tube(a, 0.05f, 16), mb = tube(b, 0.05f, 20);
+  // fewer triangles and so longer edges; edge splits bring the frames' mean edges onto an even
+  // schedule from the source's to the target's, so that the change of connectivity does not
+  // show as a jump.
+  const auto a = arm(0.0, 0.0, 10), b = arm(0.5, 0.2, 12);
+  const Mesh ma = tube(a, 0.05f, 16), mb = tube(b, 0.05f, 18);
   ASSERT_LT(ma.triangles.size(), mb.triangles.size());
   TransitionOptions opt;
   opt.frames = 9;
   PartPairs p = onePart(a, link::resamplePolyline(b, static_cast<int>(a.size())));
   const TransitionFrames tf = interpolateTransition(ma, mb, p, opt);
   ASSERT_EQ(tf.meshes.size(), 9u);
-  size_t prev = ma.triangles.size();
-  for (size_t k = 0; k < 5; ++k) {
+  const int s = tf.switch_after;  // frames 0 .. s - 1 are the source's
+  ASSERT_GE(s, 1);
+  ASSERT_LE(s, 8);
+  size_t refined = 0;
+  for (int k = 0; k < 9; ++k) {
     const Mesh& m = tf.meshes[k];
-    EXPECT_GE(m.triangles.size(), prev) << "frame " << k;
-    EXPECT_EQ(m.positions.size() - ma.positions.size(), (m.triangles.size() - ma.triangles.size()) / 2) << "frame " << k;
-    // The source's own vertices come first, in order (the splits' midpoints are appended).
-    for (size_t i = 0; i < ma.triangles.size(); ++i)
-      if (m.triangles[i] != ma.triangles[i]) {
+    const Mesh& own = k < s ? ma : mb;
+    ASSERT_GE(m.triangles.size(), own.triangles.size()) << "frame " << k;
+    refined += m.triangles.size() > own.triangles.size() ? 1 : 0;
+    EXPECT_EQ(m.positions.size() - own.positions.size(), (m.triangles.size() - own.triangles.size()) / 2) << "frame " << k;
+    // The frame's own vertices come first, in order (the splits' midpoints are appended).
+    for (size_t i = 0; i < own.triangles.size(); ++i)
+      if (m.triangles[i] != own.triangles[i]) {
         // A split triangle keeps its first corner or its second and gains a new vertex.
         const auto& t = m.triangles[i];
-        EXPECT_TRUE(*std::max_element(t.begin(), t.end()) >= ma.positions.size()) << "frame " << k << " triangle " << i;
+        EXPECT_TRUE(*std::max_element(t.begin(), t.end()) >= own.positions.size()) << "frame " << k << " triangle " << i;
       }
     EXPECT_TRUE(m.isClosed()) << "frame " << k;
-    prev = m.triangles.size();
   }
-  EXPECT_LT(tf.meshes[0].triangles.size(), ma.triangles.size() + (mb.triangles.size() - ma.triangles.size()) / 4);
-  EXPECT_NEAR(static_cast<double>(tf.meshes[4].triangles.size()), static_cast<double>(mb.triangles.size()), 2.0);
-  for (size_t k = 5; k < tf.meshes.size(); ++k) {
-    EXPECT_EQ(tf.meshes[k].positions.size(), mb.positions.size()) << "frame " << k;
-    EXPECT_EQ(tf.meshes[k].triangles, mb.triangles) << "frame " << k;
-  }
+  EXPECT_GT(refined, 0u);
+  // The mean edge from the source frame through the transition to the target frame: refined, no
+  // step is much more than an even share of the whole change; unrefined, the switch jumps (the
+  // counts' ratio alone is 8 % in edge length here).
+  auto worstStep = [&](const TransitionFrames& frames) {
+    double worst = 0, prev = meanEdgeLength(ma);
+    for (const Mesh& m : frames.meshes) {
+      worst = std::max(worst, std::abs(meanEdgeLength(m) - prev));
+      prev = meanEdgeLength(m);
+    }
+    return std::max(worst, std::abs(meanEdgeLength(mb) - prev));
+  };
+  const double even = std::abs(meanEdgeLength(mb) - meanEdgeLength(ma)) / 10;
+  TransitionOptions plain = opt;
+  plain.refine = false;
+  const TransitionFrames unrefined = interpolateTransition(ma, mb, p, plain);
+  std::printf("mean edge step: even %.3f mm, refined worst %.3f mm, unrefined worst %.3f mm\n", even * 1000,
+              worstStep(tf) * 1000, worstStep(unrefined) * 1000);
+  EXPECT_LT(worstStep(tf), 1.5 * even);
+  EXPECT_GT(worstStep(unrefined), 3 * even);
+  for (int k = 0; k < 9; ++k)
+    EXPECT_EQ(unrefined.meshes[k].triangles.size(), (k < unrefined.switch_after ? ma : mb).triangles.size());
   // The arm's tip moves about 19 cm; a tenth of it is the step.
   EXPECT_LT(meanDistanceToVertices(tf.meshes.front(), ma), 0.012);
   EXPECT_LT(meanDistanceToVertices(tf.meshes.back(), mb), 0.012);
   // Across the change of connectivity the shape goes on smoothly.
-  const double mid = meanDistanceToVertices(tf.meshes[4], tf.meshes[5]);
-  EXPECT_LT(mid, 0.015);
+  EXPECT_LT(meanDistanceToVertices(tf.meshes[s - 1], tf.meshes[s]), 0.015);
 }
 
 TEST(MeshInterpolation, EasedTimingLeavesAndReachesTheEndsGently) {
@@ -361,6 +382,38 @@ TEST(EdgeSplits, KeepTheShapeClosedAndWholeAndAnyPrefixApplies) {
   }
   // Asking for more splits than there are independent edges gives what there is.
   EXPECT_LE(planSplits(m, 100000).size(), m.triangles.size() / 2);
+}
+
+TEST(EdgeSplits, CountForAMeanEdgeAgreesWithApplyingThem) {
+  const auto a = arm(0.7, 0.2, 10);
+  const Mesh m = tube(a, 0.05f, 12);
+  const std::vector<EdgeSplit> plan = planSplits(m, m.triangles.size() / 8);
+  const double full = meanEdgeLength(m);
+  EXPECT_DOUBLE_EQ(transition::meanEdgeLength(m.triangles, m.positions), full);
+  // The positions may have moved since the plan (a carried mesh): stretch the tube along x.
+  std::vector<Vec3> moved = m.positions;
+  for (auto& q : moved) q.x() *= 1.1f;
+  Mesh mm = m;
+  mm.positions = moved;
+  for (double drop : {0.0, 0.01, 0.03}) {
+    const double target = meanEdgeLength(mm) * (1 - drop);
+    const size_t n = splitsToMeanEdge(m.triangles, moved, plan, target);
+    // The nearest over every count, found by applying them.
+    size_t best = 0;
+    double best_gap = 1e9;
+    for (size_t k = 0; k <= plan.size(); ++k) {
+      const double gap = std::abs(meanEdgeLength(applySplits(mm, plan, k)) - target);
+      if (gap < best_gap - 1e-12) {
+        best_gap = gap;
+        best = k;
+      }
+    }
+    EXPECT_EQ(n, best) << drop;
+    if (drop == 0.0) EXPECT_EQ(n, 0u);
+    if (drop > 0) EXPECT_NEAR(meanEdgeLength(applySplits(mm, plan, n)) / target, 1.0, 0.002) << drop;
+  }
+  // Below what every planned split reaches: all of them.
+  EXPECT_EQ(splitsToMeanEdge(m.triangles, m.positions, plan, 0.5 * full), plan.size());
 }
 
 TEST(EdgeSplits, RefuseAPlanThatDoesNotFitTheMesh) {
