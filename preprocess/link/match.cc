@@ -51,9 +51,10 @@ inline float nearestSquared(float ax, float ay, float az, const float* X, const 
 
 // Brent's minimisation of f on [a, b] starting from x (whose value fx is known): golden-section
 // steps where parabolic interpolation through the three best points is not trustworthy.
-template <class F>
-double brentMinimise(const F& f, double a, double b, double x, double fx, double tol,
-                     double* fmin) {
+// accept(u) is called whenever u becomes the best point so far.
+template <class F, class A>
+double brentMinimise(const F& f, const A& accept, double a, double b, double x, double fx,
+                     double tol, double* fmin) {
   constexpr double kGold = 0.3819660112501051;
   double w = x, v = x, fw = fx, fv = fx;
   double d = 0, e = 0;
@@ -85,6 +86,7 @@ double brentMinimise(const F& f, double a, double b, double x, double fx, double
     const double u = std::abs(d) >= tol ? x + d : x + (d >= 0 ? tol : -tol);
     const double fu = f(u);
     if (fu <= fx) {
+      accept(u);
       if (u >= x) a = x; else b = x;
       v = w; fv = fw;
       w = x; fw = fx;
@@ -169,25 +171,44 @@ MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
   g /= static_cast<double>(pts.size());
   m.centroid = g.cast<float>();
   m.size = static_cast<int>(pts.size());
-  const int padded = (m.size + MatchSkeleton::kLanes - 1) / MatchSkeleton::kLanes * MatchSkeleton::kLanes;
+  std::vector<Eigen::Vector3f> d(m.size);
+  for (int i = 0; i < m.size; ++i) d[i] = pts[i] - m.centroid;
+  m.ox.resize(m.size);
+  m.oy.resize(m.size);
+  for (int i = 0; i < m.size; ++i) {
+    m.ox[i] = d[i].x();
+    m.oy[i] = d[i].y();
+  }
+  // Every fourth point in part order (an even spread over the whole body), farthest from the
+  // axis first.
+  std::vector<int> order;
+  for (int i = 0; i < m.size; i += 4) order.push_back(i);
+  const auto radius2 = [&](int i) { return d[i].x() * d[i].x() + d[i].y() * d[i].y(); };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return radius2(a) > radius2(b); });
+  for (int i : order) {
+    m.cx.push_back(d[i].x());
+    m.cy.push_back(d[i].y());
+    m.cz.push_back(d[i].z());
+  }
+  // All points by height.
+  std::vector<int> by_z(m.size);
+  for (int i = 0; i < m.size; ++i) by_z[i] = i;
+  std::stable_sort(by_z.begin(), by_z.end(), [&](int a, int b) { return d[a].z() < d[b].z(); });
+  constexpr int kL = MatchSkeleton::kLanes;
+  const int padded = (m.size + kL - 1) / kL * kL;
   m.x.assign(padded, kFar);
   m.y.assign(padded, kFar);
   m.z.assign(padded, kFar);
+  m.radius.assign(m.size, 0.f);
   for (int i = 0; i < m.size; ++i) {
-    const Eigen::Vector3f d = pts[i] - m.centroid;
-    m.x[i] = d.x();
-    m.y[i] = d.y();
-    m.z[i] = d.z();
+    m.x[i] = d[by_z[i]].x();
+    m.y[i] = d[by_z[i]].y();
+    m.z[i] = d[by_z[i]].z();
+    m.radius[i] = std::hypot(m.x[i], m.y[i]);
   }
-  // Every fourth point (an even spread over the whole body), farthest from the axis first.
-  std::vector<int> order;
-  for (int i = 0; i < m.size; i += 4) order.push_back(i);
-  const auto radius2 = [&](int i) { return m.x[i] * m.x[i] + m.y[i] * m.y[i]; };
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return radius2(a) > radius2(b); });
-  for (int i : order) {
-    m.cx.push_back(m.x[i]);
-    m.cy.push_back(m.y[i]);
-    m.cz.push_back(m.z[i]);
+  for (int b = 0; b < padded / kL; ++b) {
+    m.block_lo.push_back(m.z[b * kL]);
+    m.block_hi.push_back(m.z[std::min(m.size, (b + 1) * kL) - 1]);
   }
   return m;
 }
@@ -251,6 +272,76 @@ __attribute__((target_clones("avx2", "default"))) double nearestSum(
   return sum;
 }
 
+// nearestSum over all of the source's points with, per point i, an upper bound bound[i] of its
+// nearest-point distance at this yaw (or none): a turn about +Z keeps heights, so the nearest
+// target point lies within bound[i] of the point's height, and with both skeletons sorted by
+// height only the run of target blocks that overlaps the height band of each four source points
+// is scanned. The minimum over that run is the minimum over all points (the nearest is in it, and
+// every point outside is farther than the bound even in float arithmetic: |dz| alone exceeds it,
+// and a float sum of squares is never below one of its terms), so every distance, and the sum
+// in point order, is the same as nearestSum's. Each point's distance goes to dist[i].
+__attribute__((target_clones("avx2", "default"))) double nearestSumBanded(
+    const MatchSkeleton& source, const MatchSkeleton& target, float c, float s,
+    const float* bound, float* dist) {
+  constexpr int kL = MatchSkeleton::kLanes;
+  const int n = source.size;
+  const int blocks = static_cast<int>(target.block_lo.size());
+  const float* px = source.x.data();
+  const float* py = source.y.data();
+  const float* pz = source.z.data();
+  const float* X = target.x.data();
+  const float* Y = target.y.data();
+  const float* Z = target.z.data();
+  const float* lo_z = target.block_lo.data();
+  const float* hi_z = target.block_hi.data();
+  // Blocks [b0, b1) overlap the heights [lo, hi].
+  const auto run = [&](float lo, float hi, int* b0, int* b1) {
+    if (!bound) {
+      *b0 = 0;
+      *b1 = blocks;
+      return;
+    }
+    int a = 0;
+    while (a < blocks - 1 && hi_z[a] < lo) ++a;
+    int b = a + 1;
+    while (b < blocks && lo_z[b] <= hi) ++b;
+    *b0 = a;
+    *b1 = b;
+  };
+  double sum = 0;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    float ax[4], ay[4], d[4];
+    float lo = 3.4e38f, hi = -3.4e38f;
+    for (int k = 0; k < 4; ++k) {
+      ax[k] = c * px[i + k] + s * py[i + k];
+      ay[k] = -s * px[i + k] + c * py[i + k];
+      if (bound) {
+        lo = std::min(lo, pz[i + k] - bound[i + k]);
+        hi = std::max(hi, pz[i + k] + bound[i + k]);
+      }
+    }
+    int b0, b1;
+    run(lo, hi, &b0, &b1);
+    nearestSquared4(ax, ay, pz + i, X + b0 * kL, Y + b0 * kL, Z + b0 * kL, (b1 - b0) * kL, d);
+    for (int k = 0; k < 4; ++k) {
+      const float r = std::sqrt(d[k]);
+      dist[i + k] = r;
+      sum += r;
+    }
+  }
+  for (; i < n; ++i) {
+    const float ax = c * px[i] + s * py[i];
+    const float ay = -s * px[i] + c * py[i];
+    int b0, b1;
+    run(bound ? pz[i] - bound[i] : 0.f, bound ? pz[i] + bound[i] : 0.f, &b0, &b1);
+    const float r = std::sqrt(nearestSquared(ax, ay, pz[i], X + b0 * kL, Y + b0 * kL, Z + b0 * kL, (b1 - b0) * kL));
+    dist[i] = r;
+    sum += r;
+  }
+  return sum;
+}
+
 // The one-point-at-a-time scan the fast paths are checked against (costAtYawReference).
 double costStridedReference(const MatchSkeleton& source, const MatchSkeleton& target, double yaw) {
   const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
@@ -272,8 +363,8 @@ double predictedYaw(const MatchSkeleton& source, const MatchSkeleton& target) {
     return std::numeric_limits<double>::quiet_NaN();
   double sn = 0, cs = 0;
   for (int i = 0; i < source.size; ++i) {
-    sn += target.x[i] * source.y[i] - target.y[i] * source.x[i];
-    cs += target.x[i] * source.x[i] + target.y[i] * source.y[i];
+    sn += target.ox[i] * source.oy[i] - target.oy[i] * source.ox[i];
+    cs += target.ox[i] * source.ox[i] + target.oy[i] * source.oy[i];
   }
   return std::atan2(sn, cs);
 }
@@ -324,10 +415,29 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   std::stable_sort(candidates.begin(), candidates.end(), [&](int a, int b) { return f[a] < f[b]; });
   if (candidates.size() > 2) candidates.resize(2);
   double best_yaw = 0, best_cost = std::numeric_limits<double>::infinity();
-  const auto F = [&](double yaw) { return costAtYaw(source, target, yaw); };
+  // The refinement's evaluations are exact full sums, but each scans only the target points
+  // within reach: a source point's nearest distance at yaw u is at most its distance d at the
+  // best yaw x so far plus how far a turn by |u - x| moves it (radius * |u - x|), and the nearest
+  // point lies within that of its height (nearestSumBanded). The slack covers float rounding.
+  const int n = source.size;
+  std::vector<float> ref_d(n), cur_d(n), reach(n);
+  double ref_yaw = 0;
+  const auto F = [&](double yaw) {
+    const float turn = static_cast<float>(std::abs(yaw - ref_yaw));
+    for (int i = 0; i < n; ++i) reach[i] = ref_d[i] * 1.0001f + source.radius[i] * turn + 1e-4f;
+    return nearestSumBanded(source, target, static_cast<float>(std::cos(yaw)),
+                            static_cast<float>(std::sin(yaw)), reach.data(), cur_d.data());
+  };
+  const auto accept = [&](double yaw) {
+    std::swap(ref_d, cur_d);
+    ref_yaw = yaw;
+  };
   for (int k : candidates) {
     double fmin = 0;
-    const double yaw = brentMinimise(F, (k - 1) * step, (k + 1) * step, k * step, F(k * step),
+    ref_yaw = k * step;
+    const double f0 = nearestSumBanded(source, target, static_cast<float>(std::cos(ref_yaw)),
+                                       static_cast<float>(std::sin(ref_yaw)), nullptr, ref_d.data());
+    const double yaw = brentMinimise(F, accept, (k - 1) * step, (k + 1) * step, k * step, f0,
                                      params.yaw_tolerance, &fmin);
     if (fmin < best_cost) {
       best_cost = fmin;

@@ -37,8 +37,15 @@ struct MatchSkeleton {
   int part_count = 0;
   int size = 0;  // resampled points (without the padding)
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
-  std::vector<float> x, y, z;  // centred coordinates, padded
-  std::vector<int> part_begin;  // part k is [part_begin[k], part_begin[k+1])
+  // Centred coordinates sorted by height (z ascending), padded. Sorted so that the points a
+  // nearest-point search can reach form one short run of kLanes-point blocks when an upper bound
+  // of the distance is known (a turn about +Z keeps heights; see the refinement).
+  std::vector<float> x, y, z;
+  std::vector<float> radius;    // hypot(x, y) per point: the most a point moves per radian of yaw
+  std::vector<float> block_lo;  // per block of kLanes points: the lowest and highest real z in it
+  std::vector<float> block_hi;
+  std::vector<float> ox, oy;    // x, y in part order (part k is [part_begin[k], part_begin[k+1]))
+  std::vector<int> part_begin;
   // The coarse yaw pass's points: every fourth point, those farthest from the vertical through
   // the centroid first (they move most when turned), so that a bad yaw exceeds the running best,
   // and stops, after few points.
