@@ -179,17 +179,31 @@ MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
     m.ox[i] = d[i].x();
     m.oy[i] = d[i].y();
   }
-  // Every fourth point in part order (an even spread over the whole body), farthest from the
-  // axis first.
-  std::vector<int> order;
-  for (int i = 0; i < m.size; i += 4) order.push_back(i);
+  // Every fourth point in part order (an even spread over the whole body), by height in runs
+  // of four, the runs with the points farthest from the axis first (a short last run last).
+  std::vector<int> sub;
+  for (int i = 0; i < m.size; i += 4) sub.push_back(i);
+  std::stable_sort(sub.begin(), sub.end(), [&](int a, int b) { return d[a].z() < d[b].z(); });
   const auto radius2 = [&](int i) { return d[i].x() * d[i].x() + d[i].y() * d[i].y(); };
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return radius2(a) > radius2(b); });
-  for (int i : order) {
-    m.cx.push_back(d[i].x());
-    m.cy.push_back(d[i].y());
-    m.cz.push_back(d[i].z());
-  }
+  std::vector<std::vector<int>> runs;
+  for (size_t k = 0; k < sub.size(); k += 4)
+    runs.emplace_back(sub.begin() + k, sub.begin() + std::min(sub.size(), k + 4));
+  const auto reach2 = [&](const std::vector<int>& r) {
+    float v = 0;
+    for (int i : r) v = std::max(v, radius2(i));
+    return v;
+  };
+  std::stable_sort(runs.begin(), runs.end(), [&](const std::vector<int>& a, const std::vector<int>& b) {
+    if ((a.size() == 4) != (b.size() == 4)) return a.size() == 4;
+    return reach2(a) > reach2(b);
+  });
+  for (const auto& r : runs)
+    for (int i : r) {
+      m.cx.push_back(d[i].x());
+      m.cy.push_back(d[i].y());
+      m.cz.push_back(d[i].z());
+      m.cr.push_back(std::hypot(d[i].x(), d[i].y()));
+    }
   // All points by height.
   std::vector<int> by_z(m.size);
   for (int i = 0; i < m.size; ++i) by_z[i] = i;
@@ -205,6 +219,20 @@ MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params) {
     m.y[i] = d[by_z[i]].y();
     m.z[i] = d[by_z[i]].z();
     m.radius[i] = std::hypot(m.x[i], m.y[i]);
+  }
+  m.coarse_near.assign(m.size, 0);
+  m.coarse_gap.assign(m.size, 0.f);
+  for (int i = 0; i < m.size; ++i) {
+    float best = 3.4e38f;
+    for (size_t q = 0; q < m.cx.size(); ++q) {
+      const float g = std::sqrt((m.x[i] - m.cx[q]) * (m.x[i] - m.cx[q]) + (m.y[i] - m.cy[q]) * (m.y[i] - m.cy[q]) +
+                                (m.z[i] - m.cz[q]) * (m.z[i] - m.cz[q]));
+      if (g < best) {
+        best = g;
+        m.coarse_near[i] = static_cast<int>(q);
+      }
+    }
+    m.coarse_gap[i] = best;
   }
   for (int b = 0; b < padded / kL; ++b) {
     m.block_lo.push_back(m.z[b * kL]);
@@ -238,65 +266,35 @@ inline void nearestSquared4(const float* ax, const float* ay, const float* az, c
   }
 }
 
-// The sum over n source points (coordinates px, py, pz) of the distance to the nearest target
-// point once the source is turned back by the yaw (c, s): |a - R b| = |R^T a - b|, and turning
-// the source back is cheaper than turning the target. Summed in point order, so the value is
-// the same however the points are grouped. With a bail, stops once the sum exceeds it (checked
-// every four points: a stopped sum is above the bail either way, which is all its callers use).
+// The sum over n source points (coordinates px, py, pz, sorted by height in runs of four) of
+// the distance to the nearest target point once the source is turned back by the yaw (c, s):
+// |a - R b| = |R^T a - b|, and turning the source back is cheaper than turning the target.
+// Summed in point order, so the value is the same however the points are grouped. With a bail,
+// stops once the sum exceeds it (checked every four points: a stopped sum is above the bail
+// either way, which is all its callers use). Each point's distance goes to dist[i] when dist is
+// given.
+//
+// reach (optional) holds, per point, an upper bound of its nearest distance at this yaw (+inf:
+// none). A turn about +Z keeps heights, so the nearest target point lies within reach[i] of the
+// point's height; the target being sorted by height, only the run of its blocks that overlaps
+// the height band of each four source points is scanned. The minimum over that run is the
+// minimum over all points (the nearest is in it, and every point outside is farther than the
+// bound even in float arithmetic: |dz| alone exceeds it, and a float sum of squares is never
+// below one of its terms), so every distance and every sum is the same as without reach.
 // Built for AVX2 and for plain x86-64, picked when the program loads.
 __attribute__((target_clones("avx2", "default"))) double nearestSum(
     const float* px, const float* py, const float* pz, int n, const MatchSkeleton& target,
-    float c, float s, double bail) {
-  const int m = static_cast<int>(target.x.size());
-  const float* X = target.x.data();
-  const float* Y = target.y.data();
-  const float* Z = target.z.data();
-  double sum = 0;
-  int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    float ax[4], ay[4], d[4];
-    for (int k = 0; k < 4; ++k) {
-      ax[k] = c * px[i + k] + s * py[i + k];
-      ay[k] = -s * px[i + k] + c * py[i + k];
-    }
-    nearestSquared4(ax, ay, pz + i, X, Y, Z, m, d);
-    for (int k = 0; k < 4; ++k) sum += std::sqrt(d[k]);
-    if (sum > bail) return sum;
-  }
-  for (; i < n; ++i) {
-    const float ax = c * px[i] + s * py[i];
-    const float ay = -s * px[i] + c * py[i];
-    sum += std::sqrt(nearestSquared(ax, ay, pz[i], X, Y, Z, m));
-    if (sum > bail) return sum;
-  }
-  return sum;
-}
-
-// nearestSum over all of the source's points with, per point i, an upper bound bound[i] of its
-// nearest-point distance at this yaw (or none): a turn about +Z keeps heights, so the nearest
-// target point lies within bound[i] of the point's height, and with both skeletons sorted by
-// height only the run of target blocks that overlaps the height band of each four source points
-// is scanned. The minimum over that run is the minimum over all points (the nearest is in it, and
-// every point outside is farther than the bound even in float arithmetic: |dz| alone exceeds it,
-// and a float sum of squares is never below one of its terms), so every distance, and the sum
-// in point order, is the same as nearestSum's. Each point's distance goes to dist[i].
-__attribute__((target_clones("avx2", "default"))) double nearestSumBanded(
-    const MatchSkeleton& source, const MatchSkeleton& target, float c, float s,
-    const float* bound, float* dist) {
+    float c, float s, double bail, const float* reach = nullptr, float* dist = nullptr) {
   constexpr int kL = MatchSkeleton::kLanes;
-  const int n = source.size;
   const int blocks = static_cast<int>(target.block_lo.size());
-  const float* px = source.x.data();
-  const float* py = source.y.data();
-  const float* pz = source.z.data();
   const float* X = target.x.data();
   const float* Y = target.y.data();
   const float* Z = target.z.data();
   const float* lo_z = target.block_lo.data();
   const float* hi_z = target.block_hi.data();
-  // Blocks [b0, b1) overlap the heights [lo, hi].
+  // Blocks [b0, b1) overlap the heights [lo, hi] (at least one block).
   const auto run = [&](float lo, float hi, int* b0, int* b1) {
-    if (!bound) {
+    if (!reach) {
       *b0 = 0;
       *b1 = blocks;
       return;
@@ -316,9 +314,9 @@ __attribute__((target_clones("avx2", "default"))) double nearestSumBanded(
     for (int k = 0; k < 4; ++k) {
       ax[k] = c * px[i + k] + s * py[i + k];
       ay[k] = -s * px[i + k] + c * py[i + k];
-      if (bound) {
-        lo = std::min(lo, pz[i + k] - bound[i + k]);
-        hi = std::max(hi, pz[i + k] + bound[i + k]);
+      if (reach) {
+        lo = std::min(lo, pz[i + k] - reach[i + k]);
+        hi = std::max(hi, pz[i + k] + reach[i + k]);
       }
     }
     int b0, b1;
@@ -326,18 +324,20 @@ __attribute__((target_clones("avx2", "default"))) double nearestSumBanded(
     nearestSquared4(ax, ay, pz + i, X + b0 * kL, Y + b0 * kL, Z + b0 * kL, (b1 - b0) * kL, d);
     for (int k = 0; k < 4; ++k) {
       const float r = std::sqrt(d[k]);
-      dist[i + k] = r;
+      if (dist) dist[i + k] = r;
       sum += r;
     }
+    if (sum > bail) return sum;
   }
   for (; i < n; ++i) {
     const float ax = c * px[i] + s * py[i];
     const float ay = -s * px[i] + c * py[i];
     int b0, b1;
-    run(bound ? pz[i] - bound[i] : 0.f, bound ? pz[i] + bound[i] : 0.f, &b0, &b1);
+    run(reach ? pz[i] - reach[i] : 0.f, reach ? pz[i] + reach[i] : 0.f, &b0, &b1);
     const float r = std::sqrt(nearestSquared(ax, ay, pz[i], X + b0 * kL, Y + b0 * kL, Z + b0 * kL, (b1 - b0) * kL));
-    dist[i] = r;
+    if (dist) dist[i] = r;
     sum += r;
+    if (sum > bail) return sum;
   }
   return sum;
 }
@@ -399,12 +399,32 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   const int k0 = std::isfinite(predicted)
                      ? static_cast<int>(std::lround(wrapAngle(predicted) / step) % K + K) % K
                      : 0;
+  // Each sample after the first scans only the target points within reach (see nearestSum): a
+  // point's nearest distance is at most its distance at a neighbouring sample already taken plus
+  // how far the turn between them moves it (radius * step); points that sample did not reach
+  // before it stopped are scanned in full. The sums are the same as with full scans.
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const int nc = static_cast<int>(source.cx.size());
+  std::vector<float> coarse_d(static_cast<size_t>(K) * nc, kInf), coarse_reach(nc);
+  std::vector<uint8_t> taken(K, 0);
   for (int o = 0; o < K; ++o) {
     const int k = (k0 + ((o & 1) ? (o + 1) / 2 : K - o / 2)) % K;
-    f[k] = nearestSum(source.cx.data(), source.cy.data(), source.cz.data(),
-                      static_cast<int>(source.cx.size()), target,
+    const int nb[2] = {(k + K - 1) % K, (k + 1) % K};
+    bool any = false;
+    for (int q = 0; q < nc; ++q) coarse_reach[q] = kInf;
+    for (int side = 0; side < 2; ++side) {
+      if (!taken[nb[side]]) continue;
+      any = true;
+      const float* dn = coarse_d.data() + static_cast<size_t>(nb[side]) * nc;
+      const float turn = static_cast<float>(step);
+      for (int q = 0; q < nc; ++q)
+        coarse_reach[q] = std::min(coarse_reach[q], dn[q] * 1.0001f + source.cr[q] * turn + 1e-4f);
+    }
+    f[k] = nearestSum(source.cx.data(), source.cy.data(), source.cz.data(), nc, target,
                       static_cast<float>(std::cos(k * step)), static_cast<float>(std::sin(k * step)),
-                      best * kSecondBasin);
+                      best * kSecondBasin, any ? coarse_reach.data() : nullptr,
+                      coarse_d.data() + static_cast<size_t>(k) * nc);
+    taken[k] = 1;
     best = std::min(best, f[k]);
   }
   std::vector<int> candidates;
@@ -416,17 +436,20 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   if (candidates.size() > 2) candidates.resize(2);
   double best_yaw = 0, best_cost = std::numeric_limits<double>::infinity();
   // The refinement's evaluations are exact full sums, but each scans only the target points
-  // within reach: a source point's nearest distance at yaw u is at most its distance d at the
-  // best yaw x so far plus how far a turn by |u - x| moves it (radius * |u - x|), and the nearest
-  // point lies within that of its height (nearestSumBanded). The slack covers float rounding.
+  // within reach (nearestSum): a source point's nearest distance at yaw u is at most its
+  // distance d at the best yaw x so far plus how far a turn by |u - x| moves it
+  // (radius * |u - x|). At the start, x is the coarse sample, where only the coarse points'
+  // distances are known; a point's nearest distance there is at most its nearest coarse point's
+  // plus the distance between the two. The factor and the added 0.1 mm cover float rounding.
   const int n = source.size;
   std::vector<float> ref_d(n), cur_d(n), reach(n);
   double ref_yaw = 0;
   const auto F = [&](double yaw) {
     const float turn = static_cast<float>(std::abs(yaw - ref_yaw));
     for (int i = 0; i < n; ++i) reach[i] = ref_d[i] * 1.0001f + source.radius[i] * turn + 1e-4f;
-    return nearestSumBanded(source, target, static_cast<float>(std::cos(yaw)),
-                            static_cast<float>(std::sin(yaw)), reach.data(), cur_d.data());
+    return nearestSum(source.x.data(), source.y.data(), source.z.data(), n, target,
+                      static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw)), 1e30,
+                      reach.data(), cur_d.data());
   };
   const auto accept = [&](double yaw) {
     std::swap(ref_d, cur_d);
@@ -435,8 +458,13 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   for (int k : candidates) {
     double fmin = 0;
     ref_yaw = k * step;
-    const double f0 = nearestSumBanded(source, target, static_cast<float>(std::cos(ref_yaw)),
-                                       static_cast<float>(std::sin(ref_yaw)), nullptr, ref_d.data());
+    const float* dk = coarse_d.data() + static_cast<size_t>(k) * nc;
+    for (int i = 0; i < n; ++i)
+      reach[i] = (dk[source.coarse_near[i]] + source.coarse_gap[i]) * 1.0001f + 1e-4f;
+    const double f0 = nearestSum(source.x.data(), source.y.data(), source.z.data(), n, target,
+                                 static_cast<float>(std::cos(ref_yaw)),
+                                 static_cast<float>(std::sin(ref_yaw)), 1e30, reach.data(),
+                                 ref_d.data());
     const double yaw = brentMinimise(F, accept, (k - 1) * step, (k + 1) * step, k * step, f0,
                                      params.yaw_tolerance, &fmin);
     if (fmin < best_cost) {

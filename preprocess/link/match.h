@@ -46,10 +46,15 @@ struct MatchSkeleton {
   std::vector<float> block_hi;
   std::vector<float> ox, oy;    // x, y in part order (part k is [part_begin[k], part_begin[k+1]))
   std::vector<int> part_begin;
-  // The coarse yaw pass's points: every fourth point, those farthest from the vertical through
-  // the centroid first (they move most when turned), so that a bad yaw exceeds the running best,
-  // and stops, after few points.
-  std::vector<float> cx, cy, cz;
+  // The coarse yaw pass's points: every fourth point in part order, in runs of four neighbours
+  // in height (so that the run of target blocks within reach of a run is short), the runs
+  // farthest from the vertical through the centroid first (they move most when turned), so that
+  // a bad yaw exceeds the running best, and stops, after few points. cr: their radius.
+  std::vector<float> cx, cy, cz, cr;
+  // Per point (in x, y, z's order): the nearest coarse point and the distance to it, so that a
+  // coarse sample's distances bound every point's (triangle inequality).
+  std::vector<int> coarse_near;
+  std::vector<float> coarse_gap;
 };
 
 MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params);
