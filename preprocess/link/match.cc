@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <immintrin.h>
 #include <limits>
 #include <numbers>
 
@@ -247,8 +248,13 @@ namespace {
 // of the target's m points (a multiple of kLanes): four independent minimum chains over the
 // same target loads, so the loop is bound by arithmetic, not by the latency of one chain. Each
 // distance is the same float expression as nearestSquared's, so the result is identical.
-inline void nearestSquared4(const float* ax, const float* ay, const float* az, const float* X,
-                            const float* Y, const float* Z, int m, float* out) {
+typedef float v4f __attribute__((vector_size(16)));
+typedef int v8i __attribute__((vector_size(32)));
+
+inline v8f min8(v8f a, v8f b) { return a < b ? a : b; }
+
+inline v4f nearestSquared4(const float* ax, const float* ay, const float* az, const float* X,
+                           const float* Y, const float* Z, int m) {
   v8f best[4];
   for (int k = 0; k < 4; ++k) best[k] = v8f{} + 3.4e38f;
   for (int j = 0; j < m; j += 8) {
@@ -259,11 +265,18 @@ inline void nearestSquared4(const float* ax, const float* ay, const float* az, c
       best[k] = d < best[k] ? d : best[k];
     }
   }
-  for (int k = 0; k < 4; ++k) {
-    float b = best[k][0];
-    for (int l = 1; l < 8; ++l) b = best[k][l] < b ? best[k][l] : b;
-    out[k] = b;
-  }
+  // The four horizontal minima at once (a minimum is exact in any order): pairs of lanes, then
+  // pairs of pairs within each 128-bit half, then the two halves.
+  const v8f t0 = min8(__builtin_shuffle(best[0], best[1], v8i{0, 8, 1, 9, 4, 12, 5, 13}),
+                      __builtin_shuffle(best[0], best[1], v8i{2, 10, 3, 11, 6, 14, 7, 15}));
+  const v8f t1 = min8(__builtin_shuffle(best[2], best[3], v8i{0, 8, 1, 9, 4, 12, 5, 13}),
+                      __builtin_shuffle(best[2], best[3], v8i{2, 10, 3, 11, 6, 14, 7, 15}));
+  // t0 lanes: a, b, a, b | a, b, a, b (a = best[0], b = best[1]); t1 the same for c, d.
+  const v8f u = min8(__builtin_shuffle(t0, t1, v8i{0, 1, 8, 9, 4, 5, 12, 13}),
+                     __builtin_shuffle(t0, t1, v8i{2, 3, 10, 11, 6, 7, 14, 15}));
+  // u lanes: a, b, c, d | a, b, c, d.
+  const v4f lo = {u[0], u[1], u[2], u[3]}, hi = {u[4], u[5], u[6], u[7]};
+  return lo < hi ? lo : hi;
 }
 
 // The sum over n source points (coordinates px, py, pz, sorted by height in runs of four) of
@@ -309,7 +322,7 @@ __attribute__((target_clones("avx2", "default"))) double nearestSum(
   double sum = 0;
   int i = 0;
   for (; i + 4 <= n; i += 4) {
-    float ax[4], ay[4], d[4];
+    float ax[4], ay[4];
     float lo = 3.4e38f, hi = -3.4e38f;
     for (int k = 0; k < 4; ++k) {
       ax[k] = c * px[i + k] + s * py[i + k];
@@ -321,11 +334,12 @@ __attribute__((target_clones("avx2", "default"))) double nearestSum(
     }
     int b0, b1;
     run(lo, hi, &b0, &b1);
-    nearestSquared4(ax, ay, pz + i, X + b0 * kL, Y + b0 * kL, Z + b0 * kL, (b1 - b0) * kL, d);
+    // sqrtps rounds correctly, as std::sqrt does.
+    const v4f r = _mm_sqrt_ps(nearestSquared4(ax, ay, pz + i, X + b0 * kL, Y + b0 * kL, Z + b0 * kL,
+                                              (b1 - b0) * kL));
     for (int k = 0; k < 4; ++k) {
-      const float r = std::sqrt(d[k]);
-      if (dist) dist[i + k] = r;
-      sum += r;
+      if (dist) dist[i + k] = r[k];
+      sum += r[k];
     }
     if (sum > bail) return sum;
   }
