@@ -393,6 +393,40 @@ double costAtYawReference(const MatchSkeleton& source, const MatchSkeleton& targ
   return costStridedReference(source, target, yaw);
 }
 
+namespace {
+
+// Per-thread working memory of matchSkeletons (it runs millions of times per search), and the
+// coarse samples' cosines and sines (the same values std::cos and std::sin give each time).
+struct Scratch {
+  int K = -1;
+  std::vector<float> cos_k, sin_k;
+  std::vector<double> f;
+  std::vector<float> coarse_d, coarse_reach;
+  std::vector<uint8_t> taken;
+  std::vector<int> candidates;
+  std::vector<float> ref, last, cur, reach;
+
+  void prepare(int k_count, int nc, int n, double step) {
+    if (k_count != K) {
+      K = k_count;
+      cos_k.resize(K);
+      sin_k.resize(K);
+      for (int k = 0; k < K; ++k) {
+        cos_k[k] = static_cast<float>(std::cos(k * step));
+        sin_k[k] = static_cast<float>(std::sin(k * step));
+      }
+    }
+    coarse_d.assign(static_cast<size_t>(K) * nc, std::numeric_limits<float>::infinity());
+    coarse_reach.resize(nc);
+    taken.assign(K, 0);
+    for (auto* v : {&ref, &last, &cur, &reach})
+      if (static_cast<int>(v->size()) < n) v->resize(n);
+  }
+};
+thread_local Scratch tScratch;
+
+}  // namespace
+
 SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& target,
                              const MatchParams& params) {
   if (!matchable(source, target)) return {};
@@ -401,7 +435,8 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   // Basins within this factor of the best coarse value are refined too: the best coarse sample
   // need not lie in the basin of the global minimum.
   constexpr double kSecondBasin = 1.05;
-  std::vector<double> f(K);
+  std::vector<double>& f = tScratch.f;
+  f.assign(K, 0.0);
   double best = std::numeric_limits<double>::infinity();
   // The coarse pass only picks basins, so the quarter of the points that tell yaws apart is
   // enough for it. A sample that exceeds the running best by the basin margin stops early; its
@@ -419,8 +454,11 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   // before it stopped are scanned in full. The sums are the same as with full scans.
   constexpr float kInf = std::numeric_limits<float>::infinity();
   const int nc = static_cast<int>(source.cx.size());
-  std::vector<float> coarse_d(static_cast<size_t>(K) * nc, kInf), coarse_reach(nc);
-  std::vector<uint8_t> taken(K, 0);
+  Scratch& scratch = tScratch;
+  scratch.prepare(K, nc, source.size, step);
+  std::vector<float>& coarse_d = scratch.coarse_d;
+  std::vector<float>& coarse_reach = scratch.coarse_reach;
+  std::vector<uint8_t>& taken = scratch.taken;
   for (int o = 0; o < K; ++o) {
     const int k = (k0 + ((o & 1) ? (o + 1) / 2 : K - o / 2)) % K;
     const int nb[2] = {(k + K - 1) % K, (k + 1) % K};
@@ -435,13 +473,14 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
         coarse_reach[q] = std::min(coarse_reach[q], dn[q] * 1.0001f + source.cr[q] * turn + 1e-4f);
     }
     f[k] = nearestSum(source.cx.data(), source.cy.data(), source.cz.data(), nc, target,
-                      static_cast<float>(std::cos(k * step)), static_cast<float>(std::sin(k * step)),
+                      scratch.cos_k[k], scratch.sin_k[k],
                       best * kSecondBasin, any ? coarse_reach.data() : nullptr,
                       coarse_d.data() + static_cast<size_t>(k) * nc);
     taken[k] = 1;
     best = std::min(best, f[k]);
   }
-  std::vector<int> candidates;
+  std::vector<int>& candidates = scratch.candidates;
+  candidates.clear();
   for (int k = 0; k < K; ++k) {
     const double prev = f[(k + K - 1) % K], next = f[(k + 1) % K];
     if (f[k] <= best * kSecondBasin && f[k] <= prev && f[k] <= next) candidates.push_back(k);
@@ -455,30 +494,50 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
   // (radius * |u - x|). At the start, x is the coarse sample, where only the coarse points'
   // distances are known; a point's nearest distance there is at most its nearest coarse point's
   // plus the distance between the two. The factor and the added 0.1 mm cover float rounding.
+  // The latest other evaluation bounds the distances too (the smaller bound is used).
   const int n = source.size;
-  std::vector<float> ref_d(n), cur_d(n), reach(n);
-  double ref_yaw = 0;
+  float* ref_d = scratch.ref.data();
+  float* last_d = scratch.last.data();
+  float* cur_d = scratch.cur.data();
+  float* reach = scratch.reach.data();
+  double ref_yaw = 0, last_yaw = 0, cur_yaw = 0;
+  bool last_valid = false, pending = false;
   const auto F = [&](double yaw) {
+    if (pending) {  // the previous evaluation did not become the best: it is the latest other
+      std::swap(last_d, cur_d);
+      last_yaw = cur_yaw;
+      last_valid = true;
+    }
     const float turn = static_cast<float>(std::abs(yaw - ref_yaw));
     for (int i = 0; i < n; ++i) reach[i] = ref_d[i] * 1.0001f + source.radius[i] * turn + 1e-4f;
+    if (last_valid) {
+      const float turn_last = static_cast<float>(std::abs(yaw - last_yaw));
+      for (int i = 0; i < n; ++i)
+        reach[i] = std::min(reach[i], last_d[i] * 1.0001f + source.radius[i] * turn_last + 1e-4f);
+    }
+    cur_yaw = yaw;
+    pending = true;
     return nearestSum(source.x.data(), source.y.data(), source.z.data(), n, target,
                       static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw)), 1e30,
-                      reach.data(), cur_d.data());
+                      reach, cur_d);
   };
   const auto accept = [&](double yaw) {
+    std::swap(last_d, ref_d);  // the best so far becomes the latest other
+    last_yaw = ref_yaw;
+    last_valid = true;
     std::swap(ref_d, cur_d);
     ref_yaw = yaw;
+    pending = false;
   };
   for (int k : candidates) {
     double fmin = 0;
     ref_yaw = k * step;
+    last_valid = pending = false;
     const float* dk = coarse_d.data() + static_cast<size_t>(k) * nc;
     for (int i = 0; i < n; ++i)
       reach[i] = (dk[source.coarse_near[i]] + source.coarse_gap[i]) * 1.0001f + 1e-4f;
     const double f0 = nearestSum(source.x.data(), source.y.data(), source.z.data(), n, target,
-                                 static_cast<float>(std::cos(ref_yaw)),
-                                 static_cast<float>(std::sin(ref_yaw)), 1e30, reach.data(),
-                                 ref_d.data());
+                                 scratch.cos_k[k], scratch.sin_k[k], 1e30, reach, ref_d);
     const double yaw = brentMinimise(F, accept, (k - 1) * step, (k + 1) * step, k * step, f0,
                                      params.yaw_tolerance, &fmin);
     if (fmin < best_cost) {
