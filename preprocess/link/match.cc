@@ -573,24 +573,40 @@ SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchS
 void CylinderBound::build(const MatchSkeleton& target) {
   constexpr Units kCapUnits = static_cast<Units>(kCap / kUnit);
   static_assert(kCap / kUnit <= std::numeric_limits<Units>::max());
-  table_.assign(static_cast<size_t>(kRadiusCells) * kHeightCells, kCapUnits);
+  constexpr size_t kCells = static_cast<size_t>(kRadiusCells) * kHeightCells;
+  // The smallest squared distance per cell first (a plain minimum that vectorises), then one
+  // root per cell: the units are a non-decreasing function of the squared distance, so the
+  // minimum of the units is the units of the minimum.
+  constexpr float kUntouched = std::numeric_limits<float>::infinity();
+  squared_.assign(kCells, kUntouched);
   const int reach = static_cast<int>(std::ceil(kCap / kCell));
   for (int j = 0; j < target.size; ++j) {
     const float r = std::hypot(target.x[j], target.y[j]);
     const float h = target.z[j];
     const int ir = static_cast<int>(std::floor(r / kCell));
     const int ih = static_cast<int>(std::floor(h / kCell)) + kHeightCells / 2;
+    const int pr0 = std::max(0, ir - reach), pr1 = std::min(kRadiusCells - 1, ir + reach);
     for (int ph = std::max(0, ih - reach); ph <= std::min(kHeightCells - 1, ih + reach); ++ph) {
       const float dh = (ph - kHeightCells / 2 + 0.5f) * kCell - h;
-      Units* row = table_.data() + static_cast<size_t>(ph) * kRadiusCells;
-      for (int pr = std::max(0, ir - reach); pr <= std::min(kRadiusCells - 1, ir + reach); ++pr) {
+      const float dh2 = dh * dh;
+      float* row = squared_.data() + static_cast<size_t>(ph) * kRadiusCells;
+      for (int pr = pr0; pr <= pr1; ++pr) {
         const float dr = (pr + 0.5f) * kCell - r;
-        // Rounded down, and a little below that, so that float rounding never lifts it.
-        const float units = std::sqrt(dr * dr + dh * dh) / kUnit - 1e-2f;
-        const Units d = units <= 0 ? 0 : static_cast<Units>(std::min<float>(units, kCapUnits));
-        if (d < row[pr]) row[pr] = d;
+        const float d2 = dr * dr + dh2;
+        row[pr] = d2 < row[pr] ? d2 : row[pr];
       }
     }
+  }
+  table_.resize(kCells);
+  for (size_t c = 0; c < kCells; ++c) {
+    const float d2 = squared_[c];
+    if (d2 == kUntouched) {
+      table_[c] = kCapUnits;
+      continue;
+    }
+    // Rounded down, and a little below that, so that float rounding never lifts it.
+    const float units = std::sqrt(d2) / kUnit - 1e-2f;
+    table_[c] = units <= 0 ? 0 : static_cast<Units>(std::min<float>(units, kCapUnits));
   }
 }
 

@@ -137,6 +137,7 @@ class CylinderBound {
 
  private:
   std::vector<Units> table_;  // kUnit, rounded down
+  std::vector<float> squared_;  // build's working memory: the smallest squared distance per cell
 };
 
 // Part correspondence for interpolation (issue 9): for skeletons with equal part counts, after the
