@@ -1,7 +1,9 @@
 // Linking at scale: all ordered pairs of 20 clips x 300 frames (skeletons of about 100 resampled
 // points), and the brute-force baseline (1-degree yaw steps, every window's pairs matched anew)
 // on a subset of the same windows, in the same run. Bar (issue 8): the full search <= 10 s on
-// 2 cores.
+// 2 cores. Not met: session 5 measured 3.2 / 13.6 / 53 s of CPU at 30 / 60 / 120 frames (about
+// 12 us per exact match, 78 % of the pairs matched exactly), so 300 frames would take about
+// 330 s of CPU, some 3 minutes on 2 idle cores (docs/linking.md, section 6).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
