@@ -37,12 +37,24 @@ struct MatchSkeleton {
   int part_count = 0;
   int size = 0;  // resampled points (without the padding)
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
-  std::vector<float> x, y, z;  // centred coordinates, padded
-  std::vector<int> part_begin;  // part k is [part_begin[k], part_begin[k+1])
-  // The coarse yaw pass's points: every fourth point, those farthest from the vertical through
-  // the centroid first (they move most when turned), so that a bad yaw exceeds the running best,
-  // and stops, after few points.
-  std::vector<float> cx, cy, cz;
+  // Centred coordinates sorted by height (z ascending), padded. Sorted so that the points a
+  // nearest-point search can reach form one short run of kLanes-point blocks when an upper bound
+  // of the distance is known (a turn about +Z keeps heights; see the refinement).
+  std::vector<float> x, y, z;
+  std::vector<float> radius;    // hypot(x, y) per point: the most a point moves per radian of yaw
+  std::vector<float> block_lo;  // per block of kLanes points: the lowest and highest real z in it
+  std::vector<float> block_hi;
+  std::vector<float> ox, oy;    // x, y in part order (part k is [part_begin[k], part_begin[k+1]))
+  std::vector<int> part_begin;
+  // The coarse yaw pass's points: every fourth point in part order, in runs of four neighbours
+  // in height (so that the run of target blocks within reach of a run is short), the runs
+  // farthest from the vertical through the centroid first (they move most when turned), so that
+  // a bad yaw exceeds the running best, and stops, after few points. cr: their radius.
+  std::vector<float> cx, cy, cz, cr;
+  // Per point (in x, y, z's order): the nearest coarse point and the distance to it, so that a
+  // coarse sample's distances bound every point's (triangle inequality).
+  std::vector<int> coarse_near;
+  std::vector<float> coarse_gap;
 };
 
 MatchSkeleton prepareForMatch(const Skeleton& s, const MatchParams& params);
@@ -125,6 +137,7 @@ class CylinderBound {
 
  private:
   std::vector<Units> table_;  // kUnit, rounded down
+  std::vector<float> squared_;  // build's working memory: the smallest squared distance per cell
 };
 
 // Part correspondence for interpolation (issue 9): for skeletons with equal part counts, after the
