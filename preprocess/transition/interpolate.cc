@@ -309,14 +309,15 @@ SwitchPlan planSwitch(const Mesh& source, const Mesh& target, const std::vector<
     for (int k = 1; k <= f + 1; ++k) o.worst = std::max(o.worst, std::abs(e[k] - e[k - 1]));
     options.push_back(std::move(o));
   }
-  // The most central switch among those within 10 % of the smallest worst change: away from the
-  // middle, one half's mesh is carried further than the other's.
+  // The switch with the smallest worst change; of those within 0.5 % of it, the most central
+  // (away from the middle one half's mesh is carried further than the other's; on the graphs
+  // measured that did not make the change of shape across the switch larger, docs/transitions.md).
   double least = std::numeric_limits<double>::max();
   for (const Option& o : options) least = std::min(least, o.worst);
   const Option* pick = nullptr;
   const double middle = (f + 1) / 2 + 1;
   for (const Option& o : options)
-    if (o.worst <= 1.1 * least + 1e-12 &&
+    if (o.worst <= 1.005 * least + 1e-12 &&
         (!pick || std::abs(o.first_target - middle) < std::abs(pick->first_target - middle)))
       pick = &o;
   best.first_target = pick->first_target;

@@ -80,9 +80,9 @@ struct TransitionFrames {
 // otherwise the mean edge jumps at the switch, by the square root of the triangle counts' ratio
 // and by how much the two carried surfaces differ in area half way (a walk hull carried toward
 // another pose keeps the walk's area, 3 % below the others', and the other pose's mesh carried
-// back takes it on). Of the switches from frame 2 to frame f, the most central one whose largest
-// change of the mean edge from frame to frame (the source and target frames included) is within
-// 10 % of the smallest is taken.
+// back takes it on). Of the switches from frame 2 to frame f, the one whose largest change of the
+// mean edge from frame to frame (the source and target frames included) is the smallest is taken
+// (the most central of those within 0.5 % of it).
 struct SwitchPlan {
   int first_target = 0;
   std::vector<EdgeSplit> source_splits, target_splits;  // planned on each frame's own mesh
