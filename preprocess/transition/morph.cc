@@ -249,6 +249,10 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
   // average, with areas within -8 to +5 % of its; the other half of the transition starts from
   // the target's own vertices anyway.
   landing_ = guess;
+  if (options.blend_transforms) {
+    landing_gap_ = blendedCarry(last);
+    for (size_t i = 0; i < n; ++i) landing_gap_[i] = landing_[i] - landing_gap_[i];
+  }
   partner_.resize(n);
   tbb::parallel_for(size_t{0}, n, [&](size_t i) { partner_[i] = static_cast<uint32_t>(all.nearest(landing_[i])); });
 }
@@ -259,12 +263,53 @@ size_t OneWayMorph::trustedPoints() const {
   return n;
 }
 
+std::vector<Vec3> OneWayMorph::blendedCarry(size_t j) const {
+  // Each vertex's own offsets from its point (Eq. 17's blend, in the first step's orientation)
+  // placed at the first step, then moved by the blend of its neighbourhood's point motions:
+  // x -> R x + (o_j - R o_0) per point, R the point's turn; 3 x 4 matrices smoothed over the mesh.
+  const size_t last = path_.steps() - 1, n = start_.size();
+  const float t = path_.blend[j];
+  std::vector<Vec3> rest(n);
+  using Affine = Eigen::Matrix<float, 3, 4>;
+  std::vector<Affine> field(n), tmp(n);
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+    const int g = follow_[i];
+    const Vec3 a = start_[i] - origin_[0][g];
+    const Vec3 b = turn_[last][g].conjugate() * (landing_[i] - origin_[last][g]);
+    rest[i] = origin_[0][g] + (1 - t) * a + t * b;
+    const Eigen::Matrix3f r = turn_[j][g].toRotationMatrix();
+    field[i].leftCols<3>() = r;
+    field[i].col(3) = origin_[j][g] - r * origin_[0][g];
+  });
+  const int passes = smoothingPasses(options_.path_reach, edge_);
+  for (int it = 0; it < passes; ++it) {
+    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+      if (adjacency_[i].empty()) {
+        tmp[i] = field[i];
+        return;
+      }
+      Affine s = Affine::Zero();
+      for (uint32_t k : adjacency_[i]) s += field[k];
+      tmp[i] = 0.5f * field[i] + (0.5f / static_cast<float>(adjacency_[i].size())) * s;
+    });
+    field.swap(tmp);
+  }
+  std::vector<Vec3> out(n);
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) { out[i] = field[i].leftCols<3>() * rest[i] + field[i].col(3); });
+  return out;
+}
+
 std::vector<Vec3> OneWayMorph::positionsAt(size_t j) const {
   const size_t last = path_.steps() - 1;
   MUGEN_CHECK(j <= last, "transition", "step " << j << " of " << last);
   if (j == 0) return start_;
   if (j == last) return landing_;
   const float t = path_.blend[j];
+  if (options_.blend_transforms) {
+    std::vector<Vec3> p = blendedCarry(j);
+    for (size_t i = 0; i < p.size(); ++i) p[i] += t * landing_gap_[i];
+    return p;
+  }
   const size_t n = start_.size();
   std::vector<Vec3> straight(n), dev(n);
   tbb::parallel_for(size_t{0}, n, [&](size_t i) {

@@ -9,9 +9,9 @@
 // if it moved rigidly with its point. The resulting displacement field is smoothed over the mesh
 // so that neighbours land together; the landing is not projected onto the other surface
 // (docs/transitions.md says why). In-between positions blend the two ends in the point's moving
-// frame (Eq. 17-18); their departure from the straight blend is smoothed over the mesh too, so
-// that vertices following different points (an armpit: arm and trunk) do not pull apart on the
-// way.
+// frame (Eq. 17-18), and each vertex is moved by its neighbourhood's point motions blended over
+// the mesh (as skinning blends bones), so that vertices following different points (an armpit:
+// arm and trunk) do not pull apart on the way and a turning limb keeps its girth.
 #pragma once
 
 #include <Eigen/Core>
@@ -45,7 +45,14 @@ struct MorphOptions {
   // of any resolution: passes = (reach / the mesh's mean edge)^2 (1 cm hulls: 9 mm edges).
   float first_field_reach = 0.156f;  // of the displacement's smoothing in the first round (300 passes),
   float field_reach = 0.057f;        // ... in the last (40 passes; geometric in between)
-  float path_reach = 0.11f;          // of each frame's departure from the straight blend (150 passes)
+  float path_reach = 0.11f;          // of the point motions' blend over the mesh (150 passes; see below)
+  // In-between frames from the followed points' rigid motions blended over the mesh (each vertex
+  // moved by the smoothed field of its neighbours' points' rotations and translations, as
+  // skinning blends bones) instead of the departure from the straight blend smoothed (false): a
+  // limb that turns keeps its girth half way. The reach is path_reach. A small gap remains at
+  // the last step (the landing is not exactly the blended carry there); it is added in with the
+  // blend so that the last step is the landing.
+  bool blend_transforms = true;
   float grid_cell = 0.03f;   // metres, of the nearest-vertex grids
   // A part's pairing is trusted when its points move on average at most trust_ratio times their
   // mean distance to the other skeleton's nearest points, plus trust_margin metres; a point's,
@@ -83,8 +90,11 @@ class OneWayMorph {
   std::vector<std::vector<Eigen::Vector3f>> origin_;   // [step][point]: the point's place
   std::vector<std::vector<Eigen::Quaternionf>> turn_;  // [step][point]: tangent at 0 -> at step
   std::vector<Eigen::Vector3f> landing_;
+  std::vector<Eigen::Vector3f> landing_gap_;  // blend_transforms: landing minus the blended carry at the last step
   std::vector<uint32_t> partner_;
   size_t unfacing_ = 0;
+  // blend_transforms: every vertex's position at step j before the landing gap is added.
+  std::vector<Eigen::Vector3f> blendedCarry(size_t j) const;
 };
 
 // Eq. 11-12 for every vertex: the index of the nearest point it faces, or of the nearest point

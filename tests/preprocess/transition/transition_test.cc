@@ -236,6 +236,29 @@ TEST(MeshInterpolation, BendingTubeStaysClosedWholeAndKeepsItsVolume) {
   }
 }
 
+TEST(MeshInterpolation, ATurningTubeKeepsItsGirthHalfWay) {
+  // A tube bent by 1.2 rad along its length: blending the followed points' motions over the mesh
+  // turns its cross-sections with them; smoothing each vertex's departure from the straight blend
+  // (the alternative) flattens them half way, where the straight blend cuts the corner.
+  const auto a = arm(0.0, 0.0, 10), b = arm(1.2, 0.3, 10);
+  const Mesh ma = tube(a, 0.05f), mb = tube(b, 0.05f);
+  const PartPairs p = onePart(a, b);
+  auto worstVolume = [&](bool blend_transforms) {
+    TransitionOptions opt;
+    opt.frames = 10;
+    opt.morph.blend_transforms = blend_transforms;
+    const TransitionFrames tf = interpolateTransition(ma, mb, p, opt);
+    const double v_mean = 0.5 * (ma.signedVolume() + mb.signedVolume());
+    double worst = 0;
+    for (const Mesh& m : tf.meshes) worst = std::max(worst, std::abs(m.signedVolume() / v_mean - 1));
+    return worst;
+  };
+  const double blended = worstVolume(true), departure = worstVolume(false);
+  std::printf("worst volume change: point motions blended %.2f %%, departures smoothed %.2f %%\n", 100 * blended,
+              100 * departure);
+  EXPECT_LT(blended, 0.8 * departure);  // measured: 6.0 % against 8.6 %
+}
+
 TEST(MeshInterpolation, AMeshWithItselfStaysItself) {
   // Identical ends (a periodic motion joined a period apart): every in-between frame is the frame.
   const auto a = arm(0.6, 0.1, 10);
