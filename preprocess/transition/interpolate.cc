@@ -302,8 +302,7 @@ SwitchPlan planSwitch(const Mesh& source, const Mesh& target, const std::vector<
         const auto& tris = src ? source.triangles : target.triangles;
         const auto& pos = src ? from_source[k] : from_target[k];
         const auto& plan = src ? best.source_splits : best.target_splits;
-        o.splits[k] = splitsToMeanEdge(tris, pos, plan, schedule[k]);
-        if (o.splits[k] > 0) e[k] = meanEdgeAfterSplits(tris, pos, plan, o.splits[k]);
+        o.splits[k] = splitsToMeanEdge(tris, pos, plan, schedule[k], &e[k]);
       }
     }
     for (int k = 1; k <= f + 1; ++k) o.worst = std::max(o.worst, std::abs(e[k] - e[k - 1]));
@@ -322,7 +321,6 @@ SwitchPlan planSwitch(const Mesh& source, const Mesh& target, const std::vector<
       pick = &o;
   best.first_target = pick->first_target;
   best.splits = pick->splits;
-  best.worst_edge_step = pick->worst;
   return best;
 }
 

@@ -74,20 +74,19 @@ struct TransitionFrames {
 };
 
 // Where a transition's connectivity switches from the source's to the target's, and the edge
-// splits that make the two meet there. Frames 1 .. first_target - 1 (of f) are the source carried
-// forward, first_target .. f the target carried back. The half whose mean edge is the longer at
-// the switch is refined step by step (none at its own end) until it has the other's there;
-// otherwise the mean edge jumps at the switch, by the square root of the triangle counts' ratio
-// and by how much the two carried surfaces differ in area half way (a walk hull carried toward
-// another pose keeps the walk's area, 3 % below the others', and the other pose's mesh carried
-// back takes it on). Of the switches from frame 2 to frame f, the one whose largest change of the
-// mean edge from frame to frame (the source and target frames included) is the smallest is taken
-// (the most central of those within 0.5 % of it).
+// splits of every frame. Frames 1 .. first_target - 1 (of f) are the source carried forward,
+// first_target .. f the target carried back. Unrefined, the mean edge jumps at the switch (by the
+// square root of the triangle counts' ratio, and by how much the two carried surfaces differ in
+// area: a walk hull carried toward another pose keeps the walk's area, 3 % below the others', and
+// the other pose's mesh carried back takes it on) and dips half way. Each frame is split until its
+// mean edge is on the highest schedule under every frame's own whose steps are all at most some
+// delta, from the source frame's mean edge to the target frame's (docs/transitions.md). Of the
+// switches from frame 2 to frame f, the one whose largest step (the source and target frames
+// included) is the smallest is taken (the most central of those within 0.5 % of it).
 struct SwitchPlan {
   int first_target = 0;
   std::vector<EdgeSplit> source_splits, target_splits;  // planned on each frame's own mesh
   std::vector<size_t> splits;  // [k], k = 0 .. f: how many of its half's splits frame k applies
-  double worst_edge_step = 0;  // metres
 };
 // from_source[k] / from_target[k] (k = 1 .. f; [0] unused): the positions of frame k carried from
 // each end. `refine` false: no splits, the switch still chosen.

@@ -101,23 +101,33 @@ int smoothingPasses(double reach, double edge) {
   return static_cast<int>(std::lround((reach / edge) * (reach / edge)));
 }
 
-void smoothOverMesh(const std::vector<std::vector<uint32_t>>& adj, int passes, std::vector<Vec3>* values) {
+namespace {
+
+// Each pass moves every value halfway to its neighbours' mean (Vec3 or 3 x 4 matrices).
+template <class T>
+void smoothValues(const std::vector<std::vector<uint32_t>>& adj, int passes, std::vector<T>* values) {
   MUGEN_CHECK(adj.size() == values->size(), "mesh smoothing",
               values->size() << " values for " << adj.size() << " vertices");
-  std::vector<Vec3> tmp(values->size());
+  std::vector<T> tmp(values->size());
   for (int it = 0; it < passes; ++it) {
-    const std::vector<Vec3>& cur = *values;
+    const std::vector<T>& cur = *values;
     tbb::parallel_for(size_t{0}, cur.size(), [&](size_t i) {
       if (adj[i].empty()) {
         tmp[i] = cur[i];
         return;
       }
-      Vec3 s = Vec3::Zero();
+      T s = T::Zero();
       for (uint32_t j : adj[i]) s += cur[j];
       tmp[i] = 0.5f * cur[i] + 0.5f * s / static_cast<float>(adj[i].size());
     });
     values->swap(tmp);
   }
+}
+
+}  // namespace
+
+void smoothOverMesh(const std::vector<std::vector<uint32_t>>& adj, int passes, std::vector<Vec3>* values) {
+  smoothValues(adj, passes, values);
 }
 
 OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& path, const MorphOptions& options)
@@ -271,7 +281,7 @@ std::vector<Vec3> OneWayMorph::blendedCarry(size_t j) const {
   const float t = path_.blend[j];
   std::vector<Vec3> rest(n);
   using Affine = Eigen::Matrix<float, 3, 4>;
-  std::vector<Affine> field(n), tmp(n);
+  std::vector<Affine> field(n);
   tbb::parallel_for(size_t{0}, n, [&](size_t i) {
     const int g = follow_[i];
     const Vec3 a = start_[i] - origin_[0][g];
@@ -281,19 +291,7 @@ std::vector<Vec3> OneWayMorph::blendedCarry(size_t j) const {
     field[i].leftCols<3>() = r;
     field[i].col(3) = origin_[j][g] - r * origin_[0][g];
   });
-  const int passes = smoothingPasses(options_.path_reach, edge_);
-  for (int it = 0; it < passes; ++it) {
-    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-      if (adjacency_[i].empty()) {
-        tmp[i] = field[i];
-        return;
-      }
-      Affine s = Affine::Zero();
-      for (uint32_t k : adjacency_[i]) s += field[k];
-      tmp[i] = 0.5f * field[i] + (0.5f / static_cast<float>(adjacency_[i].size())) * s;
-    });
-    field.swap(tmp);
-  }
+  smoothValues(adjacency_, smoothingPasses(options_.path_reach, edge_), &field);
   std::vector<Vec3> out(n);
   tbb::parallel_for(size_t{0}, n, [&](size_t i) { out[i] = field[i].leftCols<3>() * rest[i] + field[i].col(3); });
   return out;

@@ -109,20 +109,11 @@ double splitAddition(const std::vector<Triangle>& triangles, const std::vector<E
 
 }  // namespace
 
-double meanEdgeAfterSplits(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
-                           const std::vector<EdgeSplit>& splits, size_t n) {
-  MUGEN_CHECK(n <= splits.size(), "edge splits", n << " asked for, " << splits.size() << " planned");
-  double sum = meanEdgeLength(triangles, positions) * 3.0 * static_cast<double>(triangles.size());
-  for (size_t s = 0; s < n; ++s) sum += splitAddition(triangles, positions, splits, s);
-  const double edges = 3.0 * static_cast<double>(triangles.size()) + 6.0 * static_cast<double>(n);
-  return edges > 0 ? sum / edges : 0;
-}
-
 size_t splitsToMeanEdge(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
-                        const std::vector<EdgeSplit>& splits, double target) {
+                        const std::vector<EdgeSplit>& splits, double target, double* reached) {
   double sum = meanEdgeLength(triangles, positions) * 3.0 * static_cast<double>(triangles.size());
   double edges = 3.0 * static_cast<double>(triangles.size());
-  double best_gap = std::abs(sum / std::max(edges, 1.0) - target);
+  double best_mean = sum / std::max(edges, 1.0), best_gap = std::abs(best_mean - target);
   size_t best = 0;
   for (size_t s = 0; s < splits.size(); ++s) {
     sum += splitAddition(triangles, positions, splits, s);
@@ -130,11 +121,13 @@ size_t splitsToMeanEdge(const std::vector<Triangle>& triangles, const std::vecto
     const double gap = std::abs(sum / edges - target);
     if (gap < best_gap) {
       best_gap = gap;
+      best_mean = sum / edges;
       best = s + 1;
     } else if (sum / edges < target) {
       break;  // past it: splits only shorten the mean from here on (longest edges first)
     }
   }
+  if (reached) *reached = best_mean;
   return best;
 }
 

@@ -42,12 +42,8 @@ double meanEdgeLength(const std::vector<Triangle>& triangles, const std::vector<
 // the mean edge length (as meanEdgeLength) to come nearest `target`; 0 when it is already at or
 // below it. A split of edge ab between triangles abc and bad adds twice |mc| + |md| to the sum of
 // the triangles' edges and six edges to their count, so the count follows without applying any.
-// The mean edge length (as meanEdgeLength) after the first n of `splits`, at these positions,
-// without applying them.
-double meanEdgeAfterSplits(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
-                           const std::vector<EdgeSplit>& splits, size_t n);
-
+// *reached* (optional) gets the mean edge length with that many applied.
 size_t splitsToMeanEdge(const std::vector<Triangle>& triangles, const std::vector<Eigen::Vector3f>& positions,
-                        const std::vector<EdgeSplit>& splits, double target);
+                        const std::vector<EdgeSplit>& splits, double target, double* reached = nullptr);
 
 }  // namespace mugen::transition
