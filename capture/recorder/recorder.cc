@@ -481,6 +481,17 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
       if (config_.cameras[i].trigger == Trigger::kSoftware) sync_->expectCameraTriggers(i);
     // Set 0 is the next tick but one, so no camera thread is already past it.
     take_first_tick_ = static_cast<uint64_t>((take_start_s_ - tick_origin_) * config_.fps) + 2;
+    bool ticks = false;
+    for (const auto& cam : config_.cameras) ticks = ticks || cam.trigger == Trigger::kSoftware;
+    if (ticks) {
+      // Known now, before the tick thread gets to it: a frame that comes first is measured
+      // against set 0's time instead of opening a grid of its own.
+      sync_->addTrigger(0, tick_origin_ + take_first_tick_ * (1.0 / config_.fps));  // as tickLoop has it
+    } else {
+      // Free-running or externally triggered: frames pushed from now on are the take's
+      // (taken under the lock the grab threads push under).
+      sync_->startAt(steadySeconds());
+    }
     std::lock_guard<std::mutex> q(queue_mutex_);
     queue_overflow_.assign(slots_.size(), 0);
   }

@@ -23,6 +23,7 @@ FrameSync::FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance
       dropped_(cameras, 0),
       reasons_(cameras),
       newest_(cameras, -1) {
+  held_.resize(cameras);
   MUGEN_CHECK(cameras > 0 && fps > 0 && tolerance_s >= 0 && tolerance_s < 1.0 / fps, "sync",
               "invalid sync parameters (cameras " << cameras << ", fps " << fps << ", tolerance "
                                                   << tolerance_s << " s)");
@@ -39,6 +40,8 @@ void FrameSync::expectCameraTriggers(size_t camera) {
   MUGEN_CHECK(camera < n_, "sync", "camera index " << camera << " out of range");
   expects_triggers_[camera] = true;
 }
+
+void FrameSync::startAt(double time_s) { not_before_ = time_s; }
 
 double FrameSync::nominal(uint32_t index) const {
   if (!triggers_.empty()) {
@@ -73,6 +76,10 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
       return std::nullopt;
     }
     if (!grid_origin_) grid_origin_ = f.host_time_s;
+    if (not_before_ && !first_id_[c] && !expects_triggers_[c] && f.host_time_s < *grid_origin_ - 0.5 * period_) {
+      before_start_ = true;  // the moment before set 0's: not the take's
+      return std::nullopt;
+    }
     // GigE Vision 1.x block ids are 16 bits and skip 0: unwrap them into a running counter.
     uint64_t id = f.frame_id;
     if (last_raw_[c]) {
@@ -128,6 +135,10 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
     err = t - it->second;
   } else {
     const double k = std::floor((t - nominal(0) + early) / period_);
+    if (k < 0 && not_before_ && !triggered) {
+      before_start_ = true;  // the moment before set 0's: not the take's
+      return std::nullopt;
+    }
     if (k < 0 || k > UINT32_MAX) return std::nullopt;
     idx = static_cast<uint32_t>(k);
     err = t - nominal(idx);
@@ -144,6 +155,29 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
 void FrameSync::push(size_t c, CameraFrame f) {
   MUGEN_CHECK(c < n_, "sync", "camera index " << c << " out of range");
   if (closed_) return;
+  if (not_before_ && !grid_origin_ && triggers_.empty() && cam_triggers_[c].empty() && !expects_triggers_[c]) {
+    if (f.host_time_s < *not_before_) return;  // from before the take
+    const double early = std::min(0.25 * period_, period_ - tolerance_);
+    if (f.host_time_s < *not_before_ + early) {
+      held_[c] = std::move(f);  // may still join set 0 once the grid starts
+      return;
+    }
+    // This frame starts the grid; the other cameras' frames held until now are placed
+    // against it (this camera's own is a period older: before set 0).
+    held_[c].reset();
+    pushPlaced(c, std::move(f));
+    for (size_t h = 0; h < n_; ++h)
+      if (held_[h]) {
+        CameraFrame held = std::move(*held_[h]);
+        held_[h].reset();
+        pushPlaced(h, std::move(held));
+      }
+    return;
+  }
+  pushPlaced(c, std::move(f));
+}
+
+void FrameSync::pushPlaced(size_t c, CameraFrame f) {
   before_start_ = false;
   const auto idx = place(c, f);
   if (before_start_ || (idx && last_ && *idx > *last_)) return;

@@ -46,6 +46,13 @@ class FrameSync {
   // The camera answers only this take's software triggers: a frame that comes before its first
   // trigger is registered answers an earlier one and is not the take's (never placed by grid).
   void expectCameraTriggers(size_t camera);
+  // Free-running cameras (no triggers): the take starts at `time_s`, the moment the frames
+  // began to be pushed. Frames from before it are not the take's. Set 0 is the first moment a
+  // camera delivers at least a quarter period later, and a frame that came from another camera
+  // up to a quarter period before that still joins set 0. Without this, the take's first frame
+  // opens set 0, and a camera whose frame of the same moment came just before the start begins
+  // at set 1.
+  void startAt(double time_s);
   void push(size_t camera, CameraFrame frame);
   // Sets that are final (complete, or past their patience) in index order.
   std::vector<FrameSet> poll(double now_s);
@@ -87,6 +94,9 @@ class FrameSync {
   std::map<uint32_t, double> first_arrival_;  // hardware mode: when a set's first frame came
   uint32_t next_emit_ = 0;
   bool before_start_ = false;
+  std::optional<double> not_before_;
+  std::vector<std::optional<CameraFrame>> held_;  // per camera, frames from before the grid
+  void pushPlaced(size_t camera, CameraFrame frame);
   std::optional<uint32_t> last_;
   bool closed_ = false;
   std::vector<int64_t> newest_;  // newest set index per camera

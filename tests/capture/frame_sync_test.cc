@@ -123,3 +123,35 @@ TEST(FrameSync, FramesBeforeACamerasFirstTriggerAreNotTheTakes) {
     EXPECT_EQ(sync.dropped(0) + sync.dropped(1), 0u);
   }
 }
+
+// Free-running (or externally triggered) cameras deliver the frames of one moment a fraction of
+// a millisecond apart. A take that starts between them must not begin one camera at set 1 (seen
+// in the daemon test, about one run in forty): the take's first set holds every camera's frame
+// of one moment, wherever the start falls against the frames.
+TEST(FrameSync, TakeStartingBetweenTwoCamerasFramesOfOneMomentKeepsThemTogether) {
+  const double p = 1.0 / 30, x = 50;
+  for (const SyncMode mode : {SyncMode::kSoftware, SyncMode::kHardware})
+    for (const double lag : {0.0001, 0.001, 0.003})
+      for (double start = x - p; start < x + p; start += 0.0005) {
+        FrameSync sync(2, mode, 30, 0.7 * p, 0.3);
+        sync.startAt(start);
+        // In time order, frames from before the start included (a push can come late).
+        for (uint32_t k = 0; k < 8; ++k)
+          for (size_t c = 0; c < 2; ++c)
+            sync.push(c, frame(200 + k, x + k * p + c * lag, static_cast<uint8_t>(k)));
+        auto sets = sync.poll(x + 8 * p);
+        auto rest = sync.flush();
+        sets.insert(sets.end(), rest.begin(), rest.end());
+        const std::string what = "mode " + std::to_string(static_cast<int>(mode)) + " lag " +
+                                 std::to_string(lag) + " start " + std::to_string(start - x);
+        ASSERT_GE(sets.size(), 5u) << what;
+        for (size_t s = 0; s < sets.size(); ++s) {
+          ASSERT_TRUE(sets[s].complete()) << what << ": set " << s;
+          EXPECT_EQ(tagOf(sets[s], 0), tagOf(sets[s], 1)) << what << ": set " << s;
+          EXPECT_EQ(tagOf(sets[s], 0), tagOf(sets[0], 0) + s) << what;
+        }
+        // The first set is the first moment after the start that no camera had begun before it.
+        EXPECT_GE(x + tagOf(sets[0], 0) * p + lag, start) << what;
+        EXPECT_EQ(sync.dropped(0) + sync.dropped(1), 0u) << what;
+      }
+}
