@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/union_find.h"
 
 namespace mugen {
 
@@ -72,15 +73,11 @@ int Mesh::connectedComponents(std::vector<int>* labels) const {
   const size_t n = positions.size();
   std::vector<uint32_t> parent(n);
   std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
   std::vector<char> used(n, 0);
   for (const Triangle& t : triangles) {
     for (uint32_t v : t) used[v] = 1;
     for (int k = 1; k < 3; ++k) {
-      const uint32_t a = find(t[0]), b = find(t[k]);
+      const uint32_t a = findRoot(parent, t[0]), b = findRoot(parent, t[k]);
       if (a != b) parent[std::max(a, b)] = std::min(a, b);
     }
   }
@@ -91,7 +88,7 @@ int Mesh::connectedComponents(std::vector<int>* labels) const {
   int count = 0;
   for (size_t v = 0; v < n; ++v) {
     if (!used[v]) continue;
-    const uint32_t r = find(uint32_t(v));
+    const uint32_t r = findRoot(parent, uint32_t(v));
     if (root_label[r] < 0) root_label[r] = count++;
     out[v] = root_label[r];
   }

@@ -6,6 +6,7 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "core/union_find.h"
 #include "preprocess/skeleton/topology.h"
 
 namespace mugen::skeleton {
@@ -343,12 +344,6 @@ std::vector<Eigen::Vector3f> smooth(std::vector<Eigen::Vector3f> pts, int passes
     pts.swap(next);
   }
   return pts;
-}
-
-// Union-find over node indices.
-int findRoot(std::vector<int>& p, int x) {
-  while (p[x] != x) x = p[x] = p[p[x]];
-  return x;
 }
 
 // Douglas–Peucker over pts[a..b]: appends the indices strictly between a and b that the

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "core/error.h"
+#include "core/union_find.h"
 
 namespace mugen::skeleton {
 
@@ -88,11 +89,6 @@ Runs runsOf(const VoxelVolume& v, uint8_t value) {
     }
   r.row_start.push_back(r.runs.size());
   return r;
-}
-
-int findRoot(std::vector<int>& p, int x) {
-  while (p[x] != x) x = p[x] = p[p[x]];
-  return x;
 }
 
 // Union-find over runs: runs of rows (j,k) and (j+dj,k+dk) are joined where their x ranges,

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/skeleton.h"
+#include "core/union_find.h"
 
 namespace mugen::skeleton::test {
 
@@ -128,12 +129,8 @@ inline FrameScore scoreSkeleton(const Skeleton& s, const std::vector<TruthJoint>
   // Components and loops of the part graph.
   std::vector<int> root(s.nodes.size());
   for (size_t i = 0; i < root.size(); ++i) root[i] = int(i);
-  auto find = [&](int x) {
-    while (root[x] != x) x = root[x] = root[root[x]];
-    return x;
-  };
-  for (const auto& p : s.parts) root[find(p.start_node)] = find(p.end_node);
-  for (size_t i = 0; i < root.size(); ++i) f.components += find(int(i)) == int(i);
+  for (const auto& p : s.parts) root[findRoot(root, p.start_node)] = findRoot(root, p.end_node);
+  for (size_t i = 0; i < root.size(); ++i) f.components += findRoot(root, int(i)) == int(i);
   f.loops = f.parts - int(s.nodes.size()) + f.components;
 
   std::map<Region, int> distal_ends;
