@@ -108,7 +108,8 @@ void Recorder::start(bool require_all) {
       any_soft = true;
       camera_trigger_threads_.emplace_back([this, i] { cameraTriggerLoop(i); });
     }
-  if (any_soft) trigger_thread_ = std::thread([this] { tickLoop(); });
+  ticking_ = any_soft;
+  if (ticking_) trigger_thread_ = std::thread([this] { tickLoop(); });
   assemble_thread_ = std::thread([this] { assembleLoop(); });
   writer_thread_ = std::thread([this] { writerLoop(); });
 }
@@ -481,9 +482,7 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
       if (config_.cameras[i].trigger == Trigger::kSoftware) sync_->expectCameraTriggers(i);
     // Set 0 is the next tick but one, so no camera thread is already past it.
     take_first_tick_ = static_cast<uint64_t>((take_start_s_ - tick_origin_) * config_.fps) + 2;
-    bool ticks = false;
-    for (const auto& cam : config_.cameras) ticks = ticks || cam.trigger == Trigger::kSoftware;
-    if (ticks) {
+    if (ticking_) {
       // Known now, before the tick thread gets to it: a frame that comes first is measured
       // against set 0's time instead of opening a grid of its own.
       sync_->addTrigger(0, tick_origin_ + take_first_tick_ * (1.0 / config_.fps));  // as tickLoop has it

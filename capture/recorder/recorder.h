@@ -89,6 +89,7 @@ class Recorder {
   std::vector<std::unique_ptr<Slot>> slots_;
   std::atomic<bool> running_{false};
   std::thread trigger_thread_, assemble_thread_, writer_thread_;
+  bool ticking_ = false;  // some camera is software-triggered: tickLoop fires the sets' ticks
   std::vector<std::thread> camera_trigger_threads_;
   double tick_origin_ = 0;
   uint64_t take_first_tick_ = 0;  // guarded by mutex_

@@ -122,7 +122,7 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
   }
   if (!latency_[c])
     latency_[c] = first_trigger >= 0 ? std::clamp(f.host_time_s - first_trigger, 0.0, tolerance_) : 0.0;
-  const double early = std::min(0.25 * period_, period_ - tolerance_);
+  const double early = earlySlack();
   const double t = f.host_time_s - *latency_[c];
   uint32_t idx = 0;
   double err = 0;
@@ -157,8 +157,7 @@ void FrameSync::push(size_t c, CameraFrame f) {
   if (closed_) return;
   if (not_before_ && !grid_origin_ && triggers_.empty() && cam_triggers_[c].empty() && !expects_triggers_[c]) {
     if (f.host_time_s < *not_before_) return;  // from before the take
-    const double early = std::min(0.25 * period_, period_ - tolerance_);
-    if (f.host_time_s < *not_before_ + early) {
+    if (f.host_time_s < *not_before_ + earlySlack()) {
       held_[c] = std::move(f);  // may still join set 0 once the grid starts
       return;
     }

@@ -11,6 +11,7 @@
 // for one set) are counted as dropped per camera.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -75,6 +76,8 @@ class FrameSync {
  private:
   std::optional<uint32_t> place(size_t camera, const CameraFrame& f);
   double nominal(uint32_t index) const;
+  // How early a software-mode frame may come for its set (clock noise; frames are never early).
+  double earlySlack() const { return std::min(0.25 * period_, period_ - tolerance_); }
   FrameSet emptySet(uint32_t index) const;
 
   size_t n_;
