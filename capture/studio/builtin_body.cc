@@ -122,7 +122,7 @@ Rgb regionColor(Region r) {
     case Region::kSkin: return {224, 176, 146};
     case Region::kHair: return {58, 38, 24};
     case Region::kShirt: return {38, 92, 168};
-    case Region::kTrousers: return {62, 58, 52};
+    case Region::kTrousers: return {46, 56, 92};
     case Region::kShoes: return {122, 46, 30};
   }
   return {200, 200, 200};

@@ -286,9 +286,9 @@ void recordAndReconstruct(const mugen::test::TempDir& dir, const std::string& na
 
 // The built-in actor's five motions, two frames each (the start and the middle of the motion),
 // 8 cameras, 1 cm voxels (the demo's): the human topology and one part count (linking matches
-// only equal part counts) over all ten frames; and on the standing motions (idle, walk, wave,
-// whose hulls are human-shaped) every skeleton point within 4 cm of a bone and every limb bone
-// covered along 80 % of its length. docs/skeletons.md gives the measured numbers for the whole
+// only equal part counts) over all ten frames; and on every motion but the crouch (whose deep
+// squat folds the thighs into the belly in the hull) every skeleton point within 4 cm of a bone
+// and every limb bone covered along 80 % of its length. docs/skeletons.md gives the measured numbers for the whole
 // bar.
 TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
@@ -312,8 +312,9 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
     human += c.human;
     for (const auto& [p, n] : c.parts) parts[p] += n;
   }
-  EXPECT_GE(human, 0.8 * frames) << human << " of " << frames << " frames human";
-  EXPECT_GE(parts[6], 0.8 * frames) << "fewer than 80 % of the frames have the six parts";
+  // The 90 % (10 of 10 since session 7's trousers, docs/skeletons.md "Session 7").
+  EXPECT_GE(human, 0.9 * frames) << human << " of " << frames << " frames human";
+  EXPECT_GE(parts[6], 0.9 * frames) << "fewer than 90 % of the frames have the six parts";
   // The deep crouch's hull folds the thighs into the belly; the short-limb rule prunes the fold's
   // spur and keeps the head (session 3's rules left 8 parts there).
   for (const auto& c : scores) {
@@ -322,7 +323,7 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
     }
   }
   for (const auto& c : scores) {
-    if (c.name == "jump" || c.name == "crouch") continue;  // see docs/skeletons.md "Measured"
+    if (c.name == "crouch") continue;  // the squat's folds, see docs/skeletons.md "Measured"
     EXPECT_EQ(c.frames_all_near, c.frames) << c.name << ": a point beyond 4 cm of every bone";
     EXPECT_EQ(c.frames_covered, c.frames) << c.name << ": a limb bone covered below 80 %";
   }

@@ -57,6 +57,7 @@ Mesh aligned(const Mesh& m, const Transition& t) {
 // Every transition of the graph measured once for the suite.
 struct Measured {
   size_t transitions = 0, frames = 0, open_frames = 0, split_frames = 0, failed_endpoints = 0;
+  size_t clips = 0, between_clips = 0;  // clips in the graph; transitions from one clip to another
   double worst_first = 0, worst_last = 0, worst_volume = 0, worst_step = 0, mean_step = 0, orig_change = 0;
   double worst_skeleton_first = 0, worst_skeleton_last = 0;  // mean point distance to the ends' parts
 };
@@ -180,6 +181,7 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
   size_t steps = 0;
   for (size_t i = 0; i < g.transitions.size(); ++i) {
     const Transition& t = g.transitions[i];
+    r.between_clips += t.from_clip != t.to_clip ? 1 : 0;
     // Bar 3 on the real graph: a failed skeleton is never an endpoint.
     if (!clips[t.from_clip].readSkeleton(t.from_frame).valid || !clips[t.to_clip].readSkeleton(t.to_frame).valid)
       ++r.failed_endpoints;
@@ -234,6 +236,7 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
     r.worst_step = std::max(r.worst_step, t_step);
   }
   r.transitions = g.transitions.size();
+  r.clips = g.clips.size();
   r.mean_step /= std::max<size_t>(steps, 1);
   std::printf("%zu transitions, %zu frames: first frame to source %.2f mm, last frame to target %.2f mm (worst); "
               "volume off by %.1f %% (worst); mean edge-length change per step %.2f x the clips' (worst), "
@@ -241,6 +244,17 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
               r.transitions, r.frames, r.worst_first * 1000, r.worst_last * 1000, r.worst_volume * 100, r.worst_step,
               r.mean_step, r.orig_change * 1000);
   return r;
+}
+
+// The suite's graph measures transitions between different poses only while both of its clips
+// stay in it: pruned to its largest strongly connected component it can shrink to one clip
+// joined to itself (session 7: with the built-in actor's trousers dark navy instead of dark
+// denim it kept one idle -> idle transition of 22 found), and every bar above then holds on
+// almost nothing.
+TEST_F(TransitionIntegration, TheSuitesGraphKeepsBothClipsJoinedToEachOther) {
+  if (std::getenv("MUGEN_TRANSITION_GRAPH")) GTEST_SKIP() << "a graph from MUGEN_TRANSITION_GRAPH";
+  EXPECT_EQ(m_.clips, 2u) << "walk or idle was pruned from the graph";
+  EXPECT_GE(m_.between_clips, 2u) << "of " << m_.transitions << " transitions";
 }
 
 TEST_F(TransitionIntegration, NoFailedSkeletonIsAnEndpoint) { EXPECT_EQ(m_.failed_endpoints, 0u); }

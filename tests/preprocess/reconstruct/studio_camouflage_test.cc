@@ -1,0 +1,61 @@
+// The virtual studio must not dress its built-in actor in the room's colours: where a costume
+// has the colour of the surface behind it, no test of a pixel against its plate can find the
+// actor, and one camera that loses a part carves it from the hull for all (docs/reconstruction.md
+// "Camouflage"). Until session 7 the trousers had the skirting board's colour, and the lower
+// cameras cut the jump's waist in flight (docs/skeletons.md "Session 7").
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "capture/studio/builtin_body.h"
+#include "capture/studio/room.h"
+#include "preprocess/reconstruct/segment.h"
+
+namespace mugen {
+namespace {
+
+using studio::builtin::Region;
+
+// Share of a texture's texels against which `albedo` is background to the default segmentation
+// when both are lit alike (scaled by `light`).
+double camouflagedShare(const Rgb& albedo, const Image& texture, double light) {
+  const reconstruct::SegmentParams params;
+  size_t hidden = 0, n = 0;
+  for (size_t i = 0; i + 2 < texture.data.size(); i += 3, ++n) {
+    const float I[3] = {float(albedo[0] * light / 255), float(albedo[1] * light / 255),
+                        float(albedo[2] * light / 255)};
+    const float B[3] = {float(texture.data[i] * light / 255), float(texture.data[i + 1] * light / 255),
+                        float(texture.data[i + 2] * light / 255)};
+    hidden += reconstruct::differsFromPlate(I, B, params) ? 0 : 1;
+  }
+  return double(hidden) / double(n);
+}
+
+TEST(StudioCamouflage, EveryActorColourStandsOutFromTheWallsAndTheFloor) {
+  const Image wall = studio::wallTexture(256, 512, 3.0, 1);
+  const Image floor = studio::floorTexture(256, 1);
+  const std::pair<Region, const char*> regions[] = {{Region::kSkin, "skin"},
+                                                    {Region::kHair, "hair"},
+                                                    {Region::kShirt, "shirt"},
+                                                    {Region::kTrousers, "trousers"},
+                                                    {Region::kShoes, "shoes"}};
+  for (const auto& [region, name] : regions) {
+    const Rgb c = studio::builtin::regionColor(region);
+    for (double light : {0.5, 1.0}) {
+      const double on_wall = camouflagedShare(c, wall, light), on_floor = camouflagedShare(c, floor, light);
+      std::printf("%-8s light %.1f: hidden against %.2f %% of the wall, %.2f %% of the floor\n", name, light,
+                  100 * on_wall, 100 * on_floor);
+      // The skirting board is 4 % of the wall: a costume its colour hides on all of it (the
+      // grey-brown trousers before session 7: 3.91 %).
+      EXPECT_LT(on_wall, 0.005) << name << " at light " << light;
+      // The brown hair is hidden against the floor's darker planks at equal light (30 % of
+      // them), but the pictures do not light them alike: the upper cameras see the head against
+      // the floor, and near-black hair (30, 24, 20), which stands out here, lost more true pixels
+      // in the wave frame's masks, not fewer (175-314 per camera against 145-300). Left brown.
+      if (region != Region::kHair) EXPECT_LT(on_floor, 0.005) << name << " at light " << light;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mugen
