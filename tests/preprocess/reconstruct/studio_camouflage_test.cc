@@ -20,10 +20,10 @@ using studio::builtin::Region;
 // when both are lit alike (scaled by `light`).
 double camouflagedShare(const Rgb& albedo, const Image& texture, double light) {
   const reconstruct::SegmentParams params;
+  const float I[3] = {float(albedo[0] * light / 255), float(albedo[1] * light / 255),
+                      float(albedo[2] * light / 255)};
   size_t hidden = 0, n = 0;
   for (size_t i = 0; i + 2 < texture.data.size(); i += 3, ++n) {
-    const float I[3] = {float(albedo[0] * light / 255), float(albedo[1] * light / 255),
-                        float(albedo[2] * light / 255)};
     const float B[3] = {float(texture.data[i] * light / 255), float(texture.data[i + 1] * light / 255),
                         float(texture.data[i + 2] * light / 255)};
     hidden += reconstruct::differsFromPlate(I, B, params) ? 0 : 1;

@@ -288,8 +288,8 @@ void recordAndReconstruct(const mugen::test::TempDir& dir, const std::string& na
 // 8 cameras, 1 cm voxels (the demo's): the human topology and one part count (linking matches
 // only equal part counts) over all ten frames; and on every motion but the crouch (whose deep
 // squat folds the thighs into the belly in the hull) every skeleton point within 4 cm of a bone
-// and every limb bone covered along 80 % of its length. docs/skeletons.md gives the measured numbers for the whole
-// bar.
+// and every limb bone covered along 80 % of its length. docs/skeletons.md gives the measured
+// numbers for the whole bar.
 TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
