@@ -164,11 +164,12 @@ class AravisCamera final : public CameraSource {
       }
       CameraFrame f;
       // When the stream thread received the buffer (realtime clock), moved onto the steady
-      // clock: the time this thread got to it would carry our own scheduling delays.
-      const double now_steady = steadySeconds();
-      const double now_real = static_cast<double>(g_get_real_time()) * 1e-6;
+      // clock: the time this thread got to it would carry our own scheduling delays. The clock
+      // pair is read in a tight bracket (see ClockPair): a preemption between two plain reads
+      // made the smallest-offset filter below shift this camera a frame set early for good.
+      const ClockPair clocks = readClockPair();
       const guint64 sys_ns = arv_buffer_get_system_timestamp(buf);
-      const double received = sys_ns ? now_steady - (now_real - static_cast<double>(sys_ns) * 1e-9) : now_steady;
+      const double received = sys_ns ? clocks.toSteady(static_cast<double>(sys_ns) * 1e-9) : clocks.steady_s;
       f.host_time_s = received;
       const guint64 dev_ns = arv_buffer_get_timestamp(buf);
       if (dev_ns) {

@@ -49,4 +49,32 @@ class CameraSource {
 
 double steadySeconds();  // the clock host_time_s is on
 
+// One reading of the realtime clock beside the steady clock, for moving a realtime timestamp
+// (Aravis stamps buffers with g_get_real_time) onto the steady clock. Reading the two clocks one
+// after the other is only as good as the gap between the reads: a thread preempted between them
+// (tens of ms on a loaded machine) gets an offset wrong by that much, and a camera that keeps the
+// smallest offset it has seen would then place every later frame that much too early, one frame
+// set early from there on. So the realtime clock is read between two steady readings, until the
+// bracket is at most `max_bracket_s` wide (the narrowest of `tries` otherwise), and the steady
+// time is the bracket's midpoint.
+struct ClockPair {
+  double steady_s = 0, real_s = 0;
+  double bracket_s = 0;  // the two steady readings' gap: the pair's uncertainty
+  double toSteady(double real_s_value) const { return steady_s + (real_s_value - real_s); }
+};
+template <class Steady, class Real>
+ClockPair readClockPair(Steady&& steady, Real&& real, double max_bracket_s = 50e-6, int tries = 16) {
+  ClockPair best;
+  best.bracket_s = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < tries; ++i) {
+    const double a = steady();
+    const double r = real();
+    const double b = steady();
+    if (b - a < best.bracket_s) best = ClockPair{0.5 * (a + b), r, b - a};
+    if (best.bracket_s <= max_bracket_s) break;
+  }
+  return best;
+}
+ClockPair readClockPair();  // the steady clock and the realtime clock (CLOCK_REALTIME)
+
 }  // namespace mugen::capture

@@ -1,5 +1,7 @@
 #include "capture/v4l2/convert.h"
 
+#include <linux/videodev2.h>
+
 #include <algorithm>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -59,6 +61,13 @@ Image toRgb(WireFormat format, const uint8_t* data, size_t size, int width, int 
   MUGEN_CHECK(data || size == 0, where, "no frame data");
   return format == WireFormat::kYuyv ? yuyv(data, size, width, height, where)
                                      : mjpeg(data, size, width, height, where);
+}
+
+double hostTime(uint32_t flags, int64_t sec, int64_t usec, double now) {
+  if ((flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC || (sec == 0 && usec == 0))
+    return now;
+  const double t = static_cast<double>(sec) + 1e-6 * static_cast<double>(usec);
+  return t <= now && t >= now - 1.0 ? t : now;
 }
 
 }  // namespace mugen::capture::v4l2

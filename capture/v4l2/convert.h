@@ -16,4 +16,11 @@ enum class WireFormat { kYuyv, kMjpeg };
 Image toRgb(WireFormat format, const uint8_t* data, size_t size, int width, int height,
             const std::string& where);
 
+// When a dequeued buffer was captured, on the steady clock (CLOCK_MONOTONIC, which is what
+// std::chrono::steady_clock reads on Linux). The driver's timestamp when its flags say it is on
+// the monotonic clock and it is plausible (not in the future, at most 1 s old): it does not carry
+// the grab thread's scheduling delay, which software sync would otherwise read as lateness.
+// Otherwise `now_steady_s`, the moment the buffer was dequeued.
+double hostTime(uint32_t buffer_flags, int64_t stamp_sec, int64_t stamp_usec, double now_steady_s);
+
 }  // namespace mugen::capture::v4l2

@@ -119,7 +119,7 @@ class V4l2Camera final : public CameraSource {
       throw Error(where_, std::string("VIDIOC_DQBUF: ") + std::strerror(errno));
     }
     CameraFrame f;
-    f.host_time_s = steadySeconds();
+    f.host_time_s = v4l2::hostTime(b.flags, b.timestamp.tv_sec, b.timestamp.tv_usec, steadySeconds());
     f.frame_id = b.sequence;
     f.device_time_s = b.timestamp.tv_sec + b.timestamp.tv_usec * 1e-6;
     const bool bad = b.flags & V4L2_BUF_FLAG_ERROR;

@@ -2,6 +2,8 @@
 // send it (YUYV 4:2:2 studio range; MJPEG, also without Huffman tables as many UVC cameras do).
 #include <gtest/gtest.h>
 
+#include <linux/videodev2.h>
+
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -161,4 +163,20 @@ TEST(V4l2Camera, MissingDeviceIsAClearError) {
   } catch (const Error& e) {
     EXPECT_NE(e.why().find("not a V4L2 device"), std::string::npos) << e.what();
   }
+}
+
+// A buffer's capture time: the driver's monotonic stamp, not the moment the grab thread got to
+// it (a thread descheduled 20 ms would make software sync read the frame as 20 ms late).
+TEST(V4l2HostTime, UsesTheDriversMonotonicStampAndFallsBackWhenItCannot) {
+  const double now = 1234.5;
+  // Monotonic, 20 ms before the dequeue: the driver's stamp.
+  EXPECT_DOUBLE_EQ(v4l2::hostTime(V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_DONE, 1234, 480000, now),
+                   1234.48);
+  // Another clock (unknown, or copied from the output side): the dequeue time.
+  EXPECT_DOUBLE_EQ(v4l2::hostTime(V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN, 1234, 480000, now), now);
+  EXPECT_DOUBLE_EQ(v4l2::hostTime(V4L2_BUF_FLAG_TIMESTAMP_COPY, 1234, 480000, now), now);
+  // Garbage from a driver: zero, in the future, or far in the past.
+  EXPECT_DOUBLE_EQ(v4l2::hostTime(V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC, 0, 0, now), now);
+  EXPECT_DOUBLE_EQ(v4l2::hostTime(V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC, 1235, 0, now), now);
+  EXPECT_DOUBLE_EQ(v4l2::hostTime(V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC, 1200, 0, now), now);
 }
