@@ -146,8 +146,17 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
   if (err < -early || err > tolerance_) return std::nullopt;
   if (triggered) {
     *latency_[c] = std::clamp(err < 0 ? *latency_[c] + err : *latency_[c] + 0.02 * err, 0.0, tolerance_);
-  } else if (err < 0) {
-    *grid_origin_ += err;  // the grid's first frame was itself late
+  } else if (err < 0 && static_cast<int64_t>(idx) <= newest_[c] + 1) {
+    // The grid's first frame was itself late: move the grid to the earlier frame, by at most
+    // the early slack in all (a first frame later than that never looks early). Only a frame
+    // that follows its camera's newest set counts: a frame that leaves a gap behind it is a
+    // frame more than (period - slack) late that reads as early for the next set. Taking it as
+    // a correction would move the grid early for good and eat the lateness margin of every
+    // later frame of every camera (each such frame taken further, until frames of every camera
+    // fall a set behind).
+    const double step = std::max(err, -(early - grid_correction_));
+    *grid_origin_ += step;
+    grid_correction_ -= step;
   }
   return idx;
 }

@@ -87,6 +87,7 @@ class FrameSync {
   std::vector<std::map<uint32_t, double>> cam_triggers_;
   std::vector<bool> expects_triggers_;
   std::optional<double> grid_origin_;
+  double grid_correction_ = 0;  // how far the free-running grid has moved early since its start
   std::vector<std::optional<uint64_t>> first_id_;
   std::vector<std::optional<uint64_t>> last_raw_;
   std::vector<uint64_t> unwrapped_;

@@ -155,3 +155,40 @@ TEST(FrameSync, TakeStartingBetweenTwoCamerasFramesOfOneMomentKeepsThemTogether)
         EXPECT_EQ(sync.dropped(0) + sync.dropped(1), 0u) << what;
       }
 }
+
+// Free-running cameras: a frame delayed by more than (period - early slack) reads as early for
+// the next set. It costs that one frame, but it must not move the grid: before the guard it
+// moved the grid 0.2 periods early for good, and a later frame 0.6 periods late (within the 0.7
+// tolerance) then landed a set late too, moving the grid further each time.
+TEST(FrameSync, AVeryLateFrameDoesNotMoveTheFreeRunningGrid) {
+  const double p = 1.0 / 30, x = 100.0;
+  FrameSync sync(2, SyncMode::kSoftware, 30, 0.7 * p, 0.3);
+  sync.startAt(x - 0.5 * p);
+  const auto delay = [&](uint32_t k) {
+    return k == 10 ? 0.8 * p : k == 20 ? 0.6 * p : k == 30 ? 0.65 * p : k == 40 ? 0.5 * p : 0.0;
+  };
+  std::vector<FrameSet> sets;
+  for (uint32_t k = 0; k < 50; ++k) {
+    // In arrival order: camera 1 on time (1 ms jitter), camera 0 delayed on some frames.
+    sync.push(1, frame(500 + k, x + k * p + 0.001 * (k % 2), static_cast<uint8_t>(k)));
+    sync.push(0, frame(70 + k, x + k * p + delay(k), static_cast<uint8_t>(k)));
+    auto out = sync.poll(x + k * p);
+    sets.insert(sets.end(), out.begin(), out.end());
+  }
+  auto rest = sync.flush();
+  sets.insert(sets.end(), rest.begin(), rest.end());
+  ASSERT_EQ(sets.size(), 50u);
+  for (uint32_t s = 0; s < 50; ++s) {
+    ASSERT_TRUE(sets[s].frames[1].has_value()) << "set " << s;
+    EXPECT_EQ(tagOf(sets[s], 1), s) << "set " << s;
+    if (s == 10) {
+      EXPECT_FALSE(sets[s].frames[0].has_value()) << "frame 10 came 0.8 periods late: lost";
+      continue;
+    }
+    ASSERT_TRUE(sets[s].frames[0].has_value()) << "set " << s;
+    // Set 11 holds the lost frame 10 (it cannot be told from an early frame 11); every other
+    // set holds camera 0's own frame, the late frames 20, 30 and 40 included.
+    EXPECT_EQ(tagOf(sets[s], 0), s == 11 ? 10u : s) << "set " << s;
+  }
+  EXPECT_EQ(sync.dropReasons(0).duplicate, 1u);  // camera 0's frame 11
+}
