@@ -46,7 +46,10 @@ class StubCamera final : public CameraSource {
     if (die_after_ > 0 && static_cast<int>(k_) >= die_after_) throw Error("camera " + name_, "gone (unplugged)");
     CameraFrame f;
     f.frame_id = ++k_;
-    f.host_time_s = steadySeconds();
+    // Stamped with its capture moment, as a camera's own timestamp would be: a grab thread
+    // woken late on a loaded machine does not make the frame late (the sync's handling of late
+    // frames has its own tests; this stub is for status and recovery).
+    f.host_time_s = when;
     f.image.width = 64;
     f.image.height = 48;
     f.image.format = PixelFormat::kMono8;
