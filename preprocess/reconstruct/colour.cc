@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 
@@ -29,6 +30,22 @@ Eigen::Vector3f sampleBilinear(const Image& img, double u, double v) {
   };
   return (1 - fy) * ((1 - fx) * px(x0, y0) + fx * px(x1, y0)) +
          fy * ((1 - fx) * px(x0, y1) + fx * px(x1, y1));
+}
+
+// A pixel position near the outline moved inward, up the distance map's slope, until it lies
+// `rim_px` inside: the pixels at the outline mix the performer with the background behind.
+Eigen::Vector2d pullInside(const cv::Mat& inside, Eigen::Vector2d px, double rim_px) {
+  for (int step = 0; step < 4; ++step) {
+    const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+    if (x < 1 || y < 1 || x >= inside.cols - 1 || y >= inside.rows - 1) return px;
+    const double d = inside.at<float>(y, x);
+    if (d >= rim_px) return px;
+    const Eigen::Vector2d g(inside.at<float>(y, x + 1) - inside.at<float>(y, x - 1),
+                            inside.at<float>(y + 1, x) - inside.at<float>(y - 1, x));
+    if (g.norm() < 1e-6) return px;
+    px += g.normalized() * (rim_px - d);
+  }
+  return px;
 }
 
 }  // namespace
@@ -104,7 +121,8 @@ bool visibleIn(const DepthMap& d, const Camera& cam, const Eigen::Vector3d& p, d
 }
 
 void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vector<Image>& images,
-                const ColourParams& p, double voxel_size, ColourStats* stats) {
+                const ColourParams& p, double voxel_size, ColourStats* stats,
+                const std::vector<Mask>* silhouettes) {
   MUGEN_CHECK(cameras.size() == images.size(), "colour",
               cameras.size() << " cameras but " << images.size() << " images");
   for (size_t c = 0; c < cameras.size(); ++c) {
@@ -133,6 +151,22 @@ void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vecto
   std::vector<Eigen::Vector3d> centres(cameras.size());
   for (size_t c = 0; c < cameras.size(); ++c) centres[c] = cameras[c].center();
 
+  // How deep inside its silhouette each pixel lies (pixels to the nearest background pixel):
+  // colour samples near the outline are taken from deeper inside (pullInside).
+  std::vector<cv::Mat> inside;
+  if (silhouettes && p.rim_px > 0) {
+    MUGEN_CHECK(silhouettes->size() == cameras.size(), "colour",
+                cameras.size() << " cameras but " << silhouettes->size() << " silhouettes");
+    inside.resize(cameras.size());
+    tbb::parallel_for(size_t{0}, cameras.size(), [&](size_t c) {
+      const Mask& m = (*silhouettes)[c];
+      MUGEN_CHECK(m.width == cameras[c].width && m.height == cameras[c].height &&
+                      m.data.size() == static_cast<size_t>(m.width) * m.height,
+                  "camera " + cameras[c].name, "silhouette is not " << cameras[c].width << "x" << cameras[c].height);
+      const cv::Mat mask(m.height, m.width, CV_8U, const_cast<uint8_t*>(m.data.data()));
+      cv::distanceTransform(mask, inside[c], cv::DIST_L2, 3);
+    });
+  }
   std::vector<int> best(nv, -1), second(nv, -1);
   std::vector<uint8_t> seen(nv, 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1024), [&](const tbb::blocked_range<size_t>& r) {
@@ -156,10 +190,12 @@ void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vecto
       seen[i] = 1;
       Eigen::Vector2d px1;
       cameras[b1].project(v, &px1);
+      if (!inside.empty()) px1 = pullInside(inside[b1], px1, p.rim_px);
       Eigen::Vector3f colour = sampleBilinear(images[b1], px1.x(), px1.y());
       if (p.blend_two && b2 >= 0 && c2 >= p.second_min_ratio * c1) {
         Eigen::Vector2d px2;
         cameras[b2].project(v, &px2);
+        if (!inside.empty()) px2 = pullInside(inside[b2], px2, p.rim_px);
         const Eigen::Vector3f col2 = sampleBilinear(images[b2], px2.x(), px2.y());
         colour = (static_cast<float>(c1) * colour + static_cast<float>(c2) * col2) /
                  static_cast<float>(c1 + c2);

@@ -11,6 +11,7 @@
 #include "core/image.h"
 #include "core/mesh.h"
 #include "preprocess/reconstruct/config.h"
+#include "preprocess/reconstruct/mask.h"
 
 namespace mugen::reconstruct {
 
@@ -38,8 +39,11 @@ struct ColourStats {
 };
 
 // images[i] is cameras[i]'s RGB8 image. Needs the mesh's normals (computed when absent).
-// voxel_size scales the visibility tolerance. Writes mesh->colors.
+// voxel_size scales the visibility tolerance. Writes mesh->colors. With `silhouettes` (the masks
+// the hull was carved from, one per camera), a sample closer than params.rim_px to the outline
+// is taken that far inside instead (the outline's pixels mix in the background).
 void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vector<Image>& images,
-                const ColourParams& params, double voxel_size, ColourStats* stats = nullptr);
+                const ColourParams& params, double voxel_size, ColourStats* stats = nullptr,
+                const std::vector<Mask>* silhouettes = nullptr);
 
 }  // namespace mugen::reconstruct

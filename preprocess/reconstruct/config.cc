@@ -215,6 +215,7 @@ ReconstructConfig ReconstructConfig::fromJson(const json& j, const std::string& 
     g.number("depth_tolerance", &c.colour.depth_tolerance, 0, 100);
     g.number("depth_map_scale", &c.colour.depth_map_scale, 0.05, 1);
     g.number("second_min_ratio", &c.colour.second_min_ratio, 0, 1);
+    g.number("rim_px", &c.colour.rim_px, 0, 100);
   }
   return c;
 }
@@ -256,7 +257,8 @@ json ReconstructConfig::toJson() const {
             {"min_cos", colour.min_cos},
             {"depth_tolerance", colour.depth_tolerance},
             {"depth_map_scale", colour.depth_map_scale},
-            {"second_min_ratio", colour.second_min_ratio}}}};
+            {"second_min_ratio", colour.second_min_ratio},
+            {"rim_px", colour.rim_px}}}};
 }
 
 }  // namespace mugen::reconstruct

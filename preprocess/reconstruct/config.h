@@ -84,6 +84,10 @@ struct ColourParams {
   double depth_map_scale = 0.5;  // depth maps at this fraction of the image size
   // The second camera is blended in only when its cosine is at least this fraction of the best.
   double second_min_ratio = 0.7;
+  // With silhouettes: a colour sample fewer than this many pixels inside the silhouette is
+  // taken this far inside instead. A pixel at the outline mixes the performer with the
+  // background behind (0 turns this off).
+  double rim_px = 2.5;
 };
 
 struct ReconstructConfig {

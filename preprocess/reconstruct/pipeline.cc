@@ -166,7 +166,7 @@ FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const Reconst
 
   Stopwatch sw_colour;
   ColourStats cols;
-  colourMesh(&mesh, rig.cameras, in.images, config.colour, config.carve.voxel_size, &cols);
+  colourMesh(&mesh, rig.cameras, in.images, config.colour, config.carve.voxel_size, &cols, &out.silhouettes);
   rep.vertices_seen = cols.seen;
   rep.vertices_filled = cols.filled;
   rep.timings.colour_s = sw_colour.seconds();

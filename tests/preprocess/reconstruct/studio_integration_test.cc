@@ -218,6 +218,10 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   RecordProperty("colour_error_vs_albedo_mean", std::to_string(mean(err_albedo)));
   RecordProperty("colour_error_vs_pixel_mean", std::to_string(mean(err_pixel)));
   EXPECT_LE(mean(err), 12.0);
+  // Colour samples at the silhouettes' outlines are taken from inside (colour.rim_px): without
+  // that the outline's pixels, which mix the actor with the background, made the 95th
+  // percentile 37.7 (mean 5.42); with it 14.3 (mean 2.97).
+  EXPECT_LE(percentile(err, 0.95), 20.0);
 }
 
 }  // namespace

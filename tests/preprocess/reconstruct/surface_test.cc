@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "core/error.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/colour.h"
 #include "tests/preprocess/reconstruct/synthetic.h"
@@ -228,6 +229,65 @@ TEST(Colour, DepthMapSeesTheNearestSurface) {
   EXPECT_FALSE(std::isfinite(d.at(5, 5)));
   EXPECT_TRUE(visibleIn(d, cam, Eigen::Vector3d(0, -0.3, 0), 0.02));
   EXPECT_FALSE(visibleIn(d, cam, Eigen::Vector3d(0, 0.3, 0), 0.02));  // the far side
+}
+
+// Colour at the outline: every camera's outline pixels mix the red ball half and half with the
+// green background (as antialiased or defocused edges do). Four cameras round the ball: a vertex
+// midway between two is seen 45 degrees off by both, 1-3 px from their outlines. It must not take
+// the green in: with the silhouettes the sample moves rim_px inside. (Measured: 3292 greenish of
+// 12780 vertices without, 384 at rim_px 2, because the bilinear sample at 2 px still reaches the
+// band, and none at 2.5.)
+TEST(Colour, SamplesAtTheOutlineAreTakenFromInside) {
+  const std::vector<Sphere> ball = {{{0, 0, 0}, 0.25}};
+  std::vector<Camera> cams = test::ringCameras(4, 3.0, 0.5, Eigen::Vector3d::Zero(), 240, 180, 220);
+  std::vector<Image> images;
+  std::vector<Mask> masks;
+  for (const Camera& c : cams) {
+    const Mask m = test::sphereSilhouette(c, ball);
+    Image img;
+    img.width = c.width;
+    img.height = c.height;
+    img.data.resize(img.expectedSize());
+    for (int y = 0; y < c.height; ++y)
+      for (int x = 0; x < c.width; ++x) {
+        const bool in = m.at(x, y);
+        bool rim = false;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = std::clamp(x + dx, 0, c.width - 1), yy = std::clamp(y + dy, 0, c.height - 1);
+            rim = rim || m.at(xx, yy) != in;
+          }
+        uint8_t* p = &img.data[(static_cast<size_t>(y) * c.width + x) * 3];
+        const Rgb red{200, 40, 40}, green{20, 200, 20}, mixed{110, 120, 30};
+        const Rgb& col = rim ? mixed : in ? red : green;
+        p[0] = col[0], p[1] = col[1], p[2] = col[2];
+      }
+    images.push_back(img);
+    masks.push_back(m);
+  }
+  CarveParams cp;
+  cp.voxel_size = 0.01;
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-0.4, -0.4, -0.4), Eigen::Vector3d(0.4, 0.4, 0.4));
+  auto hull = carveHull(cams, masks, box, cp);
+  Mesh plain = hullToMesh(*hull, SurfaceParams{});
+  Mesh pulled = plain;
+  const auto greenish = [](const Mesh& m) {
+    size_t n = 0;
+    for (const Rgb& c : m.colors) n += c[1] > 60;
+    return n;
+  };
+  ColourParams colp;
+  colourMesh(&plain, cams, images, colp, cp.voxel_size);
+  colourMesh(&pulled, cams, images, colp, cp.voxel_size, nullptr, &masks);
+  // Without the silhouettes the outline shows, in bands midway between the cameras.
+  std::printf("greenish vertices: %zu plain, %zu pulled, of %zu\n", greenish(plain), greenish(pulled), plain.vertexCount());
+  EXPECT_GT(greenish(plain), plain.vertexCount() / 10);
+  EXPECT_LT(greenish(pulled), pulled.vertexCount() / 500) << greenish(pulled) << " of " << pulled.vertexCount();
+  // A silhouette of the wrong size is an error naming the camera.
+  std::vector<Mask> wrong = masks;
+  wrong[2] = Mask(10, 10);
+  Mesh again = plain;
+  EXPECT_THROW(colourMesh(&again, cams, images, colp, cp.voxel_size, nullptr, &wrong), Error);
 }
 
 }  // namespace
