@@ -13,3 +13,19 @@ set_tests_properties(
   PipelineIntegration.HeadlessPlaybackShowsTheAvatar
   PipelineIntegration.InteractiveWaitsMatchTheGraphOnTheRealGraph
   PROPERTIES FIXTURES_REQUIRED mugen_pipeline)
+
+# The tests that run Aravis fake cameras give the fakes' threads and the recorder's grab threads
+# realtime priority where permitted, as the daemon does on a real studio machine, so a busy host
+# delays them no more than hardware would be. Two such tests at once on 2 cores compete at that
+# priority: the eight fake GigE cameras poll for triggers at priority 30 and, beside them, another
+# test's fake camera (priority 20) was late by a whole frame period and skipped a frame. One
+# studio machine runs one capture daemon; the tests take turns.
+set_tests_properties(
+  AravisFake.RecordsStampedFramesInSync
+  AravisFake.StampedFramesCarryTheirExposureTime
+  CaptureDaemon.ServesTakesAndSurvivesKill9WithRecover
+  CaptureDaemon.WriteFailureEndsTheTakeAndStatusShowsTheError
+  CaptureRecord.WriteFailureEndsTheTakeCleanly
+  CaptureRecord.BadConfigAndMissingCameraGiveClearErrors
+  CaptureGigEIntegration.EightCamerasSoftwareTriggerEverySetCompleteAndExact
+  PROPERTIES RESOURCE_LOCK mugen_realtime_cameras)

@@ -13,8 +13,26 @@ constexpr uint32_t kMagic = 0x5453474D;  // "MGST"
 
 struct PatternState {
   uint32_t camera;
+  ArvFakeCamera* fake;
   std::atomic<uint64_t> next{0};
 };
+
+// The fake camera's thread sleeps until the next multiple of its frame period on the realtime
+// clock and stamps the buffer when it gets to fill it, so a thread woken late on a busy host
+// stamps its frame late, which no camera does: a camera stamps the exposure. Free-running,
+// the exposure was the multiple the thread slept for (a thread a whole period late skipped it).
+void stampExposure(ArvBuffer* buffer, ArvFakeCamera* fake) {
+  guint32 trigger_mode = 1, period_us = 0;
+  if (!arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE, &trigger_mode) ||
+      trigger_mode != 0)
+    return;  // triggered: the exposure answers a trigger, leave the fake's own stamp
+  if (!arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US, &period_us) ||
+      period_us == 0)
+    return;
+  const guint64 filled_ns = arv_buffer_get_timestamp(buffer);
+  const guint64 period_ns = static_cast<guint64>(period_us) * 1000;
+  arv_buffer_set_timestamp(buffer, filled_ns - filled_ns % period_ns);
+}
 
 void fillCallback(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat) {
   auto* st = static_cast<PatternState*>(data);
@@ -26,6 +44,7 @@ void fillCallback(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelForma
   const size_t bytes = static_cast<size_t>(w) * h *
                        ARV_PIXEL_FORMAT_BIT_PER_PIXEL(arv_buffer_get_image_pixel_format(buffer)) / 8;
   if (!p || bytes == 0) return;
+  stampExposure(buffer, st->fake);
   fillStamped(p, bytes, bytes / h, {st->camera, st->next.fetch_add(1)});
 }
 }  // namespace
@@ -77,8 +96,8 @@ std::string checkStamped(const Image& img, Stamp* stamp) {
 
 void installStampPattern(void* fake_camera, uint32_t camera) {
   // Leaked on purpose: the fake camera may call back until the process ends.
-  auto* st = new PatternState{camera};
   auto* cam = static_cast<ArvFakeCamera*>(fake_camera);
+  auto* st = new PatternState{camera, cam};
   arv_fake_camera_set_fill_pattern(cam, fillCallback, st);
 
 }

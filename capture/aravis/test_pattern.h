@@ -22,7 +22,9 @@ void fillStamped(uint8_t* data, size_t size, size_t row_bytes, const Stamp& s);
 std::string checkStamped(const Image& img, Stamp* stamp);
 
 // Installs the pattern on an in-process fake camera (ArvFakeCamera*), stamping `camera`.
-// Frames are numbered from 0 in the order the fake camera produces them.
+// Frames are numbered from 0 in the order the fake camera produces them. Free-running, each
+// buffer's timestamp is its exposure (the period's multiple the fake's thread slept for), not
+// the moment the thread got round to filling it.
 void installStampPattern(void* arv_fake_camera, uint32_t camera);
 
 }  // namespace mugen::capture::aravis

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "capture/aravis/test_pattern.h"
+#include "capture/camera/open_camera.h"
 #include "capture/config/studio_config.h"
 #include "capture/recorder/recorder.h"
 #include "core/take.h"
@@ -59,4 +62,26 @@ TEST(AravisFake, RecordsStampedFramesInSync) {
     }
   }
   for (const auto& c : r.info().cameras) EXPECT_EQ(c.dropped, 0u) << c.name;
+}
+
+// A stamped fake camera's frames carry their exposure, as a camera's timestamp does: the
+// multiple of the frame period its thread slept for, not the moment the thread got to fill the
+// buffer (on a busy host that is late by the wake-up delay, and the sync read it as lateness).
+TEST(AravisFake, StampedFramesCarryTheirExposureTime) {
+  if (!test::enterPrivateNetns()) return;
+  test::TempDir tmp;
+  auto cfg = fakeStudio(1, 64, 48, 30, tmp.str("takes"));
+  auto cam = openCamera(cfg, 0);
+  cam->start();
+  const double period = 33333e-6;  // the fake's frame period register holds whole microseconds
+  std::vector<double> t;
+  for (int i = 0; i < 20 && t.size() < 12; ++i)
+    if (auto f = cam->grab(1.0)) t.push_back(f->device_time_s);
+  cam->stop();
+  ASSERT_GE(t.size(), 12u);
+  for (size_t i = 0; i < t.size(); ++i) {
+    const double phase = std::fmod(t[i], period);
+    EXPECT_TRUE(phase < 1e-6 || period - phase < 1e-6) << "frame " << i << " phase " << phase * 1e3 << " ms";
+    if (i) EXPECT_NEAR(std::fmod(t[i] - t[i - 1] + 0.5 * period, period), 0.5 * period, 2e-6) << "frame " << i;
+  }
 }
