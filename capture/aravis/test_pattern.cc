@@ -10,6 +10,7 @@ namespace mugen::capture::aravis {
 
 namespace {
 constexpr uint32_t kMagic = 0x5453474D;  // "MGST"
+constexpr size_t kHeader = 24;            // magic, camera, frame, tick
 
 struct PatternState {
   uint32_t camera;
@@ -21,17 +22,19 @@ struct PatternState {
 // clock and stamps the buffer when it gets to fill it, so a thread woken late on a busy host
 // stamps its frame late, which no camera does: a camera stamps the exposure. Free-running,
 // the exposure was the multiple the thread slept for (a thread a whole period late skipped it).
-void stampExposure(ArvBuffer* buffer, ArvFakeCamera* fake) {
+// Returns the exposure's tick (0 when triggered).
+uint64_t stampExposure(ArvBuffer* buffer, ArvFakeCamera* fake) {
   guint32 trigger_mode = 1, period_us = 0;
   if (!arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE, &trigger_mode) ||
       trigger_mode != 0)
-    return;  // triggered: the exposure answers a trigger, leave the fake's own stamp
+    return 0;  // triggered: the exposure answers a trigger, leave the fake's own stamp
   if (!arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US, &period_us) ||
       period_us == 0)
-    return;
+    return 0;
   const guint64 filled_ns = arv_buffer_get_timestamp(buffer);
   const guint64 period_ns = static_cast<guint64>(period_us) * 1000;
   arv_buffer_set_timestamp(buffer, filled_ns - filled_ns % period_ns);
+  return filled_ns / period_ns;
 }
 
 void fillCallback(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat) {
@@ -44,8 +47,8 @@ void fillCallback(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelForma
   const size_t bytes = static_cast<size_t>(w) * h *
                        ARV_PIXEL_FORMAT_BIT_PER_PIXEL(arv_buffer_get_image_pixel_format(buffer)) / 8;
   if (!p || bytes == 0) return;
-  stampExposure(buffer, st->fake);
-  fillStamped(p, bytes, bytes / h, {st->camera, st->next.fetch_add(1)});
+  const uint64_t tick = stampExposure(buffer, st->fake);
+  fillStamped(p, bytes, bytes / h, {st->camera, st->next.fetch_add(1), tick});
 }
 }  // namespace
 
@@ -58,20 +61,22 @@ void fillStamped(uint8_t* data, size_t size, size_t row_bytes, const Stamp& s) {
     const uint8_t rb = static_cast<uint8_t>(base + 3 * row);
     for (size_t x = 0; x < n; ++x) r[x] = static_cast<uint8_t>(rb + x);
   }
-  if (size >= 16) {
+  if (size >= kHeader) {
     std::memcpy(data, &kMagic, 4);
     std::memcpy(data + 4, &s.camera, 4);
     std::memcpy(data + 8, &s.frame, 8);
+    std::memcpy(data + 16, &s.tick, 8);
   }
 }
 
 std::string checkStamped(const Image& img, Stamp* stamp) {
-  if (img.data.size() < 16) return "image too small for a stamp";
+  if (img.data.size() < kHeader) return "image too small for a stamp";
   uint32_t magic;
   std::memcpy(&magic, img.data.data(), 4);
   if (magic != kMagic) return "no stamp";
   std::memcpy(&stamp->camera, img.data.data() + 4, 4);
   std::memcpy(&stamp->frame, img.data.data() + 8, 8);
+  std::memcpy(&stamp->tick, img.data.data() + 16, 8);
   const size_t row_bytes = static_cast<size_t>(img.width) * bytesPerPixel(img.format);
   if (row_bytes == 0) return "image has no rows";
   const uint8_t base = static_cast<uint8_t>(37 * stamp->camera + 11 * stamp->frame);
@@ -80,7 +85,7 @@ std::string checkStamped(const Image& img, Stamp* stamp) {
   for (size_t row = 0; row * row_bytes < img.data.size(); ++row) {
     const size_t start = row * row_bytes, end = std::min(img.data.size(), start + row_bytes);
     const uint8_t rb = static_cast<uint8_t>(base + 3 * row);
-    const size_t from = std::max<size_t>(start, 16);
+    const size_t from = std::max<size_t>(start, kHeader);
     unsigned bad = 0;
     for (size_t i = from; i < end; ++i) bad |= static_cast<uint8_t>(d[i] ^ static_cast<uint8_t>(rb + (i - start)));
     if (!bad) continue;

@@ -1,6 +1,7 @@
 // A fill pattern for Aravis fake cameras that makes every recorded pixel checkable: the first
-// 16 bytes carry a magic, the camera id and the frame number; every other byte is a function of
-// its position, the camera and the frame. Tests and the benchmark verify recordings with it.
+// 24 bytes carry a magic, the camera id, the frame number and the exposure's tick; every other
+// byte is a function of its position, the camera and the frame. Tests and the benchmark verify
+// recordings with it.
 #pragma once
 
 #include <cstddef>
@@ -13,7 +14,11 @@ namespace mugen::capture::aravis {
 
 struct Stamp {
   uint32_t camera = 0;
-  uint64_t frame = 0;
+  uint64_t frame = 0;  // frames the camera produced before this one
+  // Free-running fakes: the exposure's index on the realtime clock (timestamp / frame period),
+  // the same for every fake of one rate at one moment; a fake whose thread woke a whole period
+  // late skips a tick (frame runs on, tick jumps). 0 when triggered.
+  uint64_t tick = 0;
 };
 
 void fillStamped(uint8_t* data, size_t size, size_t row_bytes, const Stamp& s);

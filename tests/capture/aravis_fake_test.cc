@@ -13,6 +13,7 @@
 #include "capture/recorder/recorder.h"
 #include "core/take.h"
 #include "tests/capture/netns.h"
+#include "tests/capture/stamped_take.h"
 
 using namespace mugen;
 using namespace mugen::capture;
@@ -46,21 +47,15 @@ TEST(AravisFake, RecordsStampedFramesInSync) {
   EXPECT_EQ(info->status, "complete") << info->error;
   TakeReader r(tmp.str("take"));
   ASSERT_EQ(r.frameCount(), static_cast<uint32_t>(kSets));
-  EXPECT_TRUE(r.info().incomplete_sets.empty()) << r.info().incomplete_sets.size() << " incomplete sets";
-  std::vector<int64_t> first(kCams, -1);
+  // Every set complete, unless a fake skipped that tick (its thread woke a whole period late):
+  // then only that camera is absent, and nothing it produced is missing.
+  size_t absent = 0;
   for (uint32_t s = 0; s < r.frameCount(); ++s) {
     const auto set = r.readSet(s);
-    for (int c = 0; c < kCams; ++c) {
-      if (!set[c]) continue;
-      aravis::Stamp st;
-      const std::string why = aravis::checkStamped(*set[c], &st);
-      ASSERT_EQ(why, "") << "set " << s << " camera " << c;
-      EXPECT_EQ(st.camera, static_cast<uint32_t>(c));
-      if (first[c] < 0) first[c] = static_cast<int64_t>(st.frame) - s;
-      // Consecutive frames of each camera land in consecutive sets: nothing shifted or lost.
-      EXPECT_EQ(static_cast<int64_t>(st.frame), first[c] + s) << "set " << s << " camera " << c;
-    }
+    for (int c = 0; c < kCams; ++c) absent += !set[c];
   }
+  const size_t skipped = test::expectStampedTakeIntact(r, kSets, "fake studio");
+  EXPECT_EQ(absent, skipped) << r.info().incomplete_sets.size() << " incomplete sets";
   for (const auto& c : r.info().cameras) EXPECT_EQ(c.dropped, 0u) << c.name;
 }
 

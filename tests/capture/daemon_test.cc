@@ -19,6 +19,7 @@
 #include "core/fileio.h"
 #include "core/take.h"
 #include "tests/capture/netns.h"
+#include "tests/capture/stamped_take.h"
 
 using namespace mugen;
 namespace fs = std::filesystem;
@@ -42,23 +43,18 @@ std::string writeStudio(const test::TempDir& tmp, int cameras, int w, int h) {
 
 std::string captureBin() { return test::binDir() + "/capture/mugen-capture"; }
 
-// Every set up to frame_count: all cameras present, each image exactly what its camera sent,
-// and consecutive sets hold consecutive frames of every camera.
-void expectTakeIntact(const TakeReader& r, uint32_t sets_at_least) {
-  ASSERT_GE(r.frameCount(), sets_at_least);
-  const size_t n = r.cameraCount();
-  std::vector<int64_t> offset(n, -1);
-  for (uint32_t s = 0; s < r.frameCount(); ++s) {
-    const auto set = r.readSet(s);
-    for (size_t c = 0; c < n; ++c) {
-      ASSERT_TRUE(set[c].has_value()) << "set " << s << " camera " << c;
-      capture::aravis::Stamp st;
-      ASSERT_EQ(capture::aravis::checkStamped(*set[c], &st), "") << "set " << s << " camera " << c;
-      ASSERT_EQ(st.camera, c);
-      if (offset[c] < 0) offset[c] = static_cast<int64_t>(st.frame) - s;
-      ASSERT_EQ(static_cast<int64_t>(st.frame), offset[c] + s) << "set " << s << " camera " << c;
-    }
-  }
+// What a take says about its losses, for a failure's message.
+std::string takeLosses(const TakeReader& r, const std::string& log_path) {
+  std::string s = "take " + r.info().status + ", incomplete sets:";
+  for (uint32_t k : r.info().incomplete_sets) s += " " + std::to_string(k);
+  for (const auto& c : r.info().cameras) s += "; " + c.name + " dropped " + std::to_string(c.dropped);
+  if (!log_path.empty() && fs::exists(log_path)) s += "\ndaemon log:\n" + readFileText(log_path);
+  return s;
+}
+
+// The take's sets: see stamped_take.h (a camera may be absent only where its fake skipped a tick).
+void expectTakeIntact(const TakeReader& r, uint32_t sets_at_least, const std::string& log_path = "") {
+  test::expectStampedTakeIntact(r, sets_at_least, takeLosses(r, log_path));
 }
 
 pid_t spawnDaemon(const std::string& studio, const std::string& log, rlim_t fsize_limit = RLIM_INFINITY) {
@@ -123,7 +119,7 @@ TEST(CaptureDaemon, ServesTakesAndSurvivesKill9WithRecover) {
   {
     TakeReader r(tmp.str("takes/first"));
     EXPECT_EQ(r.info().status, "complete");
-    expectTakeIntact(r, 30);
+    expectTakeIntact(r, 30, tmp.str("daemon.log"));
     ASSERT_TRUE(r.background(0).has_value());
     EXPECT_EQ(r.background(0)->width, 320);
   }
@@ -148,7 +144,7 @@ TEST(CaptureDaemon, ServesTakesAndSurvivesKill9WithRecover) {
   TakeReader r(take);
   EXPECT_EQ(r.info().status, "recovered");
   // Everything up to 1 s (30 sets) before the kill is there and correct.
-  expectTakeIntact(r, static_cast<uint32_t>(written) - 30);
+  expectTakeIntact(r, static_cast<uint32_t>(written) - 30, tmp.str("daemon.log"));
   std::cout << "kill -9 after " << written << " sets reported; recovered " << r.frameCount() << " sets, "
             << rep["discarded_bytes"] << " torn bytes dropped\n";
 }
@@ -222,6 +218,6 @@ TEST(CaptureDaemon, WriteFailureEndsTheTakeAndStatusShowsTheError) {
   TakeReader r(tmp.str("takes/full"));
   EXPECT_EQ(r.info().status, "aborted");
   EXPECT_NE(r.info().error.find("write failed: File too large"), std::string::npos) << r.info().error;
-  expectTakeIntact(r, 30);
+  expectTakeIntact(r, 30, tmp.str("daemon.log"));
   EXPECT_LT(r.frameCount(), 45u);
 }
