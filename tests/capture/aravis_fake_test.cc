@@ -49,13 +49,8 @@ TEST(AravisFake, RecordsStampedFramesInSync) {
   ASSERT_EQ(r.frameCount(), static_cast<uint32_t>(kSets));
   // Every set complete, unless a fake skipped that tick (its thread woke a whole period late):
   // then only that camera is absent, and nothing it produced is missing.
-  size_t absent = 0;
-  for (uint32_t s = 0; s < r.frameCount(); ++s) {
-    const auto set = r.readSet(s);
-    for (int c = 0; c < kCams; ++c) absent += !set[c];
-  }
-  const size_t skipped = test::expectStampedTakeIntact(r, kSets, "fake studio");
-  EXPECT_EQ(absent, skipped) << r.info().incomplete_sets.size() << " incomplete sets";
+  const auto gaps = test::expectStampedTakeIntact(r, kSets, "fake studio");
+  EXPECT_EQ(gaps.absent, gaps.skipped) << r.info().incomplete_sets.size() << " incomplete sets";
   for (const auto& c : r.info().cameras) EXPECT_EQ(c.dropped, 0u) << c.name;
 }
 
