@@ -416,30 +416,34 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
   const Eigen::Vector3f to_j = junction - start;
   const float offset = (to_j - to_j.dot(u) * u).norm();
   if (offset < o.continue_offset_ratio * r_limb) return false;  // the limb points at its junction
-  // Along the axis: the last point where the limb's ball fits before the line leaves the volume.
+  // Along the axis to where the line leaves the volume.
   const float step = 0.5f * voxel;
   const float max_len = float(o.continue_exit_ratio) * r_limb;
-  float fit = 0, deepest = 0;
+  float exit_t = 0, deepest = 0;
   bool exits = false;
   for (float t = 0; t <= max_len; t += step) {
     const float rad = field.at(start + t * u);
     if (rad <= 0) {
       exits = true;
+      exit_t = t;
       break;
     }
     deepest = std::max(deepest, rad);
-    if (rad >= o.continue_fit_ratio * r_limb) fit = t;
   }
   // Along a fused limb its own outer surface goes on, so the line stays about the limb's radius
   // from the outside until it leaves; a line that gets much deeper runs into the body.
-  if (!exits || deepest > o.continue_depth_ratio * r_limb || fit < voxel) return false;
-  const Eigen::Vector3f end = start + fit * u;
+  if (!exits || deepest > o.continue_depth_ratio * r_limb) return false;
+  // The limb's end lies under the surface where its line leaves: a capsule's axis ends one
+  // radius inside its cap, and the top of a shoulder is the deltoid over the joint.
+  const float reach = exit_t - float(o.continue_cap_ratio) * r_limb;
+  if (reach < voxel) return false;
+  const Eigen::Vector3f end = start + reach * u;
   // The join from the limb's end to the junction must stay inside.
   const float join = (junction - end).norm();
   for (float t = 0; t < join; t += step)
     if (field.at(end + (t / join) * (junction - end)) <= 0) return false;
   std::vector<Eigen::Vector3f> inner(pts.begin() + 1, pts.begin() + p + 1);
-  for (float t = voxel; t < fit; t += voxel) inner.push_back(start + t * u);
+  for (float t = voxel; t < reach; t += voxel) inner.push_back(start + t * u);
   inner.push_back(end);
   for (float t = voxel; t < join; t += voxel) inner.push_back(end + (t / join) * (junction - end));
   if (!tip_is_a) std::reverse(inner.begin(), inner.end());

@@ -45,16 +45,16 @@ struct GraphOptions {
   // points well past its junction (the junction lies more than continue_offset_ratio limb radii
   // off the piece's line), and whose line leaves the volume within continue_exit_ratio limb
   // radii without getting deeper than continue_depth_ratio limb radii (along a fused limb its own
-  // outer surface goes on beside the line), is continued along that line as far as a ball of
-  // continue_fit_ratio times the limb's radius still fits (the limb's end inside the fused
-  // region: the shoulder), then joined to the junction straight. A limb whose line runs on into
-  // the body (a thigh into the pelvis, the neck into the chest) is joined where the thinning
-  // joined it.
+  // outer surface goes on beside the line), is continued along that line to continue_cap_ratio
+  // limb radii short of where the line leaves the volume (the limb's end inside the fused
+  // region: the shoulder joint, under the top of the shoulder), then joined to the junction
+  // straight. A limb whose line runs on into the body (a thigh into the pelvis, the neck into
+  // the chest) is joined where the thinning joined it.
   bool continue_limbs = true;
   double continue_offset_ratio = 3.0;
   double continue_exit_ratio = 8.0;
   double continue_depth_ratio = 1.5;
-  double continue_fit_ratio = 1.0;
+  double continue_cap_ratio = 1.5;
   int smoothing_passes = 2;  // [1/4 1/2 1/4] passes over the inner points of every part
 };
 

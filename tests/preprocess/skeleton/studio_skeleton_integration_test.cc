@@ -356,6 +356,25 @@ TEST(SkeletonStudioIntegration, DISABLED_SoldierWalkAndRunHaveTheHumanTopology) 
   }
 }
 
+// Walking, an upper arm swung forward or back lies against the chest or the back, and the hull
+// fuses them; along the fused stretch the hull is thinner than the free arm is thick, so the
+// limb continuation must not stop where a ball of the free arm's radius stops fitting. These are
+// the dense survey's walk frames 2 and 14 (24 fps); on the second the old rule (stop where that
+// ball stops fitting) left the right upper arm covered along 53 % and a point 7.1 cm from every
+// bone (docs/skeletons.md, "Session 9").
+TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) {
+  if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
+  mugen::test::TempDir dir;
+  recordAndReconstruct(dir, "walk", "--actor builtin --motion walk --start 0.0833", 2, 2.0, 0.01);
+  if (HasFatalFailure()) return;
+  const ClipScore c =
+      scoreClip("walk", dir.str("clips/walk.clip"), dir.str("takes/walk"), std::nullopt, true);
+  print(c);
+  EXPECT_EQ(c.human, c.frames);
+  EXPECT_EQ(c.frames_all_near, c.frames) << "a point beyond 4 cm of every bone";
+  EXPECT_EQ(c.frames_covered, c.frames) << "a limb bone covered below 80 %";
+}
+
 // The survey's options: the defaults, each overridable from the environment (for tuning).
 SkeletonOptions surveyOptions() {
   SkeletonOptions o;
@@ -371,8 +390,8 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_TIP", o.thin.min_tip_radius_voxels);
   env("MUGEN_SKELETON_CONT_OFFSET", o.graph.continue_offset_ratio);
   env("MUGEN_SKELETON_CONT_EXIT", o.graph.continue_exit_ratio);
-  env("MUGEN_SKELETON_CONT_FIT", o.graph.continue_fit_ratio);
   env("MUGEN_SKELETON_CONT_DEPTH", o.graph.continue_depth_ratio);
+  env("MUGEN_SKELETON_CONT_CAP", o.graph.continue_cap_ratio);
   if (std::getenv("MUGEN_SKELETON_NO_CONT")) o.graph.continue_limbs = false;
   return o;
 }
