@@ -43,6 +43,34 @@ size_t openByBall(VoxelVolume& v, double radius_voxels) {
   return removed;
 }
 
+size_t restoreErasedLimbs(const VoxelVolume& before, VoxelVolume& opened, double radius_voxels,
+                          size_t min_voxels) {
+  VoxelVolume pieces = before;
+  openByBall(pieces, 0.5 * radius_voxels);
+  for (size_t i = 0; i < pieces.size(); ++i) pieces.inside[i] &= !opened.inside[i];
+  std::vector<int> labels;
+  const int n = countComponents26(pieces, &labels);
+  std::vector<size_t> sizes(n, 0);
+  std::vector<uint8_t> touches(n, 0);
+  for (size_t c = 0; c < pieces.size(); ++c) {
+    const int l = labels[c];
+    if (l < 0) continue;
+    ++sizes[l];
+    if (touches[l]) continue;
+    const auto [i, j, k] = pieces.coords(c);
+    for (int dk = -1; dk <= 1 && !touches[l]; ++dk)
+      for (int dj = -1; dj <= 1 && !touches[l]; ++dj)
+        for (int di = -1; di <= 1 && !touches[l]; ++di)
+          touches[l] = opened.at(i + di, j + dj, k + dk);
+  }
+  size_t added = 0;
+  for (size_t c = 0; c < pieces.size(); ++c) {
+    const int l = labels[c];
+    if (l >= 0 && touches[l] && sizes[l] >= min_voxels) opened.inside[c] = 1, ++added;
+  }
+  return added;
+}
+
 VoxelVolume downsampled(const VoxelVolume& v, int f) {
   if (f <= 1) return v;
   const int nx = (v.dims[0] + f - 1) / f, ny = (v.dims[1] + f - 1) / f, nz = (v.dims[2] + f - 1) / f;

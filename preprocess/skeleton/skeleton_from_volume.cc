@@ -15,6 +15,7 @@ nlohmann::json toJson(const SkeletonStats& s) {
   return {{"volume_voxels", s.volume_voxels},
           {"dropped_voxels", s.dropped_voxels},
           {"opened_voxels", s.opened_voxels},
+          {"restored_voxels", s.restored_voxels},
           {"open_radius", s.open_radius},
           {"skeleton_voxels", s.skeleton_voxels},
           {"parts", s.parts},
@@ -80,6 +81,10 @@ ThinResult prepareAndThin(const VoxelVolume& volume, const SkeletonOptions& opti
         stats.opened_voxels = removed;
         stats.dropped_voxels += dropped;
         stats.open_radius = radius;
+        if (options.restore_limb_fraction > 0)
+          stats.restored_voxels = restoreErasedLimbs(
+              kept, opened, radius / opened.voxel_size,
+              size_t(std::ceil(options.restore_limb_fraction * double(opened.insideCount()))));
         kept = std::move(opened);
         break;
       }

@@ -26,6 +26,10 @@ struct SkeletonOptions {
   // rounds off the wedges and ridges a visual hull grows where few cameras see the body (each
   // would leave a spur), and is thinner than a wrist.
   double open_radius = 0.025;
+  // Limbs the opening erases whole (thinner than its ball along all their length in the hull)
+  // are put back where an opening at half the radius keeps them, when they hold at least this
+  // fraction of the opened body's voxels (morphology.h, restoreErasedLimbs). 0: none.
+  double restore_limb_fraction = 0.0075;
 
   // Volumes finer than this (metres) are thinned at the nearest integer multiple of their voxel
   // size at or below it (0: at their own). A performer's skeleton needs no finer voxels than
@@ -50,6 +54,7 @@ struct SkeletonStats {
   size_t volume_voxels = 0;     // inside voxels given
   size_t dropped_voxels = 0;    // in components below min_component_fraction
   size_t opened_voxels = 0;     // removed by the opening
+  size_t restored_voxels = 0;   // put back: limbs the opening erased whole
   double open_radius = 0;       // metres: the opening's radius used (0: none)
   size_t skeleton_voxels = 0;   // after thinning
   GraphStats graph;

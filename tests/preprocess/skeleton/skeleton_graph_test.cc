@@ -323,6 +323,38 @@ TEST(SkeletonGraph, OpeningNeverSplitsTheBody) {
   EXPECT_LT(stats.open_radius, SkeletonOptions{}.open_radius);
 }
 
+// An arm the hull makes thinner than the opening's ball along all its length (4.4 cm across
+// against the ball's 5 cm, 1 % of the body): the opening erases it whole, and it is put back
+// where an opening at half the radius keeps it. A stub as thin but short (a bump, 0.2 %) is
+// not.
+TEST(SkeletonGraph, OpeningPutsBackALimbItErasedWhole) {
+  VoxelVolume v(80, 40, 110, 0.01);
+  drawCapsule(v, {20, 20, 15}, {20, 20, 95}, 14);  // trunk
+  drawCapsule(v, {30, 20, 60}, {75, 20, 60}, 2.2);  // arm
+  drawCapsule(v, {30, 20, 30}, {37, 20, 30}, 2.2);  // bump
+  auto endAt = [](const Skeleton& s, float x) {
+    bool found = false;
+    for (const auto& n : s.nodes)
+      found |= n.kind == SkeletonNode::Kind::kEndpoint && n.position.x() > x;
+    return found;
+  };
+  // The arm is short beside so thick a trunk: the short-limb rule would prune it.
+  SkeletonOptions options;
+  options.graph.short_limb_ratio = 0;
+  SkeletonStats stats;
+  const Skeleton s = skeletonFromVolume(v, options, &stats, "synthetic");
+  expectConsistent(s);
+  EXPECT_EQ(skeletonComponents(s), 1);
+  EXPECT_EQ(stats.open_radius, SkeletonOptions{}.open_radius);
+  EXPECT_TRUE(endAt(s, 0.65f)) << "the arm has no branch to its end";
+  EXPECT_GT(stats.restored_voxels, 300u);
+  EXPECT_LT(stats.restored_voxels, 900u) << "more than the arm came back";
+  options.restore_limb_fraction = 0;
+  const Skeleton erased = skeletonFromVolume(v, options, &stats, "synthetic");
+  EXPECT_FALSE(endAt(erased, 0.4f)) << "the figure's arm survived the opening";
+  EXPECT_EQ(stats.restored_voxels, 0u);
+}
+
 TEST(SkeletonGraph, EmptyVolumeGivesInvalidSkeleton) {
   const Skeleton s = skeletonOf(VoxelVolume(8, 8, 8, 0.005));
   EXPECT_FALSE(s.valid);

@@ -375,6 +375,28 @@ TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) 
   EXPECT_EQ(c.frames_covered, c.frames) << "a limb bone covered below 80 %";
 }
 
+// Jumping, both arms swing back; on the dense survey's jump frame 6 (15 fps) the hull's right
+// forearm is thinner than the opening's ball all along, so the opening erased it and the arm
+// ended at the elbow (docs/skeletons.md, "Session 9"). It is put back where an opening at half
+// the radius keeps it: the frame is human and its limbs covered. Without that (rethinned with
+// restore_limb_fraction 0) it is not.
+TEST(SkeletonStudioIntegration, JumpingForearmTheOpeningWouldEraseIsKept) {
+  if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
+  mugen::test::TempDir dir;
+  recordAndReconstruct(dir, "jump", "--actor builtin --motion jump --start 0.4", 1, 15.0, 0.01);
+  if (HasFatalFailure()) return;
+  const ClipScore c =
+      scoreClip("jump", dir.str("clips/jump.clip"), dir.str("takes/jump"), std::nullopt, true);
+  print(c);
+  EXPECT_EQ(c.human, 1);
+  EXPECT_EQ(c.frames_covered, 1) << "a limb bone covered below 80 %";
+  SkeletonOptions without;
+  without.restore_limb_fraction = 0;
+  const ClipScore w =
+      scoreClip("jump", dir.str("clips/jump.clip"), dir.str("takes/jump"), without, true);
+  EXPECT_EQ(w.human, 0) << "the forearm survives the opening anyway: the test no longer tests";
+}
+
 // The survey's options: the defaults, each overridable from the environment (for tuning).
 SkeletonOptions surveyOptions() {
   SkeletonOptions o;
@@ -382,6 +404,7 @@ SkeletonOptions surveyOptions() {
     if (const char* v = std::getenv(name)) value = std::atof(v);
   };
   env("MUGEN_SKELETON_OPEN", o.open_radius);
+  env("MUGEN_SKELETON_RESTORE", o.restore_limb_fraction);
   env("MUGEN_SKELETON_WORKING_VOXEL", o.working_voxel);
   env("MUGEN_SKELETON_SPUR", o.graph.spur_ratio);
   env("MUGEN_SKELETON_MERGE", o.graph.merge_ratio);
