@@ -8,14 +8,13 @@
 
 namespace mugen::skeleton {
 
-size_t openByBall(VoxelVolume& v, double radius_voxels) {
-  if (!(radius_voxels > 0)) return 0;
-  // squaredDistanceTransform counts everything beyond the box as outside, which for the second
-  // transform would mean "core": the margin keeps the box's edge farther than the radius.
+namespace {
+
+// Removes from `v` what a ball of `radius_voxels` cannot reach, given the squared distance to the
+// outside of `v` padded by `m` voxels (p). Returns the voxels removed.
+size_t openWith(VoxelVolume& v, const VoxelVolume& p, const std::vector<uint32_t>& to_outside,
+                int m, double radius_voxels) {
   const double r2 = radius_voxels * radius_voxels;
-  const int m = int(std::ceil(radius_voxels)) + 1;
-  VoxelVolume p = padded(v, m);
-  const std::vector<uint32_t> to_outside = squaredDistanceTransform(p);
   // The erosion: voxels whose ball of the radius lies inside. Its complement is what the second
   // transform measures from.
   VoxelVolume not_core = p;
@@ -43,10 +42,22 @@ size_t openByBall(VoxelVolume& v, double radius_voxels) {
   return removed;
 }
 
-size_t restoreErasedLimbs(const VoxelVolume& before, VoxelVolume& opened, double radius_voxels,
-                          size_t min_voxels) {
-  VoxelVolume pieces = before;
-  openByBall(pieces, 0.5 * radius_voxels);
+}  // namespace
+
+size_t openByBall(VoxelVolume& v, double radius_voxels, VoxelVolume* half) {
+  if (half) *half = v;
+  if (!(radius_voxels > 0)) return 0;
+  // squaredDistanceTransform counts everything beyond the box as outside, which for the second
+  // transform would mean "core": the margin keeps the box's edge farther than the radius.
+  const int m = int(std::ceil(radius_voxels)) + 1;
+  const VoxelVolume p = padded(v, m);
+  const std::vector<uint32_t> to_outside = squaredDistanceTransform(p);
+  if (half) openWith(*half, p, to_outside, m, 0.5 * radius_voxels);
+  return openWith(v, p, to_outside, m, radius_voxels);
+}
+
+size_t restoreErasedLimbs(const VoxelVolume& half_opened, VoxelVolume& opened, size_t min_voxels) {
+  VoxelVolume pieces = half_opened;
   for (size_t i = 0; i < pieces.size(); ++i) pieces.inside[i] &= !opened.inside[i];
   std::vector<int> labels;
   const int n = countComponents26(pieces, &labels);
@@ -79,15 +90,28 @@ VoxelVolume downsampled(const VoxelVolume& v, int f) {
   out.world_origin =
       v.world_origin + v.voxel_size * (Eigen::Vector3d(v.origin_ijk[0], v.origin_ijk[1], v.origin_ijk[2]) +
                                        Eigen::Vector3d::Constant(0.5 * (f - 1)));
-  std::vector<uint16_t> count(out.size(), 0);
-  for (int k = 0; k < v.dims[2]; ++k)
-    for (int j = 0; j < v.dims[1]; ++j) {
-      const uint8_t* row = &v.inside[v.index(0, j, k)];
-      uint16_t* dst = &count[out.index(0, j / f, k / f)];
-      for (int i = 0; i < v.dims[0]; ++i) dst[i / f] += row[i];
-    }
+  // One coarse row at a time: the f x f fine rows under it summed into counts per fine column,
+  // then f columns per coarse voxel.
   const int half = (f * f * f + 1) / 2;
-  for (size_t c = 0; c < out.size(); ++c) out.inside[c] = count[c] >= half;
+  std::vector<uint16_t> column(size_t(nx) * f, 0);
+  for (int ck = 0; ck < nz; ++ck)
+    for (int cj = 0; cj < ny; ++cj) {
+      std::fill(column.begin(), column.end(), 0);
+      bool any = false;
+      for (int k = ck * f; k < std::min(v.dims[2], (ck + 1) * f); ++k)
+        for (int j = cj * f; j < std::min(v.dims[1], (cj + 1) * f); ++j) {
+          const uint8_t* row = &v.inside[v.index(0, j, k)];
+          for (int i = 0; i < v.dims[0]; ++i) column[i] += row[i];
+          any = true;
+        }
+      if (!any) continue;
+      uint8_t* dst = &out.inside[out.index(0, cj, ck)];
+      for (int ci = 0; ci < nx; ++ci) {
+        int sum = 0;
+        for (int d = 0; d < f; ++d) sum += column[size_t(ci) * f + d];
+        dst[ci] = sum >= half;
+      }
+    }
   return out;
 }
 

@@ -12,17 +12,18 @@
 namespace mugen::skeleton {
 
 // Opens `v` in place by a ball of `radius_voxels` (<= 0: nothing). Returns the voxels removed.
-size_t openByBall(VoxelVolume& v, double radius_voxels);
+// With `half`, also writes there `v` opened by a ball of half the radius (one distance
+// transform serves both).
+size_t openByBall(VoxelVolume& v, double radius_voxels, VoxelVolume* half = nullptr);
 
 // Puts back the limbs an opening erased whole. A hull can make a limb (a forearm swung behind
 // the back) thinner than the opening's ball along all its length; the opening then removes it
 // entirely, where it should only have rounded off the hull's wedges and bumps. The voxels that
-// an opening of `before` by half of `radius_voxels` keeps and `opened` lacks form pieces; each
-// of at least `min_voxels` voxels that touches `opened` is added to it (a forearm is about 1 %
-// of a body; smaller pieces, bumps and the edges of wedges, stay removed). Returns the voxels
-// added.
-size_t restoreErasedLimbs(const VoxelVolume& before, VoxelVolume& opened, double radius_voxels,
-                          size_t min_voxels);
+// `half_opened` (the same volume opened by half the radius, openByBall's `half`) has and
+// `opened` lacks form pieces; each of at least `min_voxels` voxels that touches `opened` is
+// added to it (a forearm is about 1 % of a body; smaller pieces, bumps and the edges of wedges,
+// stay removed). Returns the voxels added.
+size_t restoreErasedLimbs(const VoxelVolume& half_opened, VoxelVolume& opened, size_t min_voxels);
 
 // The volume at `factor` times the voxel size: a coarse voxel is inside when at least half of
 // its factor^3 fine voxels are (so the surface neither grows nor shrinks on average). World

@@ -75,7 +75,9 @@ ThinResult prepareAndThin(const VoxelVolume& volume, const SkeletonOptions& opti
       const int before = countComponents26(kept);
       for (double radius = options.open_radius; radius > options.open_radius / 5; radius /= 2) {
         VoxelVolume opened = kept;
-        const size_t removed = openByBall(opened, radius / opened.voxel_size);
+        VoxelVolume half;
+        const size_t removed = openByBall(opened, radius / opened.voxel_size,
+                                          options.restore_limb_fraction > 0 ? &half : nullptr);
         const size_t dropped = dropSmallComponents(opened, options.min_component_fraction);
         if (countComponents26(opened) > before) continue;
         stats.opened_voxels = removed;
@@ -83,7 +85,7 @@ ThinResult prepareAndThin(const VoxelVolume& volume, const SkeletonOptions& opti
         stats.open_radius = radius;
         if (options.restore_limb_fraction > 0)
           stats.restored_voxels = restoreErasedLimbs(
-              kept, opened, radius / opened.voxel_size,
+              half, opened,
               size_t(std::ceil(options.restore_limb_fraction * double(opened.insideCount()))));
         kept = std::move(opened);
         break;

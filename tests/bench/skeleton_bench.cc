@@ -114,6 +114,9 @@ void BM_Skeleton(benchmark::State& state) {
   sk::SkeletonOptions options;
   if (state.range(1) == 0) options.working_voxel = 0;
   double cpu_ms = 0, wall_ms = 0;
+  // One frame first, untimed: a reconstruction thins frame after frame, so the thread pool and
+  // the allocator are warm for all but the first.
+  benchmark::DoNotOptimize(sk::skeletonFromVolume(v, options, &stats, "bench"));
   for (auto _ : state) {
     const double c0 = processCpuMs(), w0 = wallMs();
     s = sk::skeletonFromVolume(v, options, &stats, "bench");

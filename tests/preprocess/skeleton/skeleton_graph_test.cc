@@ -285,6 +285,32 @@ TEST(SkeletonGraph, ShortSpurEndingLowIsPrunedTheHeadKept) {
   EXPECT_FALSE(flap) << "the flap survived";
 }
 
+// The working-voxel resampling against its definition (a coarse voxel is inside when at least
+// half of its block is), on boxes whose sizes are not multiples of the factor.
+TEST(SkeletonMorphology, DownsampledKeepsBlocksAtLeastHalfInside) {
+  VoxelVolume v(23, 17, 31, 0.005);
+  v.origin_ijk = {4, -7, 2};
+  uint32_t seed = 12345;
+  for (auto& x : v.inside) x = ((seed = seed * 1664525u + 1013904223u) >> 28) < 7;
+  for (int f : {2, 3}) {
+    const VoxelVolume d = downsampled(v, f);
+    ASSERT_EQ(d.dims[0], (23 + f - 1) / f);
+    ASSERT_EQ(d.dims[1], (17 + f - 1) / f);
+    ASSERT_EQ(d.dims[2], (31 + f - 1) / f);
+    EXPECT_DOUBLE_EQ(d.voxel_size, 0.005 * f);
+    for (int k = 0; k < d.dims[2]; ++k)
+      for (int j = 0; j < d.dims[1]; ++j)
+        for (int i = 0; i < d.dims[0]; ++i) {
+          int n = 0;
+          for (int c = 0; c < f; ++c)
+            for (int b = 0; b < f; ++b)
+              for (int a = 0; a < f; ++a) n += v.at(i * f + a, j * f + b, k * f + c);
+          ASSERT_EQ(d.at(i, j, k), n >= (f * f * f + 1) / 2 ? 1 : 0)
+              << "factor " << f << " at " << i << "," << j << "," << k;
+        }
+  }
+}
+
 // The opening removes what a ball of its radius cannot reach (a thin rod, a ridge) and leaves
 // the body, also where the body touches the box's edge.
 TEST(SkeletonMorphology, OpeningRemovesThinRodsKeepsTheBody) {
