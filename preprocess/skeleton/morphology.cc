@@ -1,40 +1,83 @@
 #include "preprocess/skeleton/morphology.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
-#include "preprocess/skeleton/distance.h"
 
 namespace mugen::skeleton {
 
 namespace {
 
-// Removes from `v` what a ball of `radius_voxels` cannot reach, given the squared distance to the
-// outside of `v` padded by `m` voxels (p). Returns the voxels removed.
-size_t openWith(VoxelVolume& v, const VoxelVolume& p, const std::vector<uint32_t>& to_outside,
-                int m, double radius_voxels) {
+// The lattice offsets within a ball: (di, dj, dk) with di² + dj² + dk² <= radius², as index
+// steps in a box with row length nx and slice size nxy, and the extent in voxels.
+struct Ball {
+  std::vector<std::array<int, 3>> offsets;
+  int reach = 0;
+};
+
+Ball ballOf(double radius_voxels) {
+  Ball b;
   const double r2 = radius_voxels * radius_voxels;
-  // The erosion: voxels whose ball of the radius lies inside. Its complement is what the second
-  // transform measures from.
-  VoxelVolume not_core = p;
-  size_t core = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const bool deep = p.inside[i] && double(to_outside[i]) > r2;
-    not_core.inside[i] = !deep;
-    core += deep;
-  }
+  b.reach = int(std::floor(radius_voxels));
+  for (int dk = -b.reach; dk <= b.reach; ++dk)
+    for (int dj = -b.reach; dj <= b.reach; ++dj)
+      for (int di = -b.reach; di <= b.reach; ++di)
+        if ((di || dj || dk) && double(di * di + dj * dj + dk * dk) <= r2)
+          b.offsets.push_back({di, dj, dk});
+  // Nearest first: most tests end at the first offset that decides them.
+  std::sort(b.offsets.begin(), b.offsets.end(), [](const auto& x, const auto& y) {
+    return x[0] * x[0] + x[1] * x[1] + x[2] * x[2] < y[0] * y[0] + y[1] * y[1] + y[2] * y[2];
+  });
+  return b;
+}
+
+// Opens `v` by `ball`: the erosion keeps the inside voxels whose every ball offset is inside
+// (beyond the box is outside), the dilation keeps the inside voxels within the ball of a kept
+// one. Equivalent to comparing exact squared distances with the radius², as both are lattice
+// distances. Returns the voxels removed; nothing when no voxel is that deep.
+size_t openWith(VoxelVolume& v, const Ball& ball) {
+  const int nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
+  const int r = ball.reach;
+  std::vector<uint8_t> core(v.size(), 0);
+  size_t cores = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const size_t c = v.index(i, j, k);
+        if (!v.inside[c]) continue;
+        // Away from the box's faces the offsets stay inside it.
+        const bool interior = i >= r && j >= r && k >= r && i < nx - r && j < ny - r && k < nz - r;
+        bool deep = true;
+        for (const auto& o : ball.offsets) {
+          const bool in = interior ? v.inside[v.index(i + o[0], j + o[1], k + o[2])] != 0
+                                   : v.at(i + o[0], j + o[1], k + o[2]) != 0;
+          if (!in) {
+            deep = false;
+            break;
+          }
+        }
+        core[c] = deep;
+        cores += deep;
+      }
+  if (cores == 0) return 0;  // nothing is as thick as the ball: keep the body as it is
   size_t removed = 0;
-  if (core == 0) {
-    // Nothing is as thick as the ball: the opening would erase the body. Keep it as it is.
-    return 0;
-  }
-  const std::vector<uint32_t> to_core = squaredDistanceTransform(not_core);
-  for (int k = 0; k < v.dims[2]; ++k)
-    for (int j = 0; j < v.dims[1]; ++j)
-      for (int i = 0; i < v.dims[0]; ++i) {
-        const size_t c = v.index(i, j, k), q = p.index(i + m, j + m, k + m);
-        if (v.inside[c] && not_core.inside[q] && double(to_core[q]) > r2) {
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const size_t c = v.index(i, j, k);
+        if (!v.inside[c] || core[c]) continue;
+        bool reached = false;
+        for (const auto& o : ball.offsets) {
+          const int a = i + o[0], b = j + o[1], d = k + o[2];
+          if (a >= 0 && b >= 0 && d >= 0 && a < nx && b < ny && d < nz && core[v.index(a, b, d)]) {
+            reached = true;
+            break;
+          }
+        }
+        if (!reached) {
           v.inside[c] = 0;
           ++removed;
         }
@@ -47,13 +90,8 @@ size_t openWith(VoxelVolume& v, const VoxelVolume& p, const std::vector<uint32_t
 size_t openByBall(VoxelVolume& v, double radius_voxels, VoxelVolume* half) {
   if (half) *half = v;
   if (!(radius_voxels > 0)) return 0;
-  // squaredDistanceTransform counts everything beyond the box as outside, which for the second
-  // transform would mean "core": the margin keeps the box's edge farther than the radius.
-  const int m = int(std::ceil(radius_voxels)) + 1;
-  const VoxelVolume p = padded(v, m);
-  const std::vector<uint32_t> to_outside = squaredDistanceTransform(p);
-  if (half) openWith(*half, p, to_outside, m, 0.5 * radius_voxels);
-  return openWith(v, p, to_outside, m, radius_voxels);
+  if (half) openWith(*half, ballOf(0.5 * radius_voxels));
+  return openWith(v, ballOf(radius_voxels));
 }
 
 size_t restoreErasedLimbs(const VoxelVolume& half_opened, VoxelVolume& opened, size_t min_voxels) {

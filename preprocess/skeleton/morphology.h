@@ -1,6 +1,8 @@
-// Morphological opening of a voxel volume by a ball, through two exact distance transforms:
-// the erosion keeps the voxels deeper than the radius, the dilation grows them back by the
-// radius. What the opening removes is everything a ball of that radius cannot reach: the ridges
+// Morphological opening of a voxel volume by a ball of lattice offsets: the erosion keeps the
+// voxels deeper than the radius (every voxel within the radius inside; exact Euclidean distances
+// on the lattice), the dilation grows them back by the radius. The ball's radii here are a few
+// voxels, so scanning its offsets from the inside voxels is cheaper than two distance
+// transforms over the whole box (which it replaced in session 9, with the same result). What the opening removes is everything a ball of that radius cannot reach: the ridges
 // and wedges a visual hull grows where few cameras see the body, and bumps thinner than the
 // ball. Those are what would otherwise leave spurs in the skeleton.
 #pragma once
@@ -12,8 +14,7 @@
 namespace mugen::skeleton {
 
 // Opens `v` in place by a ball of `radius_voxels` (<= 0: nothing). Returns the voxels removed.
-// With `half`, also writes there `v` opened by a ball of half the radius (one distance
-// transform serves both).
+// With `half`, also writes there `v` opened by a ball of half the radius.
 size_t openByBall(VoxelVolume& v, double radius_voxels, VoxelVolume* half = nullptr);
 
 // Puts back the limbs an opening erased whole. A hull can make a limb (a forearm swung behind

@@ -285,6 +285,55 @@ TEST(SkeletonGraph, ShortSpurEndingLowIsPrunedTheHeadKept) {
   EXPECT_FALSE(flap) << "the flap survived";
 }
 
+// The opening against its definition, by brute force: a voxel is core when every voxel within
+// the radius (Euclidean, on the lattice; beyond the box is outside) is inside, and stays when a
+// core voxel lies within the radius. Random blobs touching the box's faces, several radii, and
+// the half-radius opening written beside.
+TEST(SkeletonMorphology, OpeningEqualsItsDefinition) {
+  uint32_t seed = 777;
+  auto rnd = [&] { return (seed = seed * 1664525u + 1013904223u) >> 8; };
+  VoxelVolume v(22, 19, 25, 0.01);
+  for (int b = 0; b < 14; ++b)
+    drawBall(v, {double(rnd() % 22), double(rnd() % 19), double(rnd() % 25)}, 1.5 + (rnd() % 40) / 10.0);
+  auto reference = [](const VoxelVolume& in, double radius) {
+    const double r2 = radius * radius;
+    const int reach = int(std::ceil(radius));
+    VoxelVolume core = in, out = in;
+    bool any = false;
+    for (int k = 0; k < in.dims[2]; ++k)
+      for (int j = 0; j < in.dims[1]; ++j)
+        for (int i = 0; i < in.dims[0]; ++i) {
+          bool deep = in.at(i, j, k);
+          for (int c = -reach; c <= reach && deep; ++c)
+            for (int b = -reach; b <= reach && deep; ++b)
+              for (int a = -reach; a <= reach && deep; ++a)
+                if (a * a + b * b + c * c <= r2) deep = in.at(i + a, j + b, k + c);
+          core.set(i, j, k, deep);
+          any |= deep;
+        }
+    if (!any) return in;
+    for (int k = 0; k < in.dims[2]; ++k)
+      for (int j = 0; j < in.dims[1]; ++j)
+        for (int i = 0; i < in.dims[0]; ++i) {
+          bool reached = false;
+          for (int c = -reach; c <= reach && !reached; ++c)
+            for (int b = -reach; b <= reach && !reached; ++b)
+              for (int a = -reach; a <= reach && !reached; ++a)
+                reached = a * a + b * b + c * c <= r2 && core.at(i + a, j + b, k + c);
+          out.set(i, j, k, in.at(i, j, k) && reached);
+        }
+    return out;
+  };
+  for (double radius : {1.0, 1.25, 2.5, 3.2}) {
+    VoxelVolume opened = v, half;
+    const size_t removed = openByBall(opened, radius, &half);
+    const VoxelVolume want = reference(v, radius), want_half = reference(v, 0.5 * radius);
+    EXPECT_EQ(removed, v.insideCount() - want.insideCount()) << "radius " << radius;
+    EXPECT_TRUE(opened.inside == want.inside) << "radius " << radius;
+    EXPECT_TRUE(half.inside == want_half.inside) << "half of radius " << radius;
+  }
+}
+
 // The working-voxel resampling against its definition (a coarse voxel is inside when at least
 // half of its block is), on boxes whose sizes are not multiples of the factor.
 TEST(SkeletonMorphology, DownsampledKeepsBlocksAtLeastHalfInside) {
