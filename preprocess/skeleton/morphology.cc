@@ -6,13 +6,12 @@
 #include <cstdint>
 #include <vector>
 
-
 namespace mugen::skeleton {
 
 namespace {
 
-// The lattice offsets within a ball: (di, dj, dk) with di² + dj² + dk² <= radius², as index
-// steps in a box with row length nx and slice size nxy, and the extent in voxels.
+// The lattice offsets within a ball, the centre left out: (di, dj, dk) with
+// di² + dj² + dk² <= radius², and the largest |di| among them.
 struct Ball {
   std::vector<std::array<int, 3>> offsets;
   int reach = 0;
