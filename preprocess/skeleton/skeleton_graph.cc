@@ -391,65 +391,87 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
   // The limb's proximal axis: the last straight piece, before the one into the junction, that
   // is at least twice as long as the limb is thick there (shorter ones are the corner the
   // thinning rounded). Its end is where the thinning's curve left the limb.
-  size_t a = 0, p = 0;
-  float r_limb = 0;
-  for (size_t k = keys.size() - 2; k >= 1 && p == 0; --k) {
-    // The limb's radius: the median over the piece's proximal half (limbs taper to their tips).
+  struct Piece {
+    size_t from, to;
+    float radius;  // the median over the piece's proximal half (limbs taper to their tips)
+    bool long_enough;
+  };
+  std::vector<Piece> pieces;  // proximal first
+  for (size_t k = keys.size() - 2; k >= 1; --k) {
     const size_t from = keys[k - 1], to = keys[k];
     const float rad = median(std::vector<float>(r.begin() + (from + to) / 2, r.begin() + to + 1));
-    if (to >= from + 3 && rad > 0 && (pts[to] - pts[from]).norm() >= 2 * rad)
-      a = from, p = to, r_limb = rad;
+    pieces.push_back(
+        {from, to, rad, to >= from + 3 && rad > 0 && (pts[to] - pts[from]).norm() >= 2 * rad});
   }
-  if (p == 0) return false;
-  // The axis: the principal direction of the piece's points within four limb radii of its end
-  // (a piece may run on, within the tolerance, round a slightly bent elbow), through their mean.
-  while (a + 3 < p && (pts[p] - pts[a]).norm() > 4 * r_limb) ++a;
-  Eigen::Vector3f mean(0, 0, 0);
-  for (size_t i = a; i <= p; ++i) mean += pts[i];
-  mean /= float(p - a + 1);
-  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-  for (size_t i = a; i <= p; ++i) cov += (pts[i] - mean) * (pts[i] - mean).transpose();
-  Eigen::Vector3f u = pts[p] - pts[a];
-  for (int it = 0; it < 20; ++it) u = (cov * u).normalized();  // power iteration
-  if ((pts[p] - pts[a]).dot(u) < 0) u = -u;
-  const Eigen::Vector3f start = mean + (pts[p] - mean).dot(u) * u;
-  const Eigen::Vector3f to_j = junction - start;
-  const float offset = (to_j - to_j.dot(u) * u).norm();
-  if (offset < o.continue_offset_ratio * r_limb) return false;  // the limb points at its junction
-  // Along the axis to where the line leaves the volume.
-  const float step = 0.5f * voxel;
-  const float max_len = float(o.continue_exit_ratio) * r_limb;
-  float exit_t = 0, deepest = 0;
-  bool exits = false;
-  for (float t = 0; t <= max_len; t += step) {
-    const float rad = field.at(start + t * u);
-    if (rad <= 0) {
-      exits = true;
-      exit_t = t;
-      break;
+  // Continues the part along piece [a, p] of a limb of radius r_limb; false (the part unchanged)
+  // where a test fails.
+  auto along = [&](size_t a, size_t p, float r_limb) -> bool {
+    // The axis: the principal direction of the piece's points within four limb radii of its end
+    // (a piece may run on, within the tolerance, round a slightly bent elbow), through their mean.
+    while (a + 3 < p && (pts[p] - pts[a]).norm() > 4 * r_limb) ++a;
+    Eigen::Vector3f mean(0, 0, 0);
+    for (size_t i = a; i <= p; ++i) mean += pts[i];
+    mean /= float(p - a + 1);
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    for (size_t i = a; i <= p; ++i) cov += (pts[i] - mean) * (pts[i] - mean).transpose();
+    Eigen::Vector3f u = pts[p] - pts[a];
+    for (int it = 0; it < 20; ++it) u = (cov * u).normalized();  // power iteration
+    if ((pts[p] - pts[a]).dot(u) < 0) u = -u;
+    const Eigen::Vector3f start = mean + (pts[p] - mean).dot(u) * u;
+    const Eigen::Vector3f to_j = junction - start;
+    const float offset = (to_j - to_j.dot(u) * u).norm();
+    if (offset < o.continue_offset_ratio * r_limb) return false;  // the limb points at its junction
+    // Along the axis to where the line leaves the volume.
+    const float step = 0.5f * voxel;
+    const float max_len = float(o.continue_exit_ratio) * r_limb;
+    float exit_t = 0, deepest = 0;
+    bool exits = false;
+    for (float t = 0; t <= max_len; t += step) {
+      const float rad = field.at(start + t * u);
+      if (rad <= 0) {
+        exits = true;
+        exit_t = t;
+        break;
+      }
+      deepest = std::max(deepest, rad);
     }
-    deepest = std::max(deepest, rad);
+    // Along a fused limb its own outer surface goes on, so the line stays about the limb's radius
+    // from the outside until it leaves; a line that gets much deeper runs into the body.
+    if (!exits || deepest > o.continue_depth_ratio * r_limb) return false;
+    // The limb's end lies under the surface where its line leaves: a capsule's axis ends one
+    // radius inside its cap, and the top of a shoulder is the deltoid over the joint.
+    const float reach = exit_t - float(o.continue_cap_ratio) * r_limb;
+    if (reach < voxel) return false;
+    const Eigen::Vector3f end = start + reach * u;
+    // The join from the limb's end to the junction must stay inside.
+    const float join = (junction - end).norm();
+    for (float t = 0; t < join; t += step)
+      if (field.at(end + (t / join) * (junction - end)) <= 0) return false;
+    std::vector<Eigen::Vector3f> inner(pts.begin() + 1, pts.begin() + p + 1);
+    for (float t = voxel; t < reach; t += voxel) inner.push_back(start + t * u);
+    inner.push_back(end);
+    for (float t = voxel; t < join; t += voxel) inner.push_back(end + (t / join) * (junction - end));
+    if (!tip_is_a) std::reverse(inner.begin(), inner.end());
+    e.inner = std::move(inner);
+    for (const auto& q : e.inner) e.min_radius = std::min(e.min_radius, field.at(q));
+    return true;
+  };
+  for (size_t q = 0; q < pieces.size(); ++q) {
+    if (!pieces[q].long_enough) continue;
+    if (along(pieces[q].from, pieces[q].to, pieces[q].radius)) return true;
+    // A more proximal piece, too short for the fused body's thickness beside it but long for
+    // the limb's (see GraphOptions::continue_retry_proximal).
+    if (o.continue_retry_proximal)
+      for (size_t w = 0; w < q; ++w) {
+        const Piece& c = pieces[w];
+        if (c.to >= c.from + 3 && c.radius > 0 &&
+            (pts[c.to] - pts[c.from]).norm() >= 2 * pieces[q].radius &&
+            along(c.from, c.to, c.radius))
+          return true;
+      }
+    return false;
   }
-  // Along a fused limb its own outer surface goes on, so the line stays about the limb's radius
-  // from the outside until it leaves; a line that gets much deeper runs into the body.
-  if (!exits || deepest > o.continue_depth_ratio * r_limb) return false;
-  // The limb's end lies under the surface where its line leaves: a capsule's axis ends one
-  // radius inside its cap, and the top of a shoulder is the deltoid over the joint.
-  const float reach = exit_t - float(o.continue_cap_ratio) * r_limb;
-  if (reach < voxel) return false;
-  const Eigen::Vector3f end = start + reach * u;
-  // The join from the limb's end to the junction must stay inside.
-  const float join = (junction - end).norm();
-  for (float t = 0; t < join; t += step)
-    if (field.at(end + (t / join) * (junction - end)) <= 0) return false;
-  std::vector<Eigen::Vector3f> inner(pts.begin() + 1, pts.begin() + p + 1);
-  for (float t = voxel; t < reach; t += voxel) inner.push_back(start + t * u);
-  inner.push_back(end);
-  for (float t = voxel; t < join; t += voxel) inner.push_back(end + (t / join) * (junction - end));
-  if (!tip_is_a) std::reverse(inner.begin(), inner.end());
-  e.inner = std::move(inner);
-  for (const auto& q : e.inner) e.min_radius = std::min(e.min_radius, field.at(q));
-  return true;
+  return false;
 }
 
 void continueLimbs(Graph& g, const RadiusField& field, const GraphOptions& o, float voxel,

@@ -50,7 +50,15 @@ struct GraphOptions {
   // region: the shoulder joint, under the top of the shoulder), then joined to the junction
   // straight. A limb whose line runs on into the body (a thigh into the pelvis, the neck into
   // the chest) is joined where the thinning joined it.
+  // The straight piece that gives the line is the most proximal one at least twice as long as
+  // the limb is thick along it (shorter ones are the corner the thinning rounded). Where the
+  // fusion starts below the shoulder, the upper arm's piece is that thick only because the body
+  // beside it is (walking, an arm swung against the chest), so it is passed over for the forearm,
+  // whose line misses the shoulder. With continue_retry_proximal, when the chosen piece cannot
+  // be continued, each more proximal piece at least twice as long as the chosen one's radius is
+  // tried in its place (proximal first), with its own radius in the tests above.
   bool continue_limbs = true;
+  bool continue_retry_proximal = true;
   double continue_offset_ratio = 3.0;
   double continue_exit_ratio = 8.0;
   double continue_depth_ratio = 1.5;

@@ -113,6 +113,10 @@ struct FrameScore {
   int parts = 0, endpoints = 0, components = 0, loops = 0;
   size_t points = 0, points_near = 0;  // skeleton points, those within `tolerance` of a bone
   double max_distance = 0;             // metres, the farthest skeleton point from every bone
+  // Where that point is: the joint ending its nearest bone, and how far along its part it lies
+  // (0 at the part's start, 1 at its end).
+  std::string max_bone;
+  double max_along = 0;
   // Per limb bone (left upper arm, left lower arm, right ..., left upper leg, ...): the
   // fraction of its length with skeleton points beside it.
   std::map<std::string, double> coverage;
@@ -155,11 +159,16 @@ inline FrameScore scoreSkeleton(const Skeleton& s, const std::vector<TruthJoint>
   if (f.endpoints != 5) f.why += " " + std::to_string(f.endpoints) + " endpoints;";
 
   for (const auto& p : s.parts)
-    for (const auto& q : p.points) {
-      const double d = nearestBone(joints, q.cast<double>());
+    for (size_t i = 0; i < p.points.size(); ++i) {
+      int bone = -1;
+      const double d = nearestBone(joints, p.points[i].cast<double>(), &bone);
       ++f.points;
       f.points_near += d <= tolerance;
-      f.max_distance = std::max(f.max_distance, d);
+      if (d > f.max_distance) {
+        f.max_distance = d;
+        f.max_bone = bone >= 0 ? joints[bone].name : "";
+        f.max_along = p.points.size() > 1 ? double(i) / double(p.points.size() - 1) : 0;
+      }
     }
 
   for (int j = 0; j < int(joints.size()); ++j) {

@@ -227,8 +227,10 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
       std::string cov;
       for (const auto& [bone, frac] : fs.coverage)
         if (frac < 0.8) cov += " " + bone + "=" + std::to_string(int(frac * 100)) + "%";
-      std::printf("  %s frame %u: %d parts, %d endpoints, max %.1f cm;%s%s\n", name.c_str(), i,
-                  fs.parts, fs.endpoints, fs.max_distance * 100, fs.why.c_str(), cov.c_str());
+      std::printf("  %s frame %u: %d parts, %d endpoints, max %.1f cm (bone to %s, %.0f %% along "
+                  "its part);%s%s\n",
+                  name.c_str(), i, fs.parts, fs.endpoints, fs.max_distance * 100,
+                  fs.max_bone.c_str(), fs.max_along * 100, fs.why.c_str(), cov.c_str());
     }
   }
   for (const auto& [p, n] : c.parts)
@@ -359,13 +361,17 @@ TEST(SkeletonStudioIntegration, DISABLED_SoldierWalkAndRunHaveTheHumanTopology) 
 // Walking, an upper arm swung forward or back lies against the chest or the back, and the hull
 // fuses them; along the fused stretch the hull is thinner than the free arm is thick, so the
 // limb continuation must not stop where a ball of the free arm's radius stops fitting. These are
-// the dense survey's walk frames 2 and 14 (24 fps); on the second the old rule (stop where that
+// the dense survey's walk frames 13 and 14 (24 fps). On frame 14 the old rule (stop where that
 // ball stops fitting) left the right upper arm covered along 53 % and a point 7.1 cm from every
-// bone (docs/skeletons.md, "Session 9").
+// bone. On frame 13 the left upper arm's straight piece is shorter than twice the fused body's
+// radius beside it, so the forearm's line was tried, and failed: the upper arm was covered along
+// 62 %, a point 5.6 cm off. The upper arm's piece is tried next (continue_retry_proximal), and
+// without that the frame misses (docs/skeletons.md, "Session 10").
 TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
-  recordAndReconstruct(dir, "walk", "--actor builtin --motion walk --start 0.0833", 2, 2.0, 0.01);
+  recordAndReconstruct(dir, "walk", "--actor builtin --motion walk --start 0.541667", 2, 24.0,
+                       0.01);
   if (HasFatalFailure()) return;
   const ClipScore c =
       scoreClip("walk", dir.str("clips/walk.clip"), dir.str("takes/walk"), std::nullopt, true);
@@ -373,6 +379,12 @@ TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) 
   EXPECT_EQ(c.human, c.frames);
   EXPECT_EQ(c.frames_all_near, c.frames) << "a point beyond 4 cm of every bone";
   EXPECT_EQ(c.frames_covered, c.frames) << "a limb bone covered below 80 %";
+  SkeletonOptions without;
+  without.graph.continue_retry_proximal = false;
+  const ClipScore w =
+      scoreClip("walk", dir.str("clips/walk.clip"), dir.str("takes/walk"), without, true);
+  EXPECT_EQ(w.frames_covered, c.frames - 1)
+      << "frame 13's upper arm is covered without the retry: the test no longer tests it";
 }
 
 // Jumping, both arms swing back; on the dense survey's jump frame 6 (15 fps) the hull's right
@@ -416,6 +428,7 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_CONT_DEPTH", o.graph.continue_depth_ratio);
   env("MUGEN_SKELETON_CONT_CAP", o.graph.continue_cap_ratio);
   if (std::getenv("MUGEN_SKELETON_NO_CONT")) o.graph.continue_limbs = false;
+  if (std::getenv("MUGEN_SKELETON_NO_RETRY")) o.graph.continue_retry_proximal = false;
   return o;
 }
 
