@@ -171,14 +171,23 @@ void addStudioCommands(CLI::App& app) {
                   "capture volume (checked to be seen whole by every camera)");
   mk->add_option("--name", spec.name, "rig name")->capture_default_str();
   mk->add_option("--cameras", spec.cameras, "camera count")->capture_default_str()->check(CLI::Range(1, 64));
-  mk->add_option("--radius", spec.ring_radius_m, "ring radius, metres")->capture_default_str();
+  mk->add_option("--radius", spec.ring_radii_m,
+                 "ring radii, metres: camera i stands at the (i mod count)-th from the centre")
+      ->expected(1, 64)->capture_default_str();
   mk->add_option("--camera-height", spec.camera_heights_m,
                  "camera heights, metres: camera i hangs at the (i mod count)-th")
       ->expected(1, 64)->capture_default_str();
   mk->add_option("--aim-height", spec.aim_heights_m,
                  "heights the cameras aim at above the centre, metres, cycled like --camera-height")
       ->expected(1, 64)->capture_default_str();
-  mk->add_option("--first-azimuth", spec.first_azimuth_deg, "azimuth of cam00, degrees from +X")->capture_default_str();
+  auto* first_az = mk->add_option("--first-azimuth", spec.first_azimuth_deg,
+                 "azimuth of cam00, degrees from +X; the others evenly spaced after it")
+      ->capture_default_str();
+  mk->add_option("--azimuths", spec.azimuths_deg,
+                 "every camera's azimuth, degrees from +X, one per camera (instead of "
+                 "--first-azimuth's even spacing)")
+      ->expected(1, 64)
+      ->excludes(first_az);
   mk->add_option("--width", spec.width, "image width, pixels")->capture_default_str();
   mk->add_option("--height", spec.height, "image height, pixels (not metres)")->capture_default_str();
   mk->add_option("--hfov", spec.hfov_deg, "horizontal field of view, degrees")->capture_default_str();

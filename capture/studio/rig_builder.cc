@@ -12,21 +12,28 @@ Rig makeRingRig(const RingRigSpec& s) {
   MUGEN_CHECK(s.cameras >= 1 && s.cameras <= 64, "ring rig", "camera count " << s.cameras);
   MUGEN_CHECK(s.width > 0 && s.height > 0, "ring rig", "image size " << s.width << "x" << s.height);
   MUGEN_CHECK(s.hfov_deg > 1 && s.hfov_deg < 170, "ring rig", "hfov " << s.hfov_deg);
-  MUGEN_CHECK(s.ring_radius_m > 0.1, "ring rig", "ring radius " << s.ring_radius_m);
-  MUGEN_CHECK(!s.camera_heights_m.empty() && !s.aim_heights_m.empty(), "ring rig",
-              "needs at least one camera height and one aim height");
+  MUGEN_CHECK(!s.ring_radii_m.empty() && !s.camera_heights_m.empty() && !s.aim_heights_m.empty(),
+              "ring rig", "needs at least one ring radius, one camera height and one aim height");
+  for (double r : s.ring_radii_m)
+    MUGEN_CHECK(r > 0.1, "ring rig", "ring radius " << r << " m (at least 0.1 m)");
+  MUGEN_CHECK(s.azimuths_deg.empty() || int(s.azimuths_deg.size()) == s.cameras, "ring rig",
+              s.azimuths_deg.size() << " azimuths for " << s.cameras
+                                    << " cameras (give one per camera, or none)");
   for (double h : s.camera_heights_m)
     MUGEN_CHECK(h > 0, "ring rig", "camera height " << h << " m is not above the floor");
   Rig rig;
   rig.name = s.name;
   const double f = s.width / 2.0 / std::tan(s.hfov_deg * M_PI / 360.0);
   for (int i = 0; i < s.cameras; ++i) {
-    const double az = (s.first_azimuth_deg + 360.0 * i / s.cameras) * M_PI / 180.0;
+    const double az = (s.azimuths_deg.empty() ? s.first_azimuth_deg + 360.0 * i / s.cameras
+                                              : s.azimuths_deg[i]) *
+                      M_PI / 180.0;
+    const double radius = s.ring_radii_m[i % s.ring_radii_m.size()];
     const double height = s.camera_heights_m[i % s.camera_heights_m.size()];
     const Eigen::Vector3d target(s.centre.x(), s.centre.y(),
                                  s.aim_heights_m[i % s.aim_heights_m.size()]);
-    const Eigen::Vector3d c(s.centre.x() + s.ring_radius_m * std::cos(az),
-                            s.centre.y() + s.ring_radius_m * std::sin(az), height);
+    const Eigen::Vector3d c(s.centre.x() + radius * std::cos(az),
+                            s.centre.y() + radius * std::sin(az), height);
     // A camera aimed straight up or down has no upright image orientation.
     MUGEN_CHECK((target - c).head<2>().norm() > 1e-3 * (target - c).norm(), "ring rig",
                 "camera " << i << " would look straight up or down");

@@ -14,12 +14,16 @@ namespace mugen::studio {
 struct RingRigSpec {
   std::string name = "studio8";
   int cameras = 8;
-  double ring_radius_m = 2.1;  // horizontal distance of each camera from the centre
-  // Camera i hangs at camera_heights_m[i % size] and looks at (centre, aim_heights_m[i % size]):
-  // several values make tiers (high cameras looking down, low ones looking level or up).
+  // Camera i stands ring_radii_m[i % size] from the centre, hangs at camera_heights_m[i % size]
+  // and looks at (centre, aim_heights_m[i % size]): several values make tiers (high cameras
+  // looking down, low ones looking level or up, farther out so that they see the whole volume).
+  std::vector<double> ring_radii_m = {2.1};
   std::vector<double> camera_heights_m = {2.8, 2.2};
   std::vector<double> aim_heights_m = {1.3};
-  double first_azimuth_deg = 22.5;  // of camera 0, counter-clockwise from +X
+  // Camera i's azimuth, degrees counter-clockwise from +X: azimuths_deg[i] when given (one per
+  // camera), else first_azimuth_deg + 360 i / cameras.
+  std::vector<double> azimuths_deg = {};
+  double first_azimuth_deg = 22.5;
   int width = 768, height = 1024;  // portrait: a standing performer is tall, not wide
   double hfov_deg = 61;
   Distortion distortion = {.k1 = -0.045, .k2 = 0.012, .p1 = 0, .p2 = 0, .k3 = 0};

@@ -91,8 +91,17 @@ TEST(StudioRigs, MakeRingRigMatchesTheShippedRigs) {
   four.hfov_deg = 60;
   four.volume_half_m = 0.55;
   four.volume_top_m = 1.9;
+  // rig-studio12.json: rig-studio8's cameras, then four at knee height on a wider ring.
+  RingRigSpec twelve;
+  twelve.name = "studio12";
+  twelve.cameras = 12;
+  twelve.azimuths_deg = {22.5, 67.5, 112.5, 157.5, 202.5, 247.5, 292.5, 337.5, 0, 90, 180, 270};
+  twelve.ring_radii_m = {2.1, 2.1, 2.1, 2.1, 2.1, 2.1, 2.1, 2.1, 2.7, 2.7, 2.7, 2.7};
+  twelve.camera_heights_m = {2.8, 2.2, 2.8, 2.2, 2.8, 2.2, 2.8, 2.2, 0.5, 0.5, 0.5, 0.5};
+  twelve.aim_heights_m = {1.3, 1.3, 1.3, 1.3, 1.3, 1.3, 1.3, 1.3, 1.1, 1.1, 1.1, 1.1};
   for (const auto& [file, spec] : {std::pair<std::string, RingRigSpec>{"rig-studio8.json", {}},
-                                   {"rig-studio4.json", four}}) {
+                                   {"rig-studio4.json", four},
+                                   {"rig-studio12.json", twelve}}) {
     const Rig shipped = Rig::load(test::sourceDir() + "/config/" + file);
     const Rig made = makeRingRig(spec);
     ASSERT_EQ(made.cameras.size(), shipped.cameras.size()) << file;
@@ -130,6 +139,25 @@ TEST(StudioRigs, TiersAndTheCylinderCheck) {
   EXPECT_THROW(makeRingRig(bad), Error);
   bad.camera_heights_m = {};
   EXPECT_THROW(makeRingRig(bad), Error);
+  RingRigSpec azimuths;  // one azimuth per camera, or none
+  azimuths.azimuths_deg = {0, 90, 180};
+  try {
+    makeRingRig(azimuths);
+    FAIL() << "three azimuths for eight cameras were taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("3 azimuths for 8 cameras"), std::string::npos)
+        << e.what();
+  }
+  azimuths.azimuths_deg = {10, 20, 30, 40, 50, 60, 70, 80};
+  azimuths.ring_radii_m = {2.1, 2.5};
+  const Rig fan = makeRingRig(azimuths);
+  for (size_t i = 0; i < fan.cameras.size(); ++i) {
+    const Eigen::Vector3d c = fan.cameras[i].center();
+    EXPECT_NEAR(c.head<2>().norm(), i % 2 ? 2.5 : 2.1, 1e-12) << fan.cameras[i].name;
+    EXPECT_NEAR(std::atan2(c.y(), c.x()) * 180 / M_PI, 10.0 * (i + 1), 1e-9) << fan.cameras[i].name;
+  }
+  azimuths.ring_radii_m = {2.1, 0};
+  EXPECT_THROW(makeRingRig(azimuths), Error);
 }
 
 SimRecordOptions baseOptions(const test::TempDir& tmp) {
