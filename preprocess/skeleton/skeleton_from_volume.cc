@@ -28,6 +28,7 @@ nlohmann::json toJson(const SkeletonStats& s) {
           {"dropped_loops", s.graph.dropped_loops},
           {"broken_loops", s.graph.broken_loops},
           {"continued_limbs", s.graph.continued_limbs},
+          {"sharpened_corners", s.graph.sharpened_corners},
           {"thin_ms", s.thin_ms},
           {"graph_ms", s.graph_ms}};
 }

@@ -45,6 +45,7 @@ struct SkeletonOptions {
     o.working_voxel = 0;
     o.graph.break_loops = false;
     o.graph.continue_limbs = false;
+    o.graph.sharpen_corners = false;
     o.graph.short_limb_ratio = 0;
     return o;
   }

@@ -474,6 +474,99 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
   return false;
 }
 
+// See GraphOptions::sharpen_corners. Returns the corners sharpened.
+int sharpenCorners(Graph& g, const RadiusField& field, const GraphOptions& o, float voxel) {
+  const auto deg = g.degrees();
+  const float min_cos = float(std::cos(o.corner_min_turn_deg * M_PI / 180.0));
+  const float span = float(o.corner_span_ratio), gap = float(o.corner_gap_ratio);
+  const float step = 0.5f * voxel;
+  // Whether the straight path x -> y stays inside the volume.
+  const auto inside = [&](const Eigen::Vector3f& x, const Eigen::Vector3f& y) {
+    const float len = (y - x).norm();
+    for (float t = 0; t <= len; t += step)
+      if (field.at(x + (len > 0 ? t / len : 0.f) * (y - x)) <= 0) return false;
+    return true;
+  };
+  int sharpened = 0;
+  for (auto& e : g.edges) {
+    if (!e.alive || e.a == e.b) continue;
+    std::vector<Eigen::Vector3f> pts{g.nodes[e.a].pos};
+    pts.insert(pts.end(), e.inner.begin(), e.inner.end());
+    pts.push_back(g.nodes[e.b].pos);
+    if (pts.size() < 8) continue;
+    std::vector<float> r(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) r[i] = field.at(pts[i]);
+    // The straight pieces, as for the limb continuation.
+    const float tol = std::max(1.5f * voxel, 0.35f * median(r));
+    std::vector<size_t> keys{0};
+    keyPoints(pts, 0, pts.size() - 1, tol, keys);
+    keys.push_back(pts.size() - 1);
+    const bool a_tip = deg[e.a] == 1, b_tip = deg[e.b] == 1;
+    std::vector<Eigen::Vector3f> out{pts[0]};
+    const auto copy = [&](size_t from, size_t to) {  // pts (from, to]
+      for (size_t i = from + 1; i <= to; ++i) out.push_back(pts[i]);
+    };
+    const auto line = [&](const Eigen::Vector3f& x, const Eigen::Vector3f& y) {  // (x, y]
+      const float len = (y - x).norm();
+      for (float t = voxel; t < len; t += voxel) out.push_back(x + (t / len) * (y - x));
+      out.push_back(y);
+    };
+    // Piece q is [keys[q], keys[q + 1]]; long: at least twice as long as the body is thick
+    // along it.
+    const size_t n = keys.size() - 1;
+    std::vector<float> radius(n);
+    std::vector<uint8_t> is_long(n);
+    for (size_t q = 0; q < n; ++q) {
+      radius[q] = median(std::vector<float>(r.begin() + keys[q], r.begin() + keys[q + 1] + 1));
+      is_long[q] = radius[q] > 0 && (pts[keys[q + 1]] - pts[keys[q]]).norm() >= 2 * radius[q];
+    }
+    bool changed = false;
+    size_t q = 0;
+    while (q < n) {
+      // Long pieces q and w > q + 1; what lies between them is the rounded stretch (the first
+      // long piece after q + 1, or q + 2).
+      size_t w = q + 2;
+      while (w < n && !is_long[w]) ++w;
+      const bool at_tip = (a_tip && q == 0) || (b_tip && w == n - 1);
+      if (is_long[q] && w < n && !at_tip) {
+        const size_t k0 = keys[q], k1 = keys[q + 1], k2 = keys[w], k3 = keys[w + 1];
+        const float rad = std::max(radius[q], radius[w]);
+        const Eigen::Vector3f u1 = (pts[k1] - pts[k0]).normalized();
+        const Eigen::Vector3f u3 = (pts[k3] - pts[k2]).normalized();
+        const float c = u1.dot(u3), den = 1 - c * c;
+        float stretch = 0;
+        for (size_t i = k1; i < k2; ++i) stretch += (pts[i + 1] - pts[i]).norm();
+        if (c <= min_cos && den > 1e-4f && stretch <= span * rad) {
+          // The closest points of the lines k1 + s u1 and k2 + t u3: the first goes on past
+          // k1 (s > 0), the second comes from before k2 (t < 0).
+          const Eigen::Vector3f d = pts[k1] - pts[k2];
+          const float s = (c * u3.dot(d) - u1.dot(d)) / den;
+          const float t = (u3.dot(d) - c * u1.dot(d)) / den;
+          const Eigen::Vector3f p1 = pts[k1] + s * u1, p3 = pts[k2] + t * u3;
+          const Eigen::Vector3f corner = 0.5f * (p1 + p3);
+          if (s > 0 && t < 0 && s <= span * rad && -t <= span * rad &&
+              (p1 - p3).norm() <= gap * rad && inside(pts[k1], corner) &&
+              inside(corner, pts[k2])) {
+            copy(k0, k1);
+            line(pts[k1], corner);
+            line(corner, pts[k2]);
+            changed = true;
+            q = w;
+            continue;
+          }
+        }
+      }
+      copy(keys[q], keys[q + 1]);
+      ++q;
+    }
+    if (!changed) continue;
+    e.inner.assign(out.begin() + 1, out.end() - 1);
+    for (const auto& q : e.inner) e.min_radius = std::min(e.min_radius, field.at(q));
+    ++sharpened;
+  }
+  return sharpened;
+}
+
 void continueLimbs(Graph& g, const RadiusField& field, const GraphOptions& o, float voxel,
                    GraphStats& stats) {
   const auto deg = g.degrees();
@@ -531,6 +624,9 @@ Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, G
     while (breakThinnestCycle(g, stats)) simplify(g, options, stats);
   if (options.continue_limbs)
     continueLimbs(g, field, options, float(thinned.skeleton.voxel_size), stats);
+  if (options.sharpen_corners)
+    stats.sharpened_corners =
+        sharpenCorners(g, field, options, float(thinned.skeleton.voxel_size));
   const auto deg = g.degrees();
   Skeleton s;
   std::vector<int> new_index(g.nodes.size(), -1);

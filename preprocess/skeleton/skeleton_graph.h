@@ -63,6 +63,20 @@ struct GraphOptions {
   double continue_exit_ratio = 8.0;
   double continue_depth_ratio = 1.5;
   double continue_cap_ratio = 1.5;
+  // A joint folded sharply (a squatting knee: the thigh lies over the calf) is one block in the
+  // volume, and the thinning rounds its corner off across the inside of the fold, so the bones
+  // near the joint are missed. With sharpen_corners, where a part's two straight pieces, each at
+  // least twice as long as the body is thick along it, turn by at least corner_min_turn_deg and
+  // are joined by a rounded stretch at most corner_span_ratio radii long, the stretch is
+  // replaced by the two lines extended to where they meet: when they pass within
+  // corner_gap_ratio radii of each other, the meeting point lies within corner_span_ratio radii
+  // of both pieces' ends, and the new path stays inside the volume. Not where the farther piece
+  // ends at the part's tip (an ankle or a wrist: the foot's curve runs under the ankle-to-toe
+  // line, and its corner would be under the heel).
+  bool sharpen_corners = true;
+  double corner_min_turn_deg = 60;
+  double corner_span_ratio = 3.0;
+  double corner_gap_ratio = 0.5;
   int smoothing_passes = 2;  // [1/4 1/2 1/4] passes over the inner points of every part
 };
 
@@ -70,6 +84,7 @@ struct GraphStats {
   int raw_endpoints = 0, raw_junctions = 0, raw_parts = 0;
   int pruned_spurs = 0, merged_junctions = 0, dropped_loops = 0, broken_loops = 0;
   int continued_limbs = 0;  // limb parts continued through a fused region (continue_limbs)
+  int sharpened_corners = 0;  // folded joints restored to their corner (sharpen_corners)
   int components = 0;  // connected components of the final graph
   int loops = 0;       // independent cycles: parts - nodes + components
 };

@@ -8,8 +8,10 @@
 #include <limits>
 
 #include "core/error.h"
+#include "preprocess/skeleton/distance.h"
 #include "preprocess/skeleton/morphology.h"
 #include "preprocess/skeleton/skeleton_from_volume.h"
+#include "preprocess/skeleton/thin.h"
 #include "preprocess/skeleton/volume_vdb.h"
 #include "tests/preprocess/skeleton/shapes.h"
 
@@ -253,6 +255,81 @@ TEST(SkeletonGraph, FusedArmIsContinuedUpToItsShoulder) {
     EXPECT_GT(cut, 0.05f) << "the figure's arm is not fused";
     EXPECT_LT(armPartDistance(after, side, shoulder), 0.025f) << "side " << side;
   }
+}
+
+// A leg folded as in a squat, at 1 cm voxels (metres below): the foot, the shin up and forward
+// to the knee, the thigh back over it to the hip (a turn of 128°), a trunk up from the hip, and
+// the calf pressed against the thigh behind the knee, so that the fold is one block. Its
+// skeleton is drawn as the studio hulls' thinning leaves it (docs/skeletons.md, "Session 10"):
+// along the shin to 6 cm short of the knee, then straight across the fold to the thigh's axis
+// 10 cm behind the knee, missing the knee by 5 cm.
+ThinResult foldedLeg() {
+  const Eigen::Vector3d lo(-0.2, -0.15, 0.0);
+  VoxelVolume body(71, 31, 116, 0.01, lo), curve = body;
+  auto cap = [&](Eigen::Vector3d a, Eigen::Vector3d b, double r) {
+    drawCapsule(body, (a - lo) / 0.01, (b - lo) / 0.01, r / 0.01);
+  };
+  const Eigen::Vector3d toe(0.15, 0, 0.05), ankle(0.03, 0, 0.1), knee(0.35, 0, 0.3),
+      hip(0, 0, 0.45), top(0, 0, 1.0);
+  cap(toe, ankle, 0.04);
+  cap(ankle, knee, 0.055);
+  cap(knee, hip, 0.065);
+  cap(hip, top + Eigen::Vector3d(0, 0, 0.05), 0.1);
+  cap(knee, {0.2, 0, 0.3}, 0.08);
+  const Eigen::Vector3d front = knee - 0.06 * (knee - ankle).normalized();
+  const Eigen::Vector3d behind = knee + 0.10 * (hip - knee).normalized();
+  const std::vector<Eigen::Vector3d> path{toe, ankle, front, behind, hip, top};
+  for (size_t k = 0; k + 1 < path.size(); ++k)
+    for (double t = 0; t <= 1; t += 0.002) {
+      const Eigen::Vector3d g = (path[k] + t * (path[k + 1] - path[k]) - lo) / 0.01;
+      curve.set(int(std::lround(g.x())), int(std::lround(g.y())), int(std::lround(g.z())), 1);
+    }
+  ThinOptions keep_tips;
+  keep_tips.min_tip_radius_voxels = 0;
+  ThinResult t = thin(curve, keep_tips, "folded leg curve");  // one voxel thick, both tips kept
+  // The body's distances, on the same box.
+  const VoxelVolume box = padded(body, 1);
+  EXPECT_EQ(box.dims, t.skeleton.dims);
+  t.squared_distance = squaredDistanceTransform(box);
+  return t;
+}
+
+float nearestPointDistance(const Skeleton& s, const Eigen::Vector3f& q) {
+  float best = std::numeric_limits<float>::infinity();
+  for (const auto& part : s.parts)
+    for (const auto& p : part.points) best = std::min(best, (p - q).norm());
+  return best;
+}
+
+// The performer defaults put the folded knee back at the corner where the shin's and the thigh's
+// lines meet; the ankle (its foot's piece ends at the toe) and the hip (its trunk's piece ends at
+// the top) keep their curve.
+TEST(SkeletonGraph, FoldedKneeIsSharpenedToItsCorner) {
+  const ThinResult thinned = foldedLeg();
+  if (HasFailure()) return;
+  GraphOptions rounded;
+  rounded.sharpen_corners = false;
+  const Skeleton before = buildSkeleton(thinned, rounded);
+  GraphStats stats;
+  const Skeleton after = buildSkeleton(thinned, GraphOptions{}, &stats);
+  expectConsistent(after);
+  EXPECT_EQ(after.parts.size(), before.parts.size());
+  EXPECT_EQ(endpoints(after), 2);
+  EXPECT_EQ(stats.sharpened_corners, 1);
+  const Eigen::Vector3f knee(0.35f, 0, 0.3f), ankle(0.03f, 0, 0.1f), hip(0, 0, 0.45f);
+  EXPECT_GT(nearestPointDistance(before, knee), 0.04f) << "the drawn curve does not miss the knee";
+  // The corner is the knee; the smoothing passes round it by 2 cm.
+  EXPECT_LT(nearestPointDistance(after, knee), 0.025f);
+  std::printf("knee: %.1f cm from the skeleton, sharpened %.1f cm\n",
+              100 * nearestPointDistance(before, knee), 100 * nearestPointDistance(after, knee));
+  EXPECT_NEAR(nearestPointDistance(after, ankle), nearestPointDistance(before, ankle), 1e-6f);
+  EXPECT_NEAR(nearestPointDistance(after, hip), nearestPointDistance(before, hip), 1e-6f);
+  // The same fold opened to a right angle is a joint's bend, not a fold: left alone.
+  GraphOptions strict;
+  strict.corner_min_turn_deg = 130;
+  GraphStats strict_stats;
+  buildSkeleton(thinned, strict, &strict_stats);
+  EXPECT_EQ(strict_stats.sharpened_corners, 0) << "the fold turns by less than 130 degrees";
 }
 
 // A hull grows flaps and folds where few cameras see between limbs (between the thighs and the
