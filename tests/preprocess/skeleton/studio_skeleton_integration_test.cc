@@ -11,6 +11,8 @@
 // stored volume with the current code, and prints the figures docs/skeletons.md quotes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -163,6 +165,7 @@ struct ClipScore {
   // MUGEN_SKELETON_TRUTH_SOLID: frames whose ground truth brings an arm (a leg) within one
   // voxel (1 cm) of the torso (the other leg).
   int frames_arm_touching = 0, frames_legs_touching = 0;
+  std::vector<test::FrameScore> frame_scores;  // one per frame, in order
 };
 
 // With `options` each frame's stored volume is thinned again; without, the clip's stored
@@ -212,6 +215,7 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
       fs.why = " no ground truth;";
     }
     ++c.frames;
+    c.frame_scores.push_back(fs);
     c.human += fs.human_topology;
     ++c.parts[fs.parts];
     if (last_parts >= 0) c.stable_steps += fs.parts == last_parts;
@@ -263,13 +267,14 @@ void print(const ClipScore& c) {
 // cameras leave wedges on the hull that no pruning undoes) and reconstructs them
 // (the skeleton hook as `mugen-preprocess reconstruct` sets it).
 void recordAndReconstruct(const mugen::test::TempDir& dir, const std::string& name,
-                          const std::string& actor_args, int frames, double fps, double voxel) {
+                          const std::string& actor_args, int frames, double fps, double voxel,
+                          const std::string& rig = "rig-studio8.json") {
   std::string out;
   const std::string take = dir.str("takes/" + name);
   ASSERT_EQ(mugen::test::runCommand(captureBin() + " record --backend sim " + actor_args +
                                         " --frames " + std::to_string(frames) + " --fps " +
                                         std::to_string(fps) + " --rig " +
-                                        mugen::test::sourceDir() + "/config/rig-studio8.json" +
+                                        mugen::test::sourceDir() + "/config/" + rig +
                                         " --out " + take + " --no-masks --samples 1 2>&1",
                                     &out),
             0)
@@ -409,6 +414,54 @@ TEST(SkeletonStudioIntegration, JumpingForearmTheOpeningWouldEraseIsKept) {
   EXPECT_EQ(w.human, 0) << "the forearm survives the opening anyway: the test no longer tests";
 }
 
+// The crouch's held squat (the dense survey's crouch frame 10, 8 fps): the thighs lie forward
+// over the calves, and no camera of the 8-camera rig sees between the knees (the lowest look
+// down 23°, and their rays between the knees land on a foot). Its hull joins both legs into one
+// block from the hips to the knees, whose curve skeleton runs down the middle: a thigh is left
+// uncovered (measured 2.4 %). With four cameras at knee height besides
+// (config/rig-studio12.json) the hull has the gap; the thinning then rounds each folded knee off
+// across the fold, and the sharpened corner (GraphOptions::sharpen_corners) puts it back: both
+// thighs covered along 90.5 % and 94.0 %, 79.8 % each without the sharpening
+// (docs/skeletons.md, "Session 10").
+TEST(SkeletonStudioIntegration, SquattingThighsNeedCamerasAtKneeHeight) {
+  if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
+  auto thighs = [](const ClipScore& c) {
+    EXPECT_EQ(c.frame_scores.size(), 1u);
+    if (c.frame_scores.empty()) return std::array<double, 2>{0, 0};
+    const auto& cov = c.frame_scores[0].coverage;
+    return std::array<double, 2>{cov.at("left_upper_leg"), cov.at("right_upper_leg")};
+  };
+  std::map<std::string, std::array<double, 2>> covered;
+  std::array<double, 2> rounded{};
+  for (const std::string rig : {"rig-studio8.json", "rig-studio12.json"}) {
+    mugen::test::TempDir dir;
+    recordAndReconstruct(dir, "crouch", "--actor builtin --motion crouch --start 1.25", 1, 8.0,
+                         0.01, rig);
+    if (HasFatalFailure()) return;
+    const ClipScore c = scoreClip("crouch", dir.str("clips/crouch.clip"), dir.str("takes/crouch"),
+                                  std::nullopt, true);
+    std::printf("%s: ", rig.c_str());
+    print(c);
+    EXPECT_EQ(c.human, 1) << rig;
+    covered[rig] = thighs(c);
+    std::printf("%s: thighs covered along %.1f %% and %.1f %%\n", rig.c_str(),
+                100 * covered[rig][0], 100 * covered[rig][1]);
+    if (rig == "rig-studio12.json") {
+      SkeletonOptions no_corners;
+      no_corners.graph.sharpen_corners = false;
+      rounded = thighs(scoreClip("crouch", dir.str("clips/crouch.clip"), dir.str("takes/crouch"),
+                                 no_corners, false));
+    }
+  }
+  const auto& low = covered["rig-studio12.json"];
+  EXPECT_GE(low[0], 0.8) << "left thigh";
+  EXPECT_GE(low[1], 0.8) << "right thigh";
+  EXPECT_LT(rounded[0] + rounded[1], low[0] + low[1]) << "the sharpened knees cover no more";
+  const auto& high = covered["rig-studio8.json"];
+  EXPECT_LT(std::min(high[0], high[1]), 0.2)
+      << "a thigh is covered through the 8-camera rig too: the test no longer tests the rig";
+}
+
 // The survey's options: the defaults, each overridable from the environment (for tuning).
 SkeletonOptions surveyOptions() {
   SkeletonOptions o;
@@ -429,6 +482,8 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_CONT_CAP", o.graph.continue_cap_ratio);
   if (std::getenv("MUGEN_SKELETON_NO_CONT")) o.graph.continue_limbs = false;
   if (std::getenv("MUGEN_SKELETON_NO_RETRY")) o.graph.continue_retry_proximal = false;
+  env("MUGEN_SKELETON_CORNER_TURN", o.graph.corner_min_turn_deg);
+  if (std::getenv("MUGEN_SKELETON_NO_SHARPEN")) o.graph.sharpen_corners = false;
   return o;
 }
 
