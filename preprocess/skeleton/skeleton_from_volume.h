@@ -46,6 +46,7 @@ struct SkeletonOptions {
     o.graph.break_loops = false;
     o.graph.continue_limbs = false;
     o.graph.sharpen_corners = false;
+    o.graph.one_end_per_foot = false;
     o.graph.short_limb_ratio = 0;
     return o;
   }

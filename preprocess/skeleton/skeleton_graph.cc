@@ -250,6 +250,15 @@ void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
       top = std::max(top, g.nodes[n].pos.z());
     }
     const float foot_level = bottom + float(o.short_limb_foot_fraction) * (top - bottom);
+    // Per junction at the foot level: its longest spur that ends there (one_end_per_foot).
+    std::vector<float> longest_foot_spur(g.nodes.size(), 0.f);
+    if (o.one_end_per_foot)
+      for (const GEdge& e : g.edges) {
+        if (!e.alive || e.a == e.b || (deg[e.a] == 1) == (deg[e.b] == 1)) continue;
+        const int tip = deg[e.a] == 1 ? e.a : e.b, junction = tip == e.a ? e.b : e.a;
+        if (g.nodes[tip].pos.z() <= foot_level && g.nodes[junction].pos.z() <= foot_level)
+          longest_foot_spur[junction] = std::max(longest_foot_spur[junction], g.length(e));
+      }
     // The shortest candidate first, so that a later decision sees the earlier ones' result.
     int best = -1, kind = 0;
     float best_len = std::numeric_limits<float>::infinity();
@@ -267,7 +276,8 @@ void simplify(Graph& g, const GraphOptions& o, GraphStats& stats) {
         const int junction = a_tip ? e.b : e.a;
         const int tip = a_tip ? e.a : e.b;
         const float z = g.nodes[tip].pos.z();
-        const float ratio = z > top_junction || z <= foot_level
+        const bool second_foot_end = z <= foot_level && len < longest_foot_spur[junction];
+        const float ratio = (z > top_junction || z <= foot_level) && !second_foot_end
                                 ? float(o.spur_ratio)
                                 : float(std::max(o.spur_ratio, o.short_limb_ratio));
         const float limit =

@@ -29,6 +29,11 @@ struct GraphOptions {
   // ... or where it ends within this fraction of the body's height above its lowest point (a
   // foot, short beside a thick knee in a deep crouch).
   double short_limb_foot_fraction = 0.1;
+  // A foot has one end: where a hull resolves the heel, the foot forks at the ankle into a heel
+  // and a toe spur. With one_end_per_foot, of the spurs from a junction at the foot level that
+  // end there, all but the longest are pruned as spurs elsewhere on the body are (below
+  // max(spur_ratio, short_limb_ratio) times the junction's radius).
+  bool one_end_per_foot = true;
   // Two junctions joined by a part shorter than merge_ratio times the larger of their radii are
   // one junction (the thinning splits a wide crossing into two close ones).
   double merge_ratio = 1.0;

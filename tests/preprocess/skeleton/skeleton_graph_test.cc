@@ -257,6 +257,38 @@ TEST(SkeletonGraph, FusedArmIsContinuedUpToItsShoulder) {
   }
 }
 
+// Standing legs whose feet are capsules from the heel, well behind the ankle, to the toe, at
+// 1 cm voxels (metres): the thinning forks each foot at the ankle into a heel and a toe spur.
+VoxelVolume heeledFigure() {
+  const Eigen::Vector3d lo(-0.3, -0.2, 0.0);
+  VoxelVolume v(61, 41, 176, 0.01, lo);
+  auto cap = [&](Eigen::Vector3d a, Eigen::Vector3d b, double r) {
+    drawCapsule(v, (a - lo) / 0.01, (b - lo) / 0.01, r / 0.01);
+  };
+  cap({0, 0, 0.9}, {0, 0, 1.4}, 0.13);       // trunk
+  cap({0, 0, 1.45}, {0, 0, 1.65}, 0.08);     // neck and head
+  for (int side : {-1, 1}) {
+    cap({side * 0.09, 0, 0.95}, {side * 0.09, 0, 0.1}, 0.055);                // leg
+    cap({side * 0.09, -0.13, 0.045}, {side * 0.09, 0.17, 0.045}, 0.04);       // heel to toe
+  }
+  return v;
+}
+
+// A foot has one end: the performer defaults prune the heel's spur and keep the toe's.
+TEST(SkeletonGraph, AFootKeepsOneEnd) {
+  const ThinResult thinned = thinForSkeleton(heeledFigure(), {}, "synthetic");
+  GraphOptions forked;
+  forked.one_end_per_foot = false;
+  const Skeleton before = buildSkeleton(thinned, forked);
+  const Skeleton after = buildSkeleton(thinned, GraphOptions{});
+  expectConsistent(after);
+  EXPECT_EQ(endpoints(before), 5) << "the feet do not fork: the test no longer tests";
+  EXPECT_EQ(endpoints(after), 3);  // the head and two toes
+  for (const auto& n : after.nodes)
+    if (n.kind == SkeletonNode::Kind::kEndpoint && n.position.z() < 0.2f)
+      EXPECT_GT(n.position.y(), 0.08f) << "a foot's end is not at its toe";
+}
+
 // A leg folded as in a squat, at 1 cm voxels (metres below): the foot, the shin up and forward
 // to the knee, the thigh back over it to the hip (a turn of 128°), a trunk up from the hip, and
 // the calf pressed against the thigh behind the knee, so that the fold is one block. Its

@@ -484,6 +484,7 @@ SkeletonOptions surveyOptions() {
   if (std::getenv("MUGEN_SKELETON_NO_RETRY")) o.graph.continue_retry_proximal = false;
   env("MUGEN_SKELETON_CORNER_TURN", o.graph.corner_min_turn_deg);
   if (std::getenv("MUGEN_SKELETON_NO_SHARPEN")) o.graph.sharpen_corners = false;
+  if (std::getenv("MUGEN_SKELETON_FEET_FORK")) o.graph.one_end_per_foot = false;
   return o;
 }
 
