@@ -377,6 +377,20 @@ void keyPoints(const std::vector<Eigen::Vector3f>& pts, size_t a, size_t b, floa
   keyPoints(pts, at, b, tol, out);
 }
 
+// The body's radius at each of a part's points (`r`), and the indices of the part's straight
+// pieces' ends (Douglas–Peucker within 0.35 times the median radius, at least 1.5 voxels; the
+// first and the last point included).
+std::vector<size_t> straightPieces(const std::vector<Eigen::Vector3f>& pts,
+                                   const RadiusField& field, float voxel, std::vector<float>& r) {
+  r.resize(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) r[i] = field.at(pts[i]);
+  const float tol = std::max(1.5f * voxel, 0.35f * median(r));
+  std::vector<size_t> keys{0};
+  keyPoints(pts, 0, pts.size() - 1, tol, keys);
+  keys.push_back(pts.size() - 1);
+  return keys;
+}
+
 // See GraphOptions::continue_limbs. `e` is a part from an endpoint to a junction; returns
 // whether it was continued.
 bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
@@ -391,13 +405,8 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
   const Eigen::Vector3f junction = g.nodes[tip_is_a ? e.b : e.a].pos;
   pts.push_back(junction);
   if (pts.size() < 8) return false;
-  std::vector<float> r(pts.size());
-  for (size_t i = 0; i < pts.size(); ++i) r[i] = field.at(pts[i]);
-  // The part's straight pieces, within a fraction of the limb's thickness.
-  const float tol = std::max(1.5f * voxel, 0.35f * median(r));
-  std::vector<size_t> keys{0};
-  keyPoints(pts, 0, pts.size() - 1, tol, keys);
-  keys.push_back(pts.size() - 1);
+  std::vector<float> r;
+  const std::vector<size_t> keys = straightPieces(pts, field, voxel, r);
   // The limb's proximal axis: the last straight piece, before the one into the junction, that
   // is at least twice as long as the limb is thick there (shorter ones are the corner the
   // thinning rounded). Its end is where the thinning's curve left the limb.
@@ -504,13 +513,8 @@ int sharpenCorners(Graph& g, const RadiusField& field, const GraphOptions& o, fl
     pts.insert(pts.end(), e.inner.begin(), e.inner.end());
     pts.push_back(g.nodes[e.b].pos);
     if (pts.size() < 8) continue;
-    std::vector<float> r(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) r[i] = field.at(pts[i]);
-    // The straight pieces, as for the limb continuation.
-    const float tol = std::max(1.5f * voxel, 0.35f * median(r));
-    std::vector<size_t> keys{0};
-    keyPoints(pts, 0, pts.size() - 1, tol, keys);
-    keys.push_back(pts.size() - 1);
+    std::vector<float> r;
+    const std::vector<size_t> keys = straightPieces(pts, field, voxel, r);
     const bool a_tip = deg[e.a] == 1, b_tip = deg[e.b] == 1;
     std::vector<Eigen::Vector3f> out{pts[0]};
     const auto copy = [&](size_t from, size_t to) {  // pts (from, to]
