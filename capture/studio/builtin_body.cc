@@ -120,7 +120,7 @@ double bodyDistance(const Body& b, const Eigen::Vector3d& p) {
 Rgb regionColor(Region r) {
   switch (r) {
     case Region::kSkin: return {224, 176, 146};
-    case Region::kHair: return {58, 38, 24};
+    case Region::kHair: return {110, 46, 28};
     case Region::kShirt: return {38, 92, 168};
     case Region::kTrousers: return {46, 56, 92};
     case Region::kShoes: return {122, 46, 30};

@@ -462,8 +462,10 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
     const float reach = exit_t - float(o.continue_cap_ratio) * r_limb;
     if (reach < voxel) return false;
     const Eigen::Vector3f end = start + reach * u;
-    // The join from the limb's end to the junction must stay inside.
+    // The join from the limb's end to the junction must stay inside, and the end must lie
+    // outside the junction's own ball (see GraphOptions::continue_min_join_ratio).
     const float join = (junction - end).norm();
+    if (join < float(o.continue_min_join_ratio) * field.at(junction)) return false;
     for (float t = 0; t < join; t += step)
       if (field.at(end + (t / join) * (junction - end)) <= 0) return false;
     std::vector<Eigen::Vector3f> inner(pts.begin() + 1, pts.begin() + p + 1);

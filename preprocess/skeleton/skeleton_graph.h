@@ -62,12 +62,18 @@ struct GraphOptions {
   // whose line misses the shoulder. With continue_retry_proximal, when the chosen piece cannot
   // be continued, each more proximal piece at least twice as long as the chosen one's radius is
   // tried in its place (proximal first), with its own radius in the tests above.
+  // A continuation whose end lies within continue_min_join_ratio times the junction's radius of
+  // the junction has run into the torso's core, not to a limb's root: an arm raised overhead
+  // points its line down behind the shoulder, through the trapezius to the upper back, and the
+  // join from there hooked the arm behind the shoulder blade (7.7-8.2 cm off the bones). Such a
+  // limb keeps the thinning's curve.
   bool continue_limbs = true;
   bool continue_retry_proximal = true;
   double continue_offset_ratio = 3.0;
   double continue_exit_ratio = 8.0;
   double continue_depth_ratio = 1.5;
   double continue_cap_ratio = 1.5;
+  double continue_min_join_ratio = 1.2;
   // A joint folded sharply (a squatting knee: the thigh lies over the calf) is one block in the
   // volume, and the thinning rounds its corner off across the inside of the fold, so the bones
   // near the joint are missed. With sharpen_corners, where a part's two straight pieces, each at

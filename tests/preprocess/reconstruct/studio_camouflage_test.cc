@@ -48,13 +48,15 @@ TEST(StudioCamouflage, EveryActorColourStandsOutFromTheWallsAndTheFloor) {
       // The skirting board is 4 % of the wall: a costume its colour hides on all of it (the
       // grey-brown trousers before session 7: 3.91 %).
       EXPECT_LT(on_wall, 0.005) << name << " at light " << light;
-      // The brown hair is hidden against the floor's darker planks at equal light (30 % of
-      // them), but the pictures do not light them alike: the upper cameras see the head against
-      // the floor, and near-black hair (30, 24, 20), which stands out here, lost more true pixels
-      // in the wave frame's masks, not fewer (175-314 per camera against 145-300). Left brown.
-      if (region != Region::kHair) EXPECT_LT(on_floor, 0.005) << name << " at light " << light;
+      // Until session 11 the hair was brown (58, 38, 24): the floor's hue, so the segmentation
+      // took it for a shadow on 30 % of the planks, and the upper cameras cut the top off the
+      // squatting actor's bent head (docs/skeletons.md "Session 11"). Auburn passes.
+      EXPECT_LT(on_floor, 0.005) << name << " at light " << light;
     }
   }
+  // The two colours the actor wore before fail the same test.
+  EXPECT_GT(camouflagedShare({62, 58, 52}, wall, 1.0), 0.03) << "the old grey-brown trousers";
+  EXPECT_GT(camouflagedShare({58, 38, 24}, floor, 1.0), 0.1) << "the old brown hair";
 }
 
 }  // namespace

@@ -336,6 +336,49 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
   }
 }
 
+// The three bars for the built-in actor, through the 12-camera studio
+// (config/rig-studio12.json: the 8-camera rig plus four cameras at knee height, without which
+// the squat's thighs are one block, see SquattingThighsNeedCamerasAtKneeHeight): six frames
+// spread over each of the five motions, 1 cm voxels. On at least 90 % of the 30 frames the
+// human topology with the modal part count, every skeleton point within 4 cm of a bone, and
+// every limb bone covered along 80 % of its length. The dense surveys (360 frames) measure the
+// same: docs/skeletons.md, "Session 11".
+TEST(SkeletonStudioIntegration, BuiltinActorMeetsTheBarsThroughTwelveCameras) {
+  if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
+  mugen::test::TempDir dir;
+  constexpr int kFrames = 6;
+  // Each motion's duration in seconds (docs/actors.md); frames a sixth of it apart, the first a
+  // quarter step in.
+  const std::pair<const char*, double> motions[] = {
+      {"idle", 4.0}, {"walk", 1.0}, {"wave", 2.2}, {"jump", 1.6}, {"crouch", 3.0}};
+  int frames = 0, human = 0, modal = 0, near = 0, covered = 0;
+  for (const auto& [motion, duration] : motions) {
+    const double fps = kFrames / duration;
+    char start[32];
+    std::snprintf(start, sizeof start, "%.4f", 0.25 / fps);
+    recordAndReconstruct(dir, motion,
+                         std::string("--actor builtin --motion ") + motion + " --start " + start,
+                         kFrames, fps, 0.01, "rig-studio12.json");
+    if (HasFatalFailure()) return;
+    const ClipScore c = scoreClip(motion, dir.str(std::string("clips/") + motion + ".clip"),
+                                  dir.str(std::string("takes/") + motion), std::nullopt, true);
+    print(c);
+    frames += c.frames;
+    human += c.human;
+    for (const auto& fs : c.frame_scores) modal += fs.parts == 6;
+    near += c.frames_all_near;
+    covered += c.frames_covered;
+  }
+  std::printf("all %d frames: human %d, six parts %d, every point within 4 cm %d, every limb "
+              "covered %d\n",
+              frames, human, modal, near, covered);
+  EXPECT_EQ(frames, 5 * kFrames);
+  EXPECT_GE(human, 0.9 * frames) << "human topology";
+  EXPECT_GE(modal, 0.9 * frames) << "the six parts";
+  EXPECT_GE(near, 0.9 * frames) << "every point within 4 cm of a bone";
+  EXPECT_GE(covered, 0.9 * frames) << "every limb bone covered along 80 %";
+}
+
 // DISABLED: measured 2026-12-15 (8 cameras, 1 cm): human topology on 0/12 (Walk) and 0/12 (Run)
 // frames of the dense survey, part counts 1-9; 0/24 from 5 mm hulls too. The Soldier's arm
 // armour touches its vest: the ground-truth surface brings an arm within 1 cm of the torso on
@@ -393,11 +436,13 @@ TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) 
 }
 
 // Jumping, both arms swing back; on the dense survey's jump frame 6 (15 fps) the hull's right
-// forearm is thinner than the opening's ball all along, so the opening erased it and the arm
-// ended at the elbow (docs/skeletons.md, "Session 9"). It is put back where an opening at half
-// the radius keeps it: the frame is human and its limbs covered. Without that (rethinned with
-// restore_limb_fraction 0) it is not.
-TEST(SkeletonStudioIntegration, JumpingForearmTheOpeningWouldEraseIsKept) {
+// forearm was thinner than the opening's ball all along, so the opening erased it and the arm
+// ended at the elbow (docs/skeletons.md, "Session 9"); restore_limb_fraction put it back. Since
+// the actor's hair is auburn (session 11) the same frame keeps its forearm through the opening
+// on its own, and no frame of the dense surveys changes without the restore any more (its
+// mechanism is tested on a drawn figure: OpeningPutsBackALimbItErasedWhole). The frame stays
+// here as it is: human, and every limb covered.
+TEST(SkeletonStudioIntegration, JumpingForearmSwungBackIsKept) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
   recordAndReconstruct(dir, "jump", "--actor builtin --motion jump --start 0.4", 1, 15.0, 0.01);
@@ -407,11 +452,34 @@ TEST(SkeletonStudioIntegration, JumpingForearmTheOpeningWouldEraseIsKept) {
   print(c);
   EXPECT_EQ(c.human, 1);
   EXPECT_EQ(c.frames_covered, 1) << "a limb bone covered below 80 %";
+  EXPECT_EQ(c.frames_all_near, 1) << "a point beyond 4 cm of every bone";
+}
+
+// In the jump's flight the arms are thrown overhead, and the upper arm's line, extended past the
+// shoulder, runs down behind it through the trapezius to the upper back. The limb continuation
+// used to follow it there and join the arm to the junction from behind the shoulder blade
+// (8.6 cm off the bones on the dense survey's jump frame 11, 15 fps). That end lies within the
+// junction's own ball, so the continuation is refused (GraphOptions::continue_min_join_ratio)
+// and the arm keeps the thinning's curve over the shoulder (docs/skeletons.md, "Session 11").
+TEST(SkeletonStudioIntegration, RaisedArmsAreNotHookedBehindTheShoulders) {
+  if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
+  mugen::test::TempDir dir;
+  recordAndReconstruct(dir, "jump", "--actor builtin --motion jump --start 0.733333", 1, 15.0,
+                       0.01);
+  if (HasFatalFailure()) return;
+  const ClipScore c =
+      scoreClip("jump", dir.str("clips/jump.clip"), dir.str("takes/jump"), std::nullopt, true);
+  print(c);
+  EXPECT_EQ(c.human, 1);
+  // Measured 4.0 cm: where the shoulder bar leaves the junction, 5 cm above the rig's chest
+  // joint, whose bones to the shoulders rise steeply (docs/skeletons.md, "Session 10").
+  EXPECT_LT(c.max_distance, 0.05) << "the arm is hooked behind the shoulder";
+  EXPECT_EQ(c.frames_covered, 1) << "a limb bone covered below 80 %";
   SkeletonOptions without;
-  without.restore_limb_fraction = 0;
+  without.graph.continue_min_join_ratio = 0;
   const ClipScore w =
       scoreClip("jump", dir.str("clips/jump.clip"), dir.str("takes/jump"), without, true);
-  EXPECT_EQ(w.human, 0) << "the forearm survives the opening anyway: the test no longer tests";
+  EXPECT_GT(w.max_distance, 0.06) << "no hook without the rule: the test no longer tests it";
 }
 
 // The crouch's held squat (the dense survey's crouch frame 10, 8 fps): the thighs lie forward
@@ -480,6 +548,7 @@ SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_CONT_EXIT", o.graph.continue_exit_ratio);
   env("MUGEN_SKELETON_CONT_DEPTH", o.graph.continue_depth_ratio);
   env("MUGEN_SKELETON_CONT_CAP", o.graph.continue_cap_ratio);
+  env("MUGEN_SKELETON_CONT_JOIN", o.graph.continue_min_join_ratio);
   if (std::getenv("MUGEN_SKELETON_NO_CONT")) o.graph.continue_limbs = false;
   if (std::getenv("MUGEN_SKELETON_NO_RETRY")) o.graph.continue_retry_proximal = false;
   env("MUGEN_SKELETON_CORNER_TURN", o.graph.corner_min_turn_deg);
