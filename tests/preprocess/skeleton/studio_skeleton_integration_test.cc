@@ -244,7 +244,12 @@ ClipScore scoreClip(const std::string& name, const std::string& clip_path,
 
 void print(const ClipScore& c) {
   std::string parts;
-  for (const auto& [p, n] : c.parts) parts += " " + std::to_string(p) + ":" + std::to_string(n);
+  for (const auto& [p, n] : c.parts) {  // appended piece by piece: GCC 12 warns falsely
+    parts += ' ';                         // (-Wrestrict) on " " + std::to_string(p) + ...
+    parts += std::to_string(p);
+    parts += ':';
+    parts += std::to_string(n);
+  }
   std::printf(
       "%-14s %3d frames: human %5.1f %%, parts {%s } (modal %d on %5.1f %%, steps equal %5.1f %%), "
       "points within 4 cm %6.2f %% (frames all %5.1f %%, max %.1f cm), limbs >= 80 %% on %5.1f %% "
@@ -291,6 +296,19 @@ void recordAndReconstruct(const mugen::test::TempDir& dir, const std::string& na
                                });
 }
 
+// recordAndReconstruct at 1 cm, then the skeletons the reconstruction stored, scored and printed
+// (empty after a fatal failure: the caller checks HasFatalFailure()).
+ClipScore recordAndScore(const mugen::test::TempDir& dir, const std::string& name,
+                         const std::string& actor_args, int frames, double fps,
+                         const std::string& rig = "rig-studio8.json") {
+  recordAndReconstruct(dir, name, actor_args, frames, fps, 0.01, rig);
+  if (::testing::Test::HasFatalFailure()) return {};
+  ClipScore c = scoreClip(name, dir.str("clips/" + name + ".clip"), dir.str("takes/" + name),
+                          std::nullopt, true);
+  print(c);
+  return c;
+}
+
 // The built-in actor's five motions, two frames each (the start and the middle of the motion),
 // 8 cameras, 1 cm voxels (the demo's): the human topology and one part count (linking matches
 // only equal part counts) over all ten frames; and on every motion but the crouch (whose deep
@@ -305,12 +323,9 @@ TEST(SkeletonStudioIntegration, BuiltinActorMotionsHaveOneHumanPartStructure) {
       {"idle", 0.5}, {"walk", 2.0}, {"wave", 0.91}, {"jump", 1.25}, {"crouch", 0.67}};
   std::vector<ClipScore> scores;
   for (const auto& [motion, fps] : motions) {
-    recordAndReconstruct(dir, motion, std::string("--actor builtin --motion ") + motion, 2, fps,
-                         0.01);
+    scores.push_back(
+        recordAndScore(dir, motion, std::string("--actor builtin --motion ") + motion, 2, fps));
     if (HasFatalFailure()) return;
-    scores.push_back(scoreClip(motion, dir.str(std::string("clips/") + motion + ".clip"),
-                               dir.str(std::string("takes/") + motion), std::nullopt, true));
-    print(scores.back());
   }
   int frames = 0, human = 0;
   std::map<int, int> parts;
@@ -356,13 +371,11 @@ TEST(SkeletonStudioIntegration, BuiltinActorMeetsTheBarsThroughTwelveCameras) {
     const double fps = kFrames / duration;
     char start[32];
     std::snprintf(start, sizeof start, "%.4f", 0.25 / fps);
-    recordAndReconstruct(dir, motion,
-                         std::string("--actor builtin --motion ") + motion + " --start " + start,
-                         kFrames, fps, 0.01, "rig-studio12.json");
+    const ClipScore c =
+        recordAndScore(dir, motion, std::string("--actor builtin --motion ") + motion +
+                                        " --start " + start,
+                       kFrames, fps, "rig-studio12.json");
     if (HasFatalFailure()) return;
-    const ClipScore c = scoreClip(motion, dir.str(std::string("clips/") + motion + ".clip"),
-                                  dir.str(std::string("takes/") + motion), std::nullopt, true);
-    print(c);
     frames += c.frames;
     human += c.human;
     for (const auto& fs : c.frame_scores) modal += fs.parts == 6;
@@ -418,12 +431,9 @@ TEST(SkeletonStudioIntegration, DISABLED_SoldierWalkAndRunHaveTheHumanTopology) 
 TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
-  recordAndReconstruct(dir, "walk", "--actor builtin --motion walk --start 0.541667", 2, 24.0,
-                       0.01);
-  if (HasFatalFailure()) return;
   const ClipScore c =
-      scoreClip("walk", dir.str("clips/walk.clip"), dir.str("takes/walk"), std::nullopt, true);
-  print(c);
+      recordAndScore(dir, "walk", "--actor builtin --motion walk --start 0.541667", 2, 24.0);
+  if (HasFatalFailure()) return;
   EXPECT_EQ(c.human, c.frames);
   EXPECT_EQ(c.frames_all_near, c.frames) << "a point beyond 4 cm of every bone";
   EXPECT_EQ(c.frames_covered, c.frames) << "a limb bone covered below 80 %";
@@ -445,11 +455,9 @@ TEST(SkeletonStudioIntegration, WalkingArmsFusedWithTheBodyReachTheirShoulders) 
 TEST(SkeletonStudioIntegration, JumpingForearmSwungBackIsKept) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
-  recordAndReconstruct(dir, "jump", "--actor builtin --motion jump --start 0.4", 1, 15.0, 0.01);
-  if (HasFatalFailure()) return;
   const ClipScore c =
-      scoreClip("jump", dir.str("clips/jump.clip"), dir.str("takes/jump"), std::nullopt, true);
-  print(c);
+      recordAndScore(dir, "jump", "--actor builtin --motion jump --start 0.4", 1, 15.0);
+  if (HasFatalFailure()) return;
   EXPECT_EQ(c.human, 1);
   EXPECT_EQ(c.frames_covered, 1) << "a limb bone covered below 80 %";
   EXPECT_EQ(c.frames_all_near, 1) << "a point beyond 4 cm of every bone";
@@ -464,12 +472,9 @@ TEST(SkeletonStudioIntegration, JumpingForearmSwungBackIsKept) {
 TEST(SkeletonStudioIntegration, RaisedArmsAreNotHookedBehindTheShoulders) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
-  recordAndReconstruct(dir, "jump", "--actor builtin --motion jump --start 0.733333", 1, 15.0,
-                       0.01);
-  if (HasFatalFailure()) return;
   const ClipScore c =
-      scoreClip("jump", dir.str("clips/jump.clip"), dir.str("takes/jump"), std::nullopt, true);
-  print(c);
+      recordAndScore(dir, "jump", "--actor builtin --motion jump --start 0.733333", 1, 15.0);
+  if (HasFatalFailure()) return;
   EXPECT_EQ(c.human, 1);
   // Measured 4.0 cm: where the shoulder bar leaves the junction, 5 cm above the rig's chest
   // joint, whose bones to the shoulders rise steeply (docs/skeletons.md, "Session 10").
@@ -503,13 +508,10 @@ TEST(SkeletonStudioIntegration, SquattingThighsNeedCamerasAtKneeHeight) {
   std::array<double, 2> rounded{};
   for (const std::string rig : {"rig-studio8.json", "rig-studio12.json"}) {
     mugen::test::TempDir dir;
-    recordAndReconstruct(dir, "crouch", "--actor builtin --motion crouch --start 1.25", 1, 8.0,
-                         0.01, rig);
+    std::printf("%s:\n", rig.c_str());
+    const ClipScore c =
+        recordAndScore(dir, "crouch", "--actor builtin --motion crouch --start 1.25", 1, 8.0, rig);
     if (HasFatalFailure()) return;
-    const ClipScore c = scoreClip("crouch", dir.str("clips/crouch.clip"), dir.str("takes/crouch"),
-                                  std::nullopt, true);
-    std::printf("%s: ", rig.c_str());
-    print(c);
     EXPECT_EQ(c.human, 1) << rig;
     covered[rig] = thighs(c);
     std::printf("%s: thighs covered along %.1f %% and %.1f %%\n", rig.c_str(),
