@@ -64,7 +64,9 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
     EXPECT_EQ(t.length, 10u);
     EXPECT_EQ(ClipReader(dir.str("graph/" + t.clip_file)).frameCount(), 10u);
     // crouch was recorded turned by 1.2 rad: joining it to idle turns it back.
-    if (t.from_clip == 0 && t.to_clip == 1) EXPECT_NEAR(std::remainder(t.yaw + 1.2, 2 * M_PI), 0, 0.1);  // different poses
+    if (t.from_clip == 0 && t.to_clip == 1) {  // different poses
+      EXPECT_NEAR(std::remainder(t.yaw + 1.2, 2 * M_PI), 0, 0.1);
+    }
   }
   const auto table = readJsonFile(dir.str("graph/transitionable.json"));
   EXPECT_EQ(table["ordered_pairs"], 2);
