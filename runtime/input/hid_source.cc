@@ -98,7 +98,10 @@ void HidSource::sendHydraMotionMode(const std::string& command_path) {
   libusb_device_handle* h = libusb_open_device_with_vid_pid(ctx, hydra::kVendorId, hydra::kProductId);
   int rc = -1;
   if (h) {
-    rc = libusb_control_transfer(h, LIBUSB_ENDPOINT_OUT | LIBUSB_REQUEST_TYPE_CLASS | LIBUSB_RECIPIENT_INTERFACE,
+    // The three fields are different enums: combined as bytes (C++20 deprecates enum | enum).
+    constexpr uint8_t kRequestType = uint8_t(LIBUSB_ENDPOINT_OUT) | uint8_t(LIBUSB_REQUEST_TYPE_CLASS) |
+                                     uint8_t(LIBUSB_RECIPIENT_INTERFACE);
+    rc = libusb_control_transfer(h, kRequestType,
                                  0x09 /* SET_REPORT */, 0x0300 /* feature, report id 0 */,
                                  hydra::kCommandInterface, const_cast<uint8_t*>(feature.data() + 1),
                                  static_cast<uint16_t>(feature.size() - 1), 1000);

@@ -72,6 +72,8 @@ TEST(AravisFake, StampedFramesCarryTheirExposureTime) {
   for (size_t i = 0; i < t.size(); ++i) {
     const double phase = std::fmod(t[i], period);
     EXPECT_TRUE(phase < 1e-6 || period - phase < 1e-6) << "frame " << i << " phase " << phase * 1e3 << " ms";
-    if (i) EXPECT_NEAR(std::fmod(t[i] - t[i - 1] + 0.5 * period, period), 0.5 * period, 2e-6) << "frame " << i;
+    if (i) {
+      EXPECT_NEAR(std::fmod(t[i] - t[i - 1] + 0.5 * period, period), 0.5 * period, 2e-6) << "frame " << i;
+    }
   }
 }

@@ -46,7 +46,10 @@ std::string captureBin() { return test::binDir() + "/capture/mugen-capture"; }
 // What a take says about its losses, for a failure's message.
 std::string takeLosses(const TakeReader& r, const std::string& log_path) {
   std::string s = "take " + r.info().status + ", incomplete sets:";
-  for (uint32_t k : r.info().incomplete_sets) s += " " + std::to_string(k);
+  for (uint32_t k : r.info().incomplete_sets) {  // appended piece by piece: GCC 12 warns
+    s += ' ';                                     // falsely (-Wrestrict) on " " + to_string
+    s += std::to_string(k);
+  }
   for (const auto& c : r.info().cameras) s += "; " + c.name + " dropped " + std::to_string(c.dropped);
   if (!log_path.empty() && fs::exists(log_path)) s += "\ndaemon log:\n" + readFileText(log_path);
   return s;

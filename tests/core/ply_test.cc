@@ -26,8 +26,12 @@ void expectSameMesh(const Mesh& a, const Mesh& b) {
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
   for (size_t i = 0; i < a.positions.size(); ++i) {
     EXPECT_EQ(a.positions[i], b.positions[i]) << "vertex " << i;  // floats round-trip exactly
-    if (!a.normals.empty()) EXPECT_EQ(a.normals[i], b.normals[i]) << "normal " << i;
-    if (!a.colors.empty()) EXPECT_EQ(a.colors[i], b.colors[i]) << "colour " << i;
+    if (!a.normals.empty()) {
+      EXPECT_EQ(a.normals[i], b.normals[i]) << "normal " << i;
+    }
+    if (!a.colors.empty()) {
+      EXPECT_EQ(a.colors[i], b.colors[i]) << "colour " << i;
+    }
   }
   EXPECT_EQ(a.triangles, b.triangles);
 }

@@ -106,7 +106,9 @@ void sweepDamage(const std::string& path, const std::string& good, Load load, Sa
     try {
       const auto result = load();
       ++accepted;
-      if (truncated) EXPECT_TRUE(same(result)) << what << " read as valid but different";
+      if (truncated) {
+        EXPECT_TRUE(same(result)) << what << " read as valid but different";
+      }
     } catch (const Error& e) {
       ++errors;
       EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << what << ": " << e.what();
@@ -298,7 +300,7 @@ TEST(RigTransform, PixelsAreUnchangedWhenPointsMoveWithTheWorld) {
   new_from_old.translation() = Eigen::Vector3d(0.5, -2, 0.25);
   const Rig moved = transformRig(rig, new_from_old);
   EXPECT_NO_THROW(moved.validate("moved"));
-  for (const Eigen::Vector3d p : {Eigen::Vector3d(0.2, 0.1, 1.0), Eigen::Vector3d(-0.5, 0.3, 0.4)})
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.2, 0.1, 1.0), Eigen::Vector3d(-0.5, 0.3, 0.4)})
     for (size_t i = 0; i < rig.cameras.size(); ++i)
       EXPECT_LT((moved.cameras[i].project(new_from_old * p) - rig.cameras[i].project(p)).norm(),
                 1e-9);
@@ -314,7 +316,7 @@ TEST(RigTransform, PixelsAreUnchangedWhenPointsMoveWithTheWorld) {
 }
 
 TEST(RigTransform, ZUpFromUpTurnsTheGivenAxisToPlusZ) {
-  for (const Eigen::Vector3d up : {Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, -1),
+  for (const Eigen::Vector3d& up : {Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, -1),
                                    Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(-1, 0, 0),
                                    Eigen::Vector3d(0.3, 2, 0.1)}) {
     const Eigen::Isometry3d t = zUpFromUp(up);

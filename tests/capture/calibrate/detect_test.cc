@@ -103,7 +103,9 @@ TEST(BoardDetect, RejectsNoBoardBlurryPartialAndLargerBoard) {
     cv::GaussianBlur(m.clone(), m, cv::Size(0, 0), 3.5);
     const Detection d = detectBoard(blurry, b);
     EXPECT_FALSE(d.ok());
-    if (!d.corners.empty()) EXPECT_EQ(d.status, DetectStatus::kBlurry) << d.reason;
+    if (!d.corners.empty()) {
+      EXPECT_EQ(d.status, DetectStatus::kBlurry) << d.reason;
+    }
   }
   {
     // Slid towards the left border until the outer squares leave the picture.
@@ -111,13 +113,17 @@ TEST(BoardDetect, RejectsNoBoardBlurryPartialAndLargerBoard) {
     renderer.draw(b, boardAhead(cam, b, 150, 240, 1.6, 0.0, 0.0, 0.0), cut);
     const Detection d = detectBoard(cut, b);
     EXPECT_FALSE(d.ok());
-    if (!d.corners.empty()) EXPECT_EQ(d.status, DetectStatus::kPartial) << d.reason;
+    if (!d.corners.empty()) {
+      EXPECT_EQ(d.status, DetectStatus::kPartial) << d.reason;
+    }
   }
   {
     const BoardSpec smaller = parseBoardSpec("checker:7x4:0.1");
     const Detection d = detectBoard(sharp, smaller);
     EXPECT_FALSE(d.ok());
-    if (!d.corners.empty()) EXPECT_EQ(d.status, DetectStatus::kLargerBoard) << d.reason;
+    if (!d.corners.empty()) {
+      EXPECT_EQ(d.status, DetectStatus::kLargerBoard) << d.reason;
+    }
     std::printf("9x6 board read with a 7x4 spec: %s (%s)\n", detectStatusName(d.status),
                 d.reason.c_str());
   }

@@ -218,7 +218,9 @@ TEST(LinkSearch, PrunedSearchAgreesWithBruteForceOnASubset) {
         EXPECT_LE(fast, brute + 1e-6);  // a lower bound of the exact cost
         EXPECT_GT(brute, sp.threshold) << w.a << "->" << w.b << " " << w.i << "," << w.j;
       }
-      if (fast <= sp.threshold) EXPECT_TRUE(p.exact[c]);
+      if (fast <= sp.threshold) {
+        EXPECT_TRUE(p.exact[c]);
+      }
     }
   EXPECT_GT(decided_by_bound, 0) << "the subset should include windows the bound decided";
 }

@@ -285,8 +285,9 @@ TEST(SkeletonGraph, AFootKeepsOneEnd) {
   EXPECT_EQ(endpoints(before), 5) << "the feet do not fork: the test no longer tests";
   EXPECT_EQ(endpoints(after), 3);  // the head and two toes
   for (const auto& n : after.nodes)
-    if (n.kind == SkeletonNode::Kind::kEndpoint && n.position.z() < 0.2f)
+    if (n.kind == SkeletonNode::Kind::kEndpoint && n.position.z() < 0.2f) {
       EXPECT_GT(n.position.y(), 0.08f) << "a foot's end is not at its toe";
+    }
 }
 
 // A leg folded as in a squat, at 1 cm voxels (metres below): the foot, the shin up and forward

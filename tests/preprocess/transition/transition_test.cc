@@ -432,8 +432,12 @@ TEST(EdgeSplits, CountForAMeanEdgeAgreesWithApplyingThem) {
       }
     }
     EXPECT_EQ(n, best) << drop;
-    if (drop == 0.0) EXPECT_EQ(n, 0u);
-    if (drop > 0) EXPECT_NEAR(meanEdgeLength(applySplits(mm, plan, n)) / target, 1.0, 0.002) << drop;
+    if (drop == 0.0) {
+      EXPECT_EQ(n, 0u);
+    }
+    if (drop > 0) {
+      EXPECT_NEAR(meanEdgeLength(applySplits(mm, plan, n)) / target, 1.0, 0.002) << drop;
+    }
   }
   // Below what every planned split reaches: all of them.
   EXPECT_EQ(splitsToMeanEdge(m.triangles, m.positions, plan, 0.5 * full), plan.size());

@@ -163,7 +163,9 @@ TEST(AllProfiles, RandomReportsOfEveryLengthNeverCrashAndMalformedAreRejected) {
         }
         ++total;
         accepted += ok;
-        if (!lengthValid(profile, n, n ? b[0] : 0)) EXPECT_FALSE(ok) << "profile " << profile << " length " << n;
+        if (!lengthValid(profile, n, n ? b[0] : 0)) {
+          EXPECT_FALSE(ok) << "profile " << profile << " length " << n;
+        }
       }
   EXPECT_EQ(total, 4u * 65 * 200);
   std::printf("random reports: %zu of %zu accepted (right length and id)\n", accepted, total);

@@ -200,7 +200,9 @@ TEST(ContentClock, ThirtyOnNinetyHasNoDrift) {
   for (uint64_t i = 0; i < 90ull * 3600 * 24; ++i) {  // one day of display frames
     const auto t = clock.tick();
     total += t.advance;
-    if (i % 3 == 0) ASSERT_EQ(t.alpha, 0.0);
+    if (i % 3 == 0) {
+      ASSERT_EQ(t.alpha, 0.0);
+    }
   }
   EXPECT_EQ(total, 30ull * 3600 * 24 - 1);  // the first tick shows content frame 0
 }

@@ -57,7 +57,9 @@ TEST(TouchDetector, HysteresisKeepsOneTouchAtTheBoundary) {
   for (double dx : {0.2, 0.06, 0.049, 0.055, 0.045, 0.07, 0.048, 0.075, 0.2}) {
     if (auto e = d.update({test::touch::kRightHandX - dx, 0, 1.35}, frame, id)) {
       (e->kind == TouchEvent::Kind::kBegin ? begins : ends)++;
-      if (e->kind == TouchEvent::Kind::kBegin) EXPECT_EQ(e->part, "right_arm");
+      if (e->kind == TouchEvent::Kind::kBegin) {
+        EXPECT_EQ(e->part, "right_arm");
+      }
     }
   }
   EXPECT_EQ(begins, 1);
