@@ -33,9 +33,12 @@ demo: build
 	@./tools/demo.sh $(BUILD) out/demo
 
 # The unit tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Test suites whose
-# names end in Integration are whole-pipeline runs and are left to `make test`.
+# names end in Integration are whole-pipeline runs and are left to `make test`. At -O1 GCC 12
+# warns falsely that std::regex's internal std::function may be used uninitialized (core's two
+# regexes, 22 times); the Release build keeps that warning.
 sanitize: deps
-	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" \
+	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None \
+	  -DCMAKE_CXX_FLAGS="-O1 -g1 -Wno-maybe-uninitialized" \
 	  -DMUGEN_SANITIZE=ON -DMUGEN_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 	# Leak checking is off: Mesa's EGL/GL driver keeps allocations until exit by design. OpenCV
