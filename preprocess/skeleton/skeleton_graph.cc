@@ -377,6 +377,16 @@ void keyPoints(const std::vector<Eigen::Vector3f>& pts, size_t a, size_t b, floa
   keyPoints(pts, at, b, tol, out);
 }
 
+// Whether the straight path x -> y stays inside the volume, sampled every `step` metres from x
+// (y included).
+bool segmentInside(const RadiusField& field, const Eigen::Vector3f& x, const Eigen::Vector3f& y,
+                   float step) {
+  const float len = (y - x).norm();
+  for (float t = 0; t <= len; t += step)
+    if (field.at(x + (len > 0 ? t / len : 0.f) * (y - x)) <= 0) return false;
+  return true;
+}
+
 // The body's radius at each of a part's points (`r`), and the indices of the part's straight
 // pieces' ends (Douglas–Peucker within 0.35 times the median radius, at least 1.5 voxels; the
 // first and the last point included).
@@ -466,8 +476,7 @@ bool continueLimb(Graph& g, GEdge& e, bool tip_is_a, const RadiusField& field,
     // outside the junction's own ball (see GraphOptions::continue_min_join_ratio).
     const float join = (junction - end).norm();
     if (join < float(o.continue_min_join_ratio) * field.at(junction)) return false;
-    for (float t = 0; t < join; t += step)
-      if (field.at(end + (t / join) * (junction - end)) <= 0) return false;
+    if (!segmentInside(field, end, junction, step)) return false;
     std::vector<Eigen::Vector3f> inner(pts.begin() + 1, pts.begin() + p + 1);
     for (float t = voxel; t < reach; t += voxel) inner.push_back(start + t * u);
     inner.push_back(end);
@@ -501,12 +510,8 @@ int sharpenCorners(Graph& g, const RadiusField& field, const GraphOptions& o, fl
   const float min_cos = float(std::cos(o.corner_min_turn_deg * M_PI / 180.0));
   const float span = float(o.corner_span_ratio), gap = float(o.corner_gap_ratio);
   const float step = 0.5f * voxel;
-  // Whether the straight path x -> y stays inside the volume.
   const auto inside = [&](const Eigen::Vector3f& x, const Eigen::Vector3f& y) {
-    const float len = (y - x).norm();
-    for (float t = 0; t <= len; t += step)
-      if (field.at(x + (len > 0 ? t / len : 0.f) * (y - x)) <= 0) return false;
-    return true;
+    return segmentInside(field, x, y, step);
   };
   int sharpened = 0;
   for (auto& e : g.edges) {
