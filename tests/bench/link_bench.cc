@@ -30,6 +30,9 @@ const int kFrames = [] {
 link::SearchParams params() {
   link::SearchParams p;
   p.match.sample_rate = 5;  // about 100 resampled points on the 4.7 m stick figure
+  // MUGEN_LINK_BENCH_THRESHOLD (metres) shows how the time follows the share of windows under the
+  // threshold; the bar is for the default.
+  if (const char* e = std::getenv("MUGEN_LINK_BENCH_THRESHOLD")) p.threshold = std::atof(e);
   return p;
 }
 
