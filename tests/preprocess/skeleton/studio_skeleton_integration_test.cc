@@ -19,6 +19,7 @@
 #include <map>
 #include <optional>
 
+#include "capture/studio/builtin_motions.h"
 #include "core/clip.h"
 #include "core/mesh.h"
 #include "core/fileio.h"
@@ -362,13 +363,11 @@ TEST(SkeletonStudioIntegration, BuiltinActorMeetsTheBarsThroughTwelveCameras) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
   constexpr int kFrames = 6;
-  // Each motion's duration in seconds (docs/actors.md); frames a sixth of it apart, the first a
-  // quarter step in.
-  const std::pair<const char*, double> motions[] = {
-      {"idle", 4.0}, {"walk", 1.0}, {"wave", 2.2}, {"jump", 1.6}, {"crouch", 3.0}};
+  // Frames a sixth of each motion's loop apart, the first a quarter step in.
   int frames = 0, human = 0, modal = 0, near = 0, covered = 0;
-  for (const auto& [motion, duration] : motions) {
-    const double fps = kFrames / duration;
+  for (const mugen::studio::builtin::Motion& m : mugen::studio::builtin::motions()) {
+    const std::string& motion = m.name;
+    const double fps = kFrames / m.duration_s;
     char start[32];
     std::snprintf(start, sizeof start, "%.4f", 0.25 / fps);
     const ClipScore c =
