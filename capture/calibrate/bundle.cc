@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "core/error.h"
 
@@ -122,17 +123,15 @@ void projectWithJacobians(const Camera& cam, const Eigen::Isometry3d& world_from
   }
 }
 
-BundleResult bundleAdjust(BundleProblem& p, const BundleOptions& o) {
+namespace {
+
+// Throws when an index is out of range, sizes disagree, or a camera or board pose has no view.
+void checkProblem(const BundleProblem& p) {
   const int nc = static_cast<int>(p.cameras.size());
   const int nb = static_cast<int>(p.world_from_board.size());
   MUGEN_CHECK(nc > 0, "bundle adjustment", "no cameras");
   MUGEN_CHECK(static_cast<int>(p.board_fixed.size()) == nb, "bundle adjustment",
               p.board_fixed.size() << " fixed flags for " << nb << " board poses");
-  Layout lay;
-  lay.cam_params = static_cast<int>(o.refine);
-  lay.board_index.assign(nb, -1);
-  for (int b = 0; b < nb; ++b)
-    if (!p.board_fixed[b]) lay.board_index[b] = lay.free_boards++;
   std::vector<int> cam_obs(nc, 0), board_obs(nb, 0);
   for (const BundleObservation& ob : p.observations) {
     MUGEN_CHECK(ob.camera >= 0 && ob.camera < nc && ob.board >= 0 && ob.board < nb,
@@ -150,9 +149,124 @@ BundleResult bundleAdjust(BundleProblem& p, const BundleOptions& o) {
   for (int b = 0; b < nb; ++b)
     MUGEN_CHECK(board_obs[b] > 0 || p.board_fixed[b], "bundle adjustment",
                 "board pose " << b << " is observed by no camera");
+}
 
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+// Gauss-Newton normal equations: A (cameras, block diagonal), C (free boards, block diagonal),
+// B (camera-board coupling), gradients ga and gc.
+struct NormalEquations {
+  std::vector<Mat> A;
+  std::vector<Vec> ga;
+  std::vector<Mat6> C;
+  std::vector<Vec6> gc;
+  std::map<std::pair<int, int>, Mat> B;  // (camera, free board) -> pc x 6
+  std::vector<std::vector<std::pair<int, const Mat*>>> by_board;  // free board -> (camera, B)
+};
+
+NormalEquations normalEquations(const BundleProblem& p, const Layout& lay) {
+  const int nc = static_cast<int>(p.cameras.size());
   const int pc = lay.cam_params;
-  const int ncp = nc * pc;
+  NormalEquations ne;
+  ne.A.assign(nc, Mat::Zero(pc, pc));
+  ne.ga.assign(nc, Vec::Zero(pc));
+  ne.C.assign(lay.free_boards, Mat6::Zero());
+  ne.gc.assign(lay.free_boards, Vec6::Zero());
+  for (const BundleObservation& ob : p.observations) {
+    const Camera& cam = p.cameras[ob.camera];
+    const int fb = lay.board_index[ob.board];
+    Mat* bcb = nullptr;
+    if (fb >= 0) {
+      auto [itb, fresh] = ne.B.try_emplace({ob.camera, fb});
+      if (fresh) itb->second = Mat::Zero(pc, 6);
+      bcb = &itb->second;
+    }
+    for (size_t k = 0; k < ob.pixels.size(); ++k) {
+      Eigen::Vector2d px;
+      Eigen::Matrix<double, 2, 15> jc;
+      Eigen::Matrix<double, 2, 6> jb;
+      projectWithJacobians(cam, p.world_from_board[ob.board], p.board_points[k], &px, &jc, &jb);
+      const Eigen::Vector2d r = px - ob.pixels[k];
+      const auto jcu = jc.leftCols(pc);
+      ne.A[ob.camera].noalias() += jcu.transpose() * jcu;
+      ne.ga[ob.camera].noalias() += jcu.transpose() * r;
+      if (fb >= 0) {
+        ne.C[fb].noalias() += jb.transpose() * jb;
+        ne.gc[fb].noalias() += jb.transpose() * r;
+        bcb->noalias() += jcu.transpose() * jb;
+      }
+    }
+  }
+  ne.by_board.resize(lay.free_boards);
+  for (const auto& [key, m] : ne.B) ne.by_board[key.second].push_back({key.first, &m});
+  return ne;
+}
+
+// The damped step for the cameras, the boards eliminated by a Schur complement; c_inv receives
+// the damped board blocks' inverses for the back-substitution. nullopt when singular.
+std::optional<Vec> cameraStep(const NormalEquations& ne, const Layout& lay, double lambda,
+                              std::vector<Mat6>* c_inv) {
+  const int nc = static_cast<int>(ne.A.size());
+  const int pc = lay.cam_params;
+  Mat S = Mat::Zero(nc * pc, nc * pc);
+  Vec rhs(nc * pc);
+  for (int c = 0; c < nc; ++c) {
+    Mat a = ne.A[c];
+    for (int i = 0; i < pc; ++i) a(i, i) += lambda * std::max(a(i, i), 1e-12);
+    S.block(c * pc, c * pc, pc, pc) = a;
+    rhs.segment(c * pc, pc) = -ne.ga[c];
+  }
+  c_inv->assign(lay.free_boards, Mat6::Zero());
+  for (int b = 0; b < lay.free_boards; ++b) {
+    Mat6 cb = ne.C[b];
+    for (int i = 0; i < 6; ++i) cb(i, i) += lambda * std::max(cb(i, i), 1e-12);
+    Eigen::LDLT<Mat6> ldlt(cb);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0).all()) return std::nullopt;
+    (*c_inv)[b] = ldlt.solve(Mat6::Identity());
+    for (const auto& [ci, bi] : ne.by_board[b]) {
+      const Mat bc_cinv = *bi * (*c_inv)[b];
+      rhs.segment(ci * pc, pc) += bc_cinv * ne.gc[b];  // -(-B C^-1 (-gb))
+      for (const auto& [cj, bj] : ne.by_board[b])
+        S.block(ci * pc, cj * pc, pc, pc).noalias() -= bc_cinv * bj->transpose();
+    }
+  }
+  Eigen::LDLT<Mat> ldlt(S);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  Vec dc = ldlt.solve(rhs);
+  if (!dc.allFinite()) return std::nullopt;
+  return dc;
+}
+
+// Applies the camera step and the back-substituted board step db = C^-1 (-gb - B^T dc) to
+// copies of the problem's cameras and boards.
+void trialStep(const BundleProblem& p, const Layout& lay, const NormalEquations& ne,
+               const std::vector<Mat6>& c_inv, const Vec& dc, std::vector<Camera>* cams,
+               std::vector<Eigen::Isometry3d>* boards) {
+  const int pc = lay.cam_params;
+  *cams = p.cameras;
+  *boards = p.world_from_board;
+  for (size_t c = 0; c < cams->size(); ++c) applyCameraStep((*cams)[c], dc.data() + c * pc, pc);
+  for (size_t b = 0; b < boards->size(); ++b) {
+    const int fb = lay.board_index[b];
+    if (fb < 0) continue;
+    Vec6 g = -ne.gc[fb];
+    for (const auto& [ci, bi] : ne.by_board[fb]) g -= bi->transpose() * dc.segment(ci * pc, pc);
+    const Vec6 db = c_inv[fb] * g;
+    applyBoardStep((*boards)[b], db.data());
+  }
+}
+
+}  // namespace
+
+BundleResult bundleAdjust(BundleProblem& p, const BundleOptions& o) {
+  checkProblem(p);
+  Layout lay;
+  lay.cam_params = static_cast<int>(o.refine);
+  lay.board_index.assign(p.world_from_board.size(), -1);
+  for (size_t b = 0; b < p.world_from_board.size(); ++b)
+    if (!p.board_fixed[b]) lay.board_index[b] = lay.free_boards++;
+
   BundleResult res;
   size_t n_res = 0;
   double cost = problemCost(p, p.cameras, p.world_from_board, &n_res);
@@ -160,98 +274,23 @@ BundleResult bundleAdjust(BundleProblem& p, const BundleOptions& o) {
               "the initial reprojection error is not finite (a board behind a camera?)");
   res.initial_rms_px = std::sqrt(cost / n_res);
   double lambda = 1e-4;
-
-  for (int it = 0; it < o.max_iterations; ++it) {
+  for (int it = 0; it < o.max_iterations && !res.converged; ++it) {
     res.iterations = it + 1;
-    // Normal equations: A (cameras, block diagonal), C (boards, block diagonal), B (coupling).
-    std::vector<Mat> A(nc, Mat::Zero(pc, pc));
-    std::vector<Vec> ga(nc, Vec::Zero(pc));
-    std::vector<Eigen::Matrix<double, 6, 6>> C(lay.free_boards, Eigen::Matrix<double, 6, 6>::Zero());
-    std::vector<Eigen::Matrix<double, 6, 1>> gc(lay.free_boards, Eigen::Matrix<double, 6, 1>::Zero());
-    std::map<std::pair<int, int>, Mat> B;  // (camera, free board) -> pc x 6
-    for (const BundleObservation& ob : p.observations) {
-      const Camera& cam = p.cameras[ob.camera];
-      const int fb = lay.board_index[ob.board];
-      Mat* bcb = nullptr;
-      if (fb >= 0) {
-        auto [itb, fresh] = B.try_emplace({ob.camera, fb});
-        if (fresh) itb->second = Mat::Zero(pc, 6);
-        bcb = &itb->second;
-      }
-      for (size_t k = 0; k < ob.pixels.size(); ++k) {
-        Eigen::Vector2d px;
-        Eigen::Matrix<double, 2, 15> jc;
-        Eigen::Matrix<double, 2, 6> jb;
-        projectWithJacobians(cam, p.world_from_board[ob.board], p.board_points[k], &px, &jc, &jb);
-        const Eigen::Vector2d r = px - ob.pixels[k];
-        const auto jcu = jc.leftCols(pc);
-        A[ob.camera].noalias() += jcu.transpose() * jcu;
-        ga[ob.camera].noalias() += jcu.transpose() * r;
-        if (fb >= 0) {
-          C[fb].noalias() += jb.transpose() * jb;
-          gc[fb].noalias() += jb.transpose() * r;
-          bcb->noalias() += jcu.transpose() * jb;
-        }
-      }
-    }
-    // Boards seen by which cameras, for the Schur complement.
-    std::vector<std::vector<std::pair<int, const Mat*>>> by_board(lay.free_boards);
-    for (const auto& [key, m] : B) by_board[key.second].push_back({key.first, &m});
-
-    bool accepted = false;
-    while (!accepted) {
-      Mat S = Mat::Zero(ncp, ncp);
-      Vec rhs(ncp);
-      for (int c = 0; c < nc; ++c) {
-        Mat a = A[c];
-        for (int i = 0; i < pc; ++i) a(i, i) += lambda * std::max(a(i, i), 1e-12);
-        S.block(c * pc, c * pc, pc, pc) = a;
-        rhs.segment(c * pc, pc) = -ga[c];
-      }
-      std::vector<Eigen::Matrix<double, 6, 6>> c_inv(lay.free_boards);
-      bool ok = true;
-      for (int b = 0; b < lay.free_boards; ++b) {
-        Eigen::Matrix<double, 6, 6> cb = C[b];
-        for (int i = 0; i < 6; ++i) cb(i, i) += lambda * std::max(cb(i, i), 1e-12);
-        Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cb);
-        if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0).all()) {
-          ok = false;
-          break;
-        }
-        c_inv[b] = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
-        for (const auto& [ci, bi] : by_board[b]) {
-          const Mat bc_cinv = *bi * c_inv[b];
-          rhs.segment(ci * pc, pc) += bc_cinv * gc[b];  // -(-B C^-1 (-gb))
-          for (const auto& [cj, bj] : by_board[b])
-            S.block(ci * pc, cj * pc, pc, pc).noalias() -= bc_cinv * bj->transpose();
-        }
-      }
-      Vec dc;
-      if (ok) {
-        Eigen::LDLT<Mat> ldlt(S);
-        ok = ldlt.info() == Eigen::Success;
-        if (ok) dc = ldlt.solve(rhs);
-        ok = ok && dc.allFinite();
-      }
-      if (!ok) {
+    const NormalEquations ne = normalEquations(p, lay);
+    // Levenberg-Marquardt: raise the damping until a step lowers the cost.
+    for (bool accepted = false; !accepted;) {
+      std::vector<Mat6> c_inv;
+      const std::optional<Vec> dc = cameraStep(ne, lay, lambda, &c_inv);
+      if (!dc) {
         lambda *= 10;
         MUGEN_CHECK(lambda < 1e16, "bundle adjustment",
                     "the normal equations are singular: some camera or board pose is not "
                     "constrained by the observations");
         continue;
       }
-      // Back-substitute the boards: db = C^-1 (-gb - B^T dc).
-      std::vector<Camera> trial_cams = p.cameras;
-      std::vector<Eigen::Isometry3d> trial_boards = p.world_from_board;
-      for (int c = 0; c < nc; ++c) applyCameraStep(trial_cams[c], dc.data() + c * pc, pc);
-      for (int b = 0, fb = 0; b < nb; ++b) {
-        if (p.board_fixed[b]) continue;
-        Eigen::Matrix<double, 6, 1> g = -gc[fb];
-        for (const auto& [ci, bi] : by_board[fb]) g -= bi->transpose() * dc.segment(ci * pc, pc);
-        const Eigen::Matrix<double, 6, 1> db = c_inv[fb] * g;
-        applyBoardStep(trial_boards[b], db.data());
-        ++fb;
-      }
+      std::vector<Camera> trial_cams;
+      std::vector<Eigen::Isometry3d> trial_boards;
+      trialStep(p, lay, ne, c_inv, *dc, &trial_cams, &trial_boards);
       const double new_cost = problemCost(p, trial_cams, trial_boards, nullptr);
       if (std::isfinite(new_cost) && new_cost < cost) {
         const double drop = (cost - new_cost) / cost;
@@ -270,7 +309,6 @@ BundleResult bundleAdjust(BundleProblem& p, const BundleOptions& o) {
         }
       }
     }
-    if (res.converged) break;
   }
   res.final_rms_px = std::sqrt(cost / n_res);
   return res;

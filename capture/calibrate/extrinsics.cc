@@ -128,29 +128,37 @@ double volumeCoverage(const Camera& cam, const Eigen::AlignedBox3d& v, int steps
   return total ? static_cast<double>(seen) / total : 0;
 }
 
-ExtrinsicsResult solveExtrinsics(const std::vector<Camera>& intrinsics, const BoardSpec& board,
-                                 const std::vector<RigObservation>& observations,
-                                 uint32_t frame_count, const ExtrinsicsOptions& o) {
-  board.validate("extrinsics: board");
-  const int nc = static_cast<int>(intrinsics.size());
-  MUGEN_CHECK(nc > 0, "extrinsics", "no cameras");
-  MUGEN_CHECK(o.floor_frame < frame_count, "extrinsics --floor-frame",
-              "floor frame set " << o.floor_frame << " is not in the take's " << frame_count
-                                 << " frame sets");
+namespace {
 
-  // 1. The board's pose in every view, from that view alone.
-  std::vector<std::optional<PnpView>> pnp(observations.size());
+// The views whose board pose their own PnP fit recovered, by camera and by frame set.
+struct PosedViews {
+  std::vector<std::optional<PnpView>> pnp;  // one per observation; the indexes point here
+  std::vector<std::vector<const PnpView*>> by_camera;
+  std::map<uint32_t, std::vector<const PnpView*>> by_frame;
+
+  const PnpView* find(int cam, uint32_t frame) const {
+    for (const PnpView* v : by_frame.at(frame))
+      if (v->camera == cam) return v;
+    return nullptr;
+  }
+};
+
+// shared[a][b]: the frame sets in which cameras a and b both saw the board.
+using SharedFrames = std::vector<std::vector<std::vector<uint32_t>>>;
+
+// Step 1: the board's pose in every view, from that view alone; poorly fitting views left out.
+PosedViews poseViews(const std::vector<Camera>& intrinsics, const BoardSpec& board,
+                     const std::vector<RigObservation>& observations, uint32_t frame_count,
+                     const ExtrinsicsOptions& o, ExtrinsicsResult& res) {
+  const int nc = static_cast<int>(intrinsics.size());
+  PosedViews pv;
+  pv.pnp.resize(observations.size());
   tbb::parallel_for(size_t{0}, observations.size(), [&](size_t i) {
     const RigObservation& ob = observations[i];
     if (ob.camera >= 0 && ob.camera < nc && ob.corners.size() == static_cast<size_t>(board.cornerCount()))
-      pnp[i] = solvePnpView(intrinsics[ob.camera], board, ob);
+      pv.pnp[i] = solvePnpView(intrinsics[ob.camera], board, ob);
   });
-  ExtrinsicsResult res;
-  res.frames = frame_count;
-  res.cameras.resize(nc);
-  for (int c = 0; c < nc; ++c) res.cameras[c].name = intrinsics[c].name;
-  std::vector<std::vector<const PnpView*>> by_camera(nc);
-  std::map<uint32_t, std::vector<const PnpView*>> by_frame;
+  pv.by_camera.resize(nc);
   for (size_t i = 0; i < observations.size(); ++i) {
     const RigObservation& ob = observations[i];
     MUGEN_CHECK(ob.camera >= 0 && ob.camera < nc, "extrinsics",
@@ -159,44 +167,50 @@ ExtrinsicsResult solveExtrinsics(const std::vector<Camera>& intrinsics, const Bo
                 "camera " + intrinsics[ob.camera].name,
                 "frame set " << ob.frame << ": " << ob.corners.size() << " corners, the board has "
                              << board.cornerCount());
-    if (!pnp[i] || pnp[i]->rms_px > o.max_pnp_rms_px) {
+    const std::optional<PnpView>& v = pv.pnp[i];
+    if (!v || v->rms_px > o.max_pnp_rms_px) {
       ++res.cameras[ob.camera].rejected;
       spdlog::info("camera {}: frame set {}: board pose does not fit ({:.2f} px), view left out",
-                   intrinsics[ob.camera].name, ob.frame, pnp[i] ? pnp[i]->rms_px : -1.0);
+                   intrinsics[ob.camera].name, ob.frame, v ? v->rms_px : -1.0);
       continue;
     }
-    by_camera[ob.camera].push_back(&*pnp[i]);
-    by_frame[ob.frame].push_back(&*pnp[i]);
+    pv.by_camera[ob.camera].push_back(&*v);
+    pv.by_frame[ob.frame].push_back(&*v);
   }
   for (int c = 0; c < nc; ++c)
-    MUGEN_CHECK(!by_camera[c].empty(), "camera " + intrinsics[c].name,
+    MUGEN_CHECK(!pv.by_camera[c].empty(), "camera " + intrinsics[c].name,
                 "never sees the board in any of the " << frame_count
                                                       << " frame sets: it cannot be calibrated "
                                                          "(aim it at the capture volume, or move "
                                                          "the board where it looks)");
-  MUGEN_CHECK(by_frame.count(o.floor_frame), "frame set " + std::to_string(o.floor_frame) + " (floor)",
+  MUGEN_CHECK(pv.by_frame.count(o.floor_frame), "frame set " + std::to_string(o.floor_frame) + " (floor)",
               "no camera sees the board lying on the floor, which fixes the world frame");
+  return pv;
+}
 
-  // 2. Which cameras saw the board together.
-  std::vector<std::vector<std::vector<uint32_t>>> shared(
-      nc, std::vector<std::vector<uint32_t>>(nc));
-  for (const auto& [f, views] : by_frame)
+// Step 2: which cameras saw the board together.
+SharedFrames sharedFrames(const PosedViews& pv, int nc) {
+  SharedFrames shared(nc, std::vector<std::vector<uint32_t>>(nc));
+  for (const auto& [f, views] : pv.by_frame)
     for (const PnpView* a : views)
       for (const PnpView* b : views)
         if (a->camera != b->camera) shared[a->camera][b->camera].push_back(f);
-  auto viewOf = [&](int cam, uint32_t frame) -> const PnpView* {
-    for (const PnpView* v : by_frame[frame])
-      if (v->camera == cam) return v;
-    return nullptr;
-  };
+  return shared;
+}
 
-  // 3. Spanning tree from the reference camera: the floor view seen largest.
-  const Eigen::Isometry3d world_from_floor = board.worldFromFloorBoard();
+// Step 3: camera poses along a maximum spanning tree (Prim) grown from the reference camera,
+// the one that saw the floor pose largest.
+std::vector<Eigen::Isometry3d> initializeCameras(const std::vector<Camera>& intrinsics,
+                                                 const BoardSpec& board, const PosedViews& pv,
+                                                 const SharedFrames& shared, uint32_t floor_frame,
+                                                 ExtrinsicsResult& res) {
+  const int nc = static_cast<int>(intrinsics.size());
   std::vector<std::optional<Eigen::Isometry3d>> cam_from_world(nc);
   int ref = -1;
-  for (const PnpView* v : by_frame[o.floor_frame])
-    if (ref < 0 || v->area_px > viewOf(ref, o.floor_frame)->area_px) ref = v->camera;
-  cam_from_world[ref] = viewOf(ref, o.floor_frame)->cam_from_board * world_from_floor.inverse();
+  for (const PnpView* v : pv.by_frame.at(floor_frame))
+    if (ref < 0 || v->area_px > pv.find(ref, floor_frame)->area_px) ref = v->camera;
+  cam_from_world[ref] =
+      pv.find(ref, floor_frame)->cam_from_board * board.worldFromFloorBoard().inverse();
   res.reference_camera = intrinsics[ref].name;
   res.cameras[ref].initialized_from = "floor";
   for (;;) {
@@ -214,112 +228,141 @@ ExtrinsicsResult solveExtrinsics(const std::vector<Camera>& intrinsics, const Bo
     if (best_c < 0) break;
     std::vector<Eigen::Isometry3d> estimates;
     for (uint32_t f : shared[best_a][best_c])
-      estimates.push_back(viewOf(best_c, f)->cam_from_board *
-                          viewOf(best_a, f)->cam_from_board.inverse() * *cam_from_world[best_a]);
+      estimates.push_back(pv.find(best_c, f)->cam_from_board *
+                          pv.find(best_a, f)->cam_from_board.inverse() * *cam_from_world[best_a]);
     cam_from_world[best_c] = meanPose(estimates);
     res.cameras[best_c].initialized_from = intrinsics[best_a].name;
     res.cameras[best_c].tree_shared_views = static_cast<int>(best_n);
   }
+  std::vector<Eigen::Isometry3d> out;
   for (int c = 0; c < nc; ++c) {
-    if (cam_from_world[c]) continue;
-    std::ostringstream os;
-    os << "sees the board in " << by_camera[c].size()
-       << " frame sets, but never together with a camera connected to the reference camera "
-       << intrinsics[ref].name << ", so its pose relative to the rig is unknown";
-    throw Error("camera " + intrinsics[c].name, os.str());
+    if (!cam_from_world[c]) {
+      std::ostringstream os;
+      os << "sees the board in " << pv.by_camera[c].size()
+         << " frame sets, but never together with a camera connected to the reference camera "
+         << intrinsics[ref].name << ", so its pose relative to the rig is unknown";
+      throw Error("camera " + intrinsics[c].name, os.str());
+    }
+    out.push_back(*cam_from_world[c]);
+  }
+  return out;
+}
+
+// The adjustment's problem over the posed views, with the index of each frame set's board pose.
+struct RigProblem {
+  BundleProblem prob;
+  std::map<uint32_t, int> board_of_frame;
+
+  // The observations of every posed view but those in `drop`.
+  void setObservations(const PosedViews& pv, const std::set<const PnpView*>& drop) {
+    prob.observations.clear();
+    for (const auto& [f, views] : pv.by_frame)
+      for (const PnpView* v : views)
+        if (!drop.count(v)) prob.observations.push_back({v->camera, board_of_frame.at(f), v->obs->corners});
   }
 
-  // 4. Board poses from the cameras that saw them; the floor pose is the world.
-  BundleProblem prob;
-  prob.cameras = intrinsics;
-  for (int c = 0; c < nc; ++c) prob.cameras[c].cam_from_world = *cam_from_world[c];
-  prob.board_points = board.objectPoints();
-  std::map<uint32_t, int> board_of_frame;
-  for (const auto& [f, views] : by_frame) {
-    std::vector<Eigen::Isometry3d> est;
-    for (const PnpView* v : views) est.push_back(cam_from_world[v->camera]->inverse() * v->cam_from_board);
-    board_of_frame[f] = static_cast<int>(prob.world_from_board.size());
-    prob.world_from_board.push_back(f == o.floor_frame ? world_from_floor : meanPose(est));
-    prob.board_fixed.push_back(f == o.floor_frame);
+  ViewError errorOf(const PnpView& v, const BoardSpec& board) const {
+    return viewError(prob.cameras[v.camera], prob.world_from_board[board_of_frame.at(v.frame)],
+                     board, *v.obs);
   }
-  auto buildObservations = [&](const std::set<const PnpView*>& drop) {
-    prob.observations.clear();
-    for (const auto& [f, views] : by_frame)
-      for (const PnpView* v : views)
-        if (!drop.count(v)) prob.observations.push_back({v->camera, board_of_frame[f], v->obs->corners});
-  };
-  buildObservations({});
-  {
+
+  double rms() const {
     size_t n = 0;
     double sum = 0;
-    for (const auto& ob : prob.observations) {
+    for (const auto& ob : prob.observations)
       for (size_t k = 0; k < ob.pixels.size(); ++k) {
         sum += (prob.cameras[ob.camera].project(prob.world_from_board[ob.board] * prob.board_points[k]) -
                 ob.pixels[k]).squaredNorm();
         ++n;
       }
-    }
-    res.initial_rms_px = std::sqrt(sum / std::max<size_t>(n, 1));
+    return std::sqrt(sum / std::max<size_t>(n, 1));
   }
+};
 
-  // 5. Joint adjustment; one round of dropping views that do not fit, then again.
+// Step 4: board poses from the cameras that saw them; the floor pose is the world and fixed.
+RigProblem initialProblem(const std::vector<Camera>& intrinsics, const BoardSpec& board,
+                          const PosedViews& pv, const std::vector<Eigen::Isometry3d>& cam_from_world,
+                          uint32_t floor_frame) {
+  RigProblem rp;
+  BundleProblem& prob = rp.prob;
+  prob.cameras = intrinsics;
+  for (size_t c = 0; c < intrinsics.size(); ++c) prob.cameras[c].cam_from_world = cam_from_world[c];
+  prob.board_points = board.objectPoints();
+  for (const auto& [f, views] : pv.by_frame) {
+    std::vector<Eigen::Isometry3d> est;
+    for (const PnpView* v : views) est.push_back(cam_from_world[v->camera].inverse() * v->cam_from_board);
+    rp.board_of_frame[f] = static_cast<int>(prob.world_from_board.size());
+    prob.world_from_board.push_back(f == floor_frame ? board.worldFromFloorBoard() : meanPose(est));
+    prob.board_fixed.push_back(f == floor_frame);
+  }
+  rp.setObservations(pv, {});
+  return rp;
+}
+
+// Step 5: the joint adjustment; one round of dropping the views that do not fit, then again.
+// Returns the dropped views.
+std::set<const PnpView*> adjust(RigProblem& rp, const PosedViews& pv, const BoardSpec& board,
+                                const std::vector<Camera>& intrinsics, const ExtrinsicsOptions& o,
+                                ExtrinsicsResult& res) {
   BundleOptions bo;
   bo.refine = o.refine;
-  res.bundle = bundleAdjust(prob, bo);
-  std::set<const PnpView*> dropped;
-  {
-    std::vector<std::pair<double, const PnpView*>> errs;
-    for (const auto& [f, views] : by_frame)
-      for (const PnpView* v : views) {
-        const ViewError e = viewError(prob.cameras[v->camera], prob.world_from_board[board_of_frame[f]],
-                                      board, *v->obs);
-        errs.push_back({std::sqrt(e.sum_sq / e.n), v});
-      }
-    std::vector<double> sorted;
-    for (const auto& e : errs) sorted.push_back(e.first);
-    std::sort(sorted.begin(), sorted.end());
-    const double limit = std::max(1.0, o.outlier_factor * sorted[sorted.size() / 2]);
-    for (const auto& [e, v] : errs)
-      if (e > limit && v->frame != o.floor_frame) {
-        dropped.insert(v);
-        spdlog::warn("camera {}: frame set {}: view dropped as an outlier ({:.2f} px RMS)",
-                     intrinsics[v->camera].name, v->frame, e);
-      }
-  }
-  if (!dropped.empty()) {
-    buildObservations(dropped);
-    // Boards left with no view stay at their value but must not enter the problem.
-    std::vector<int> seen(prob.world_from_board.size(), 0);
-    for (const auto& ob : prob.observations) ++seen[ob.board];
-    for (size_t b = 0; b < seen.size(); ++b)
-      if (!seen[b]) prob.board_fixed[b] = true;
-    for (int c = 0; c < nc; ++c) {
-      bool any = false;
-      for (const auto& ob : prob.observations) any |= ob.camera == c;
-      MUGEN_CHECK(any, "camera " + intrinsics[c].name,
-                  "every view of the board was an outlier: check this camera's intrinsics");
+  res.bundle = bundleAdjust(rp.prob, bo);
+  std::vector<std::pair<double, const PnpView*>> errs;
+  for (const auto& [f, views] : pv.by_frame)
+    for (const PnpView* v : views) {
+      const ViewError e = rp.errorOf(*v, board);
+      errs.push_back({std::sqrt(e.sum_sq / e.n), v});
     }
-    const BundleResult again = bundleAdjust(prob, bo);
-    res.bundle.iterations += again.iterations;
-    res.bundle.final_rms_px = again.final_rms_px;
-    res.bundle.converged = again.converged;
+  std::vector<double> sorted;
+  for (const auto& e : errs) sorted.push_back(e.first);
+  std::sort(sorted.begin(), sorted.end());
+  const double limit = std::max(1.0, o.outlier_factor * sorted[sorted.size() / 2]);
+  std::set<const PnpView*> dropped;
+  for (const auto& [e, v] : errs)
+    if (e > limit && v->frame != o.floor_frame) {
+      dropped.insert(v);
+      spdlog::warn("camera {}: frame set {}: view dropped as an outlier ({:.2f} px RMS)",
+                   intrinsics[v->camera].name, v->frame, e);
+    }
+  if (dropped.empty()) return dropped;
+  BundleProblem& prob = rp.prob;
+  rp.setObservations(pv, dropped);
+  // Boards left with no view stay at their value but must not enter the problem.
+  std::vector<int> seen(prob.world_from_board.size(), 0);
+  for (const auto& ob : prob.observations) ++seen[ob.board];
+  for (size_t b = 0; b < seen.size(); ++b)
+    if (!seen[b]) prob.board_fixed[b] = true;
+  for (size_t c = 0; c < intrinsics.size(); ++c) {
+    bool any = false;
+    for (const auto& ob : prob.observations) any |= ob.camera == static_cast<int>(c);
+    MUGEN_CHECK(any, "camera " + intrinsics[c].name,
+                "every view of the board was an outlier: check this camera's intrinsics");
   }
+  const BundleResult again = bundleAdjust(prob, bo);
+  res.bundle.iterations += again.iterations;
+  res.bundle.final_rms_px = again.final_rms_px;
+  res.bundle.converged = again.converged;
+  return dropped;
+}
 
-  // 6. Results and quality.
+// Step 6: the rig, the board poses used, and the quality figures.
+void summarize(const RigProblem& rp, const PosedViews& pv, const std::set<const PnpView*>& dropped,
+               const BoardSpec& board, const std::vector<Camera>& intrinsics,
+               const ExtrinsicsOptions& o, ExtrinsicsResult& res) {
+  const int nc = static_cast<int>(intrinsics.size());
   std::vector<ViewError> per_cam(nc);
   std::set<uint32_t> used_frames;
   res.shared_views.assign(nc, std::vector<int>(nc, 0));
   std::map<uint32_t, std::vector<int>> cams_in_frame;
   double total_sq = 0;
   size_t total_n = 0;
-  for (const auto& [f, views] : by_frame)
+  for (const auto& [f, views] : pv.by_frame)
     for (const PnpView* v : views) {
       if (dropped.count(v)) {
         ++res.cameras[v->camera].rejected;
         continue;
       }
-      const ViewError e = viewError(prob.cameras[v->camera], prob.world_from_board[board_of_frame[f]],
-                                    board, *v->obs);
+      const ViewError e = rp.errorOf(*v, board);
       ViewError& pc = per_cam[v->camera];
       pc.sum_sq += e.sum_sq;
       pc.n += e.n;
@@ -336,9 +379,9 @@ ExtrinsicsResult solveExtrinsics(const std::vector<Camera>& intrinsics, const Bo
         if (a != b) ++res.shared_views[a][b];
   res.frames_used = static_cast<uint32_t>(used_frames.size());
   res.rms_px = std::sqrt(total_sq / std::max<size_t>(total_n, 1));
-  for (const auto& [f, b] : board_of_frame)
-    if (used_frames.count(f)) res.world_from_board[f] = prob.world_from_board[b];
-  res.rig.cameras = prob.cameras;
+  for (const auto& [f, b] : rp.board_of_frame)
+    if (used_frames.count(f)) res.world_from_board[f] = rp.prob.world_from_board[b];
+  res.rig.cameras = rp.prob.cameras;
   res.rig.capture_volume = o.capture_volume;
   for (int c = 0; c < nc; ++c) {
     CameraQuality& q = res.cameras[c];
@@ -348,6 +391,32 @@ ExtrinsicsResult solveExtrinsics(const std::vector<Camera>& intrinsics, const Bo
       if (res.shared_views[c][d] > 0) q.shares_with.push_back(intrinsics[d].name);
     if (res.rig.capture_volume) q.volume_coverage = volumeCoverage(res.rig.cameras[c], *res.rig.capture_volume);
   }
+}
+
+}  // namespace
+
+ExtrinsicsResult solveExtrinsics(const std::vector<Camera>& intrinsics, const BoardSpec& board,
+                                 const std::vector<RigObservation>& observations,
+                                 uint32_t frame_count, const ExtrinsicsOptions& o) {
+  board.validate("extrinsics: board");
+  const int nc = static_cast<int>(intrinsics.size());
+  MUGEN_CHECK(nc > 0, "extrinsics", "no cameras");
+  MUGEN_CHECK(o.floor_frame < frame_count, "extrinsics --floor-frame",
+              "floor frame set " << o.floor_frame << " is not in the take's " << frame_count
+                                 << " frame sets");
+  ExtrinsicsResult res;
+  res.frames = frame_count;
+  res.cameras.resize(nc);
+  for (int c = 0; c < nc; ++c) res.cameras[c].name = intrinsics[c].name;
+
+  const PosedViews pv = poseViews(intrinsics, board, observations, frame_count, o, res);
+  const SharedFrames shared = sharedFrames(pv, nc);
+  const std::vector<Eigen::Isometry3d> cam_from_world =
+      initializeCameras(intrinsics, board, pv, shared, o.floor_frame, res);
+  RigProblem rp = initialProblem(intrinsics, board, pv, cam_from_world, o.floor_frame);
+  res.initial_rms_px = rp.rms();
+  const std::set<const PnpView*> dropped = adjust(rp, pv, board, intrinsics, o, res);
+  summarize(rp, pv, dropped, board, intrinsics, o, res);
   return res;
 }
 

@@ -193,6 +193,170 @@ json toJson(const CalibrationRecordResult& r) {
           {"seconds", r.seconds}};
 }
 
+namespace {
+
+// What both recordings draw through: the rig, each camera's background and board renderer.
+struct Studio {
+  Rig rig;
+  std::vector<Image> backgrounds;
+  std::vector<std::unique_ptr<BoardRenderer>> boards;
+};
+
+Studio openStudio(const CalibrationRecordOptions& o) {
+  Studio s;
+  s.rig = Rig::load(o.rig_path);
+  MUGEN_CHECK(!s.rig.cameras.empty(), o.rig_path, "the rig has no cameras");
+  std::unique_ptr<StudioRenderer> renderer;
+  if (o.room) renderer = std::make_unique<StudioRenderer>(s.rig, RenderOptions{.samples = 4, .seed = o.seed});
+  for (size_t c = 0; c < s.rig.cameras.size(); ++c)
+    s.backgrounds.push_back(renderer ? renderer->renderBackground(c)
+                                     : greyImage(s.rig.cameras[c].width, s.rig.cameras[c].height));
+  renderer.reset();
+  for (const Camera& c : s.rig.cameras) s.boards.push_back(std::make_unique<BoardRenderer>(c));
+  return s;
+}
+
+// The calibration take and its ground_truth/board_poses.json.
+void recordTake(const CalibrationRecordOptions& o, const Studio& s, CalibrationRecordResult& res) {
+  const Rig& rig = s.rig;
+  const size_t nc = rig.cameras.size();
+  const std::vector<Eigen::Isometry3d> poses =
+      calibrationPoses(rig, o.board, o.poses, o.seed, o.min_cameras, o.rig_path);
+  const TakeInfo info = simTakeInfo(rig, 1);
+  TakeWriter writer(o.take_dir, rig, info);
+  try {
+    const fs::path gt = fs::path(o.take_dir) / "ground_truth";
+    fs::create_directories(gt);
+    for (size_t c = 0; c < nc; ++c) writer.writeBackground(c, s.backgrounds[c]);
+    json frames = json::array();
+    std::optional<Progress> progress;
+    if (o.progress) progress.emplace("record calibration take", poses.size());
+    for (uint32_t f = 0; f < poses.size(); ++f) {
+      std::vector<std::optional<Image>> images(nc);
+      json seen = json::array();
+      for (size_t c = 0; c < nc; ++c) {
+        Image img = s.backgrounds[c];
+        s.boards[c]->draw(o.board, poses[f], img, o.supersample);
+        addSensorNoise(img, o.noise_sigma, mixSeed(o.seed, f + 1, c + 1));
+        images[c] = std::move(img);
+        if (boardFullyVisible(rig.cameras[c], o.board, poses[f])) {
+          ++res.views_per_camera[c];
+          seen.push_back(rig.cameras[c].name);
+        }
+      }
+      writer.writeSet(f, f / info.fps, images);
+      frames.push_back({{"frame", f},
+                        {"floor", f == 0},
+                        {"world_from_board", poseJson(poses[f])},
+                        {"fully_visible_in", seen}});
+      if (progress) progress->tick();
+    }
+    if (progress) progress->finish();
+    writeJsonAtomic((gt / "board_poses.json").string(),
+                    {{"format", "mugen.ground_truth.board_poses"},
+                     {"version", 1},
+                     {"board", o.board.toJson()},
+                     {"board_spec", o.board.text()},
+                     {"floor_frame", 0},
+                     {"units", "metres, world frame (+Z up)"},
+                     {"frames", frames}});
+    rig.save((gt / "rig.json").string());
+    writer.finish("complete");
+  } catch (const std::exception& e) {
+    try {
+      writer.finish("aborted", e.what());
+    } catch (...) {
+    }
+    throw;
+  }
+  res.frame_sets = static_cast<uint32_t>(poses.size());
+}
+
+// A board pose (camera frame) for intrinsics view `v`: aimed at a cell of a 3x3 grid over the
+// image, the corners first (distortion is largest there), large enough that its corners reach
+// towards the image borders.
+Eigen::Isometry3d intrinsicsViewPose(const Camera& cam, const calib::BoardSpec& board, uint32_t v,
+                                     std::mt19937_64& rng) {
+  static constexpr int kCellOrder[9] = {0, 8, 2, 6, 4, 1, 7, 3, 5};
+  const int cell = kCellOrder[v % 9];
+  const double gx[3] = {0.2, 0.5, 0.8};
+  const Eigen::AlignedBox2d ext = board.extent();
+  std::uniform_real_distribution<double> u01(0, 1);
+  for (int attempt = 0; attempt < 2000; ++attempt) {
+    const double fu = gx[cell % 3] + (u01(rng) - 0.5) * 0.15;
+    const double fv = gx[cell / 3] + (u01(rng) - 0.5) * 0.15;
+    const double fill = 0.45 + 0.4 * u01(rng);  // of the image width
+    const double dist = ext.sizes().x() * cam.fx / (fill * cam.width);
+    const Eigen::Vector2d n =
+        cam.undistort({(fu * cam.width - cam.cx) / cam.fx, (fv * cam.height - cam.cy) / cam.fy});
+    const Eigen::Vector3d centre = Eigen::Vector3d(n.x(), n.y(), 1).normalized() * dist;
+    const double tilt = 45 * M_PI / 180;
+    const Eigen::Matrix3d r =
+        (Eigen::AngleAxisd((u01(rng) - 0.5) * 2 * tilt, Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd((u01(rng) - 0.5) * 2 * tilt, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd((u01(rng) - 0.5) * 0.6, Eigen::Vector3d::UnitZ()))
+            .toRotationMatrix();
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = r;
+    t.translation() = centre - r * boardCentre(board);
+    if (boardFullyVisible(cam, board, cam.world_from_cam() * t, 4)) return t;
+  }
+  throw Error("camera " + cam.name, "found no board pose filling the picture (image " +
+                                        std::to_string(cam.width) + "x" +
+                                        std::to_string(cam.height) + ")");
+}
+
+// Per camera, views of the board filling much of the picture, with their truth.
+void recordIntrinsicsViews(const CalibrationRecordOptions& o, const Studio& s,
+                           CalibrationRecordResult& res) {
+  const Rig& rig = s.rig;
+  const size_t nc = rig.cameras.size();
+  const fs::path root(o.intrinsics_dir);
+  fs::create_directories(root / "ground_truth");
+  std::vector<size_t> which;
+  if (o.cameras.empty())
+    for (size_t c = 0; c < nc; ++c) which.push_back(c);
+  for (const std::string& name : o.cameras) {
+    size_t c = 0;
+    while (c < nc && rig.cameras[c].name != name) ++c;
+    MUGEN_CHECK(c < nc, o.rig_path, "no camera named " << name);
+    which.push_back(c);
+  }
+  std::optional<Progress> progress;
+  if (o.progress) progress.emplace("record intrinsics views", which.size() * o.views);
+  for (size_t c : which) {
+    const Camera& cam = rig.cameras[c];
+    fs::create_directories(root / cam.name);
+    std::mt19937_64 rng(mixSeed(o.seed, 2, c));
+    json views = json::array();
+    for (uint32_t v = 0; v < o.views; ++v) {
+      const Eigen::Isometry3d cam_from_board = intrinsicsViewPose(cam, o.board, v, rng);
+      const Eigen::Isometry3d world_from_board = cam.world_from_cam() * cam_from_board;
+      Image img = s.backgrounds[c];
+      s.boards[c]->draw(o.board, world_from_board, img, o.supersample);
+      addSensorNoise(img, o.noise_sigma, mixSeed(o.seed, 1000 + v, c + 1));
+      char name[32];
+      std::snprintf(name, sizeof name, "view_%03u.png", v);
+      writePng((root / cam.name / name).string(), img);
+      views.push_back({{"image", name}, {"cam_from_board", poseJson(cam_from_board)}});
+      ++res.intrinsics_images;
+      if (progress) progress->tick();
+    }
+    Rig one;
+    one.name = cam.name;
+    one.cameras = {cam};
+    one.save((root / "ground_truth" / (cam.name + ".json")).string());
+    writeJsonAtomic((root / "ground_truth" / (cam.name + ".views.json")).string(),
+                    {{"format", "mugen.ground_truth.intrinsics_views"},
+                     {"version", 1},
+                     {"camera", cam.name},
+                     {"board_spec", o.board.text()},
+                     {"views", views}});
+  }
+}
+
+}  // namespace
+
 CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& o) {
   Stopwatch clock;
   o.board.validate("board " + o.board.text());
@@ -201,151 +365,12 @@ CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& o) {
               "nothing to record: give --out (a take) and/or --intrinsics-images");
   MUGEN_CHECK(o.supersample >= 1 && o.supersample <= 32, "record-calibration --supersample",
               o.supersample << " not in 1..32");
-  const Rig rig = Rig::load(o.rig_path);
-  MUGEN_CHECK(!rig.cameras.empty(), o.rig_path, "the rig has no cameras");
-  const size_t nc = rig.cameras.size();
-
-  std::unique_ptr<StudioRenderer> renderer;
-  if (o.room) renderer = std::make_unique<StudioRenderer>(rig, RenderOptions{.samples = 4, .seed = o.seed});
-  std::vector<Image> backgrounds;
-  for (size_t c = 0; c < nc; ++c)
-    backgrounds.push_back(renderer ? renderer->renderBackground(c)
-                                   : greyImage(rig.cameras[c].width, rig.cameras[c].height));
-  renderer.reset();
-  std::vector<std::unique_ptr<BoardRenderer>> boards;
-  for (const Camera& c : rig.cameras) boards.push_back(std::make_unique<BoardRenderer>(c));
-
+  const Studio studio = openStudio(o);
   CalibrationRecordResult res;
-  res.cameras = nc;
-  res.views_per_camera.assign(nc, 0);
-
-  if (!o.take_dir.empty()) {
-    const std::vector<Eigen::Isometry3d> poses =
-        calibrationPoses(rig, o.board, o.poses, o.seed, o.min_cameras, o.rig_path);
-
-    const TakeInfo info = simTakeInfo(rig, 1);
-    TakeWriter writer(o.take_dir, rig, info);
-    try {
-      const fs::path gt = fs::path(o.take_dir) / "ground_truth";
-      fs::create_directories(gt);
-      for (size_t c = 0; c < nc; ++c) writer.writeBackground(c, backgrounds[c]);
-      json frames = json::array();
-      std::optional<Progress> progress;
-      if (o.progress) progress.emplace("record calibration take", poses.size());
-      for (uint32_t f = 0; f < poses.size(); ++f) {
-        std::vector<std::optional<Image>> images(nc);
-        json seen = json::array();
-        for (size_t c = 0; c < nc; ++c) {
-          Image img = backgrounds[c];
-          boards[c]->draw(o.board, poses[f], img, o.supersample);
-          addSensorNoise(img, o.noise_sigma, mixSeed(o.seed, f + 1, c + 1));
-          images[c] = std::move(img);
-          if (boardFullyVisible(rig.cameras[c], o.board, poses[f])) {
-            ++res.views_per_camera[c];
-            seen.push_back(rig.cameras[c].name);
-          }
-        }
-        writer.writeSet(f, f / info.fps, images);
-        frames.push_back({{"frame", f},
-                          {"floor", f == 0},
-                          {"world_from_board", poseJson(poses[f])},
-                          {"fully_visible_in", seen}});
-        if (progress) progress->tick();
-      }
-      if (progress) progress->finish();
-      writeJsonAtomic((gt / "board_poses.json").string(),
-                      {{"format", "mugen.ground_truth.board_poses"},
-                       {"version", 1},
-                       {"board", o.board.toJson()},
-                       {"board_spec", o.board.text()},
-                       {"floor_frame", 0},
-                       {"units", "metres, world frame (+Z up)"},
-                       {"frames", frames}});
-      rig.save((gt / "rig.json").string());
-      writer.finish("complete");
-    } catch (const std::exception& e) {
-      try {
-        writer.finish("aborted", e.what());
-      } catch (...) {
-      }
-      throw;
-    }
-    res.frame_sets = static_cast<uint32_t>(poses.size());
-  }
-
-  if (!o.intrinsics_dir.empty()) {
-    const fs::path root(o.intrinsics_dir);
-    fs::create_directories(root / "ground_truth");
-    std::vector<size_t> which;
-    if (o.cameras.empty())
-      for (size_t c = 0; c < nc; ++c) which.push_back(c);
-    for (const std::string& name : o.cameras) {
-      size_t c = 0;
-      while (c < nc && rig.cameras[c].name != name) ++c;
-      MUGEN_CHECK(c < nc, o.rig_path, "no camera named " << name);
-      which.push_back(c);
-    }
-    std::optional<Progress> progress;
-    if (o.progress) progress.emplace("record intrinsics views", which.size() * o.views);
-    const Eigen::AlignedBox2d ext = o.board.extent();
-    for (size_t c : which) {
-      const Camera& cam = rig.cameras[c];
-      fs::create_directories(root / cam.name);
-      std::mt19937_64 rng(mixSeed(o.seed, 2, c));
-      std::uniform_real_distribution<double> u01(0, 1);
-      json views = json::array();
-      for (uint32_t v = 0; v < o.views; ++v) {
-        // Aim the board at a cell of a 3x3 grid over the image, the corners first (distortion
-        // is largest there), large enough that its corners reach towards the image borders.
-        static constexpr int kCellOrder[9] = {0, 8, 2, 6, 4, 1, 7, 3, 5};
-        const int cell = kCellOrder[v % 9];
-        const double gx[3] = {0.2, 0.5, 0.8};
-        std::optional<Eigen::Isometry3d> cam_from_board;
-        for (int attempt = 0; attempt < 2000 && !cam_from_board; ++attempt) {
-          const double fu = gx[cell % 3] + (u01(rng) - 0.5) * 0.15;
-          const double fv = gx[cell / 3] + (u01(rng) - 0.5) * 0.15;
-          const double fill = 0.45 + 0.4 * u01(rng);  // of the image width
-          const double dist = ext.sizes().x() * cam.fx / (fill * cam.width);
-          const Eigen::Vector2d n =
-              cam.undistort({(fu * cam.width - cam.cx) / cam.fx, (fv * cam.height - cam.cy) / cam.fy});
-          const Eigen::Vector3d centre = Eigen::Vector3d(n.x(), n.y(), 1).normalized() * dist;
-          const double tilt = 45 * M_PI / 180;
-          const Eigen::Matrix3d r =
-              (Eigen::AngleAxisd((u01(rng) - 0.5) * 2 * tilt, Eigen::Vector3d::UnitX()) *
-               Eigen::AngleAxisd((u01(rng) - 0.5) * 2 * tilt, Eigen::Vector3d::UnitY()) *
-               Eigen::AngleAxisd((u01(rng) - 0.5) * 0.6, Eigen::Vector3d::UnitZ()))
-                  .toRotationMatrix();
-          Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-          t.linear() = r;
-          t.translation() = centre - r * boardCentre(o.board);
-          if (boardFullyVisible(cam, o.board, cam.world_from_cam() * t, 4)) cam_from_board = t;
-        }
-        MUGEN_CHECK(cam_from_board, "camera " + cam.name,
-                    "found no board pose filling the picture (image " << cam.width << "x"
-                                                                      << cam.height << ")");
-        const Eigen::Isometry3d world_from_board = cam.world_from_cam() * *cam_from_board;
-        Image img = backgrounds[c];
-        boards[c]->draw(o.board, world_from_board, img, o.supersample);
-        addSensorNoise(img, o.noise_sigma, mixSeed(o.seed, 1000 + v, c + 1));
-        char name[32];
-        std::snprintf(name, sizeof name, "view_%03u.png", v);
-        writePng((root / cam.name / name).string(), img);
-        views.push_back({{"image", name}, {"cam_from_board", poseJson(*cam_from_board)}});
-        ++res.intrinsics_images;
-        if (progress) progress->tick();
-      }
-      Rig one;
-      one.name = cam.name;
-      one.cameras = {cam};
-      one.save((root / "ground_truth" / (cam.name + ".json")).string());
-      writeJsonAtomic((root / "ground_truth" / (cam.name + ".views.json")).string(),
-                      {{"format", "mugen.ground_truth.intrinsics_views"},
-                       {"version", 1},
-                       {"camera", cam.name},
-                       {"board_spec", o.board.text()},
-                       {"views", views}});
-    }
-  }
+  res.cameras = studio.rig.cameras.size();
+  res.views_per_camera.assign(res.cameras, 0);
+  if (!o.take_dir.empty()) recordTake(o, studio, res);
+  if (!o.intrinsics_dir.empty()) recordIntrinsicsViews(o, studio, res);
   res.seconds = clock.seconds();
   return res;
 }

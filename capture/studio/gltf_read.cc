@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 
 #include "capture/studio/gltf_asset.h"
 #include "core/error.h"
@@ -400,7 +401,9 @@ Eigen::Matrix4d localMatrix(const GltfNode& n) {
   return n.has_matrix ? n.matrix : composeTrs(n.translation, n.rotation, n.scale);
 }
 
-GltfAsset readGltf(const std::string& path) {
+namespace {
+
+tg::Model parseModel(const std::string& path) {
   const std::string bytes = readAll(path);
   tg::Model model;
   tg::TinyGLTF loader;
@@ -428,13 +431,12 @@ GltfAsset readGltf(const std::string& path) {
     while (!err.empty() && (err.back() == '\n' || err.back() == '\r')) err.pop_back();
     throw Error(path, "glTF parse failed: " + (err.empty() ? std::string("unknown reason") : err));
   }
+  return model;
+}
 
-  const Reader r(model, path);
-  GltfAsset a;
-  a.path = path;
-
-  // Materials first: primitives resolve their colours through them.
-  std::vector<int> material_texcoord;
+// Materials, with each one's base colour texture coordinate set (-1: none) in material_texcoord.
+void readMaterials(const tg::Model& model, const Reader& r, const std::string& path, GltfAsset* a,
+                   std::vector<int>* material_texcoord) {
   for (size_t i = 0; i < model.materials.size(); ++i) {
     const tg::Material& mm = model.materials[i];
     GltfMaterial mat;
@@ -455,10 +457,13 @@ GltfAsset readGltf(const std::string& path) {
         texcoord = mm.pbrMetallicRoughness.baseColorTexture.texCoord;
       }
     }
-    material_texcoord.push_back(texcoord);
-    a.materials.push_back(std::move(mat));
+    material_texcoord->push_back(texcoord);
+    a->materials.push_back(std::move(mat));
   }
+}
 
+void readMeshes(const tg::Model& model, const Reader& r, const std::vector<int>& material_texcoord,
+                GltfAsset* a) {
   for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
     GltfMesh mesh;
     for (size_t pi = 0; pi < model.meshes[mi].primitives.size(); ++pi) {
@@ -466,16 +471,18 @@ GltfAsset readGltf(const std::string& path) {
       const int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
       if (mode < TINYGLTF_MODE_TRIANGLES) continue;  // points and lines have no surface
       mesh.primitives.push_back(readPrimitive(
-          model, p, r, a.materials, material_texcoord,
+          model, p, r, a->materials, material_texcoord,
           "mesh " + std::to_string(mi) + " primitive " + std::to_string(pi)));
     }
-    a.meshes.push_back(std::move(mesh));
+    a->meshes.push_back(std::move(mesh));
   }
+}
 
-  a.nodes.resize(model.nodes.size());
+void readNodes(const tg::Model& model, const Reader& r, GltfAsset* a) {
+  a->nodes.resize(model.nodes.size());
   for (size_t i = 0; i < model.nodes.size(); ++i) {
     const tg::Node& tn = model.nodes[i];
-    GltfNode& n = a.nodes[i];
+    GltfNode& n = a->nodes[i];
     const std::string where = "node " + std::to_string(i);
     n.name = tn.name.empty() ? "node" + std::to_string(i) : tn.name;
     if (tn.matrix.size() == 16) {
@@ -491,7 +498,7 @@ GltfAsset readGltf(const std::string& path) {
       r.fail(where, "non-finite transform");
     if (n.rotation.norm() < 1e-12) r.fail(where, "zero rotation quaternion");
     n.rotation.normalize();
-    if (tn.mesh >= static_cast<int>(a.meshes.size()))
+    if (tn.mesh >= static_cast<int>(a->meshes.size()))
       r.fail(where, "mesh " + std::to_string(tn.mesh) + " does not exist");
     if (tn.skin >= static_cast<int>(model.skins.size()))
       r.fail(where, "skin " + std::to_string(tn.skin) + " does not exist");
@@ -500,14 +507,17 @@ GltfAsset readGltf(const std::string& path) {
     n.weights = tn.weights;
     if (n.weights.empty() && n.mesh >= 0) n.weights = model.meshes[n.mesh].weights;
   }
-  buildHierarchy(model, r, &a);
+  buildHierarchy(model, r, a);
+}
 
+// Skins, after the nodes; skinned primitives must name joints their skin has.
+void readSkins(const tg::Model& model, const Reader& r, GltfAsset* a) {
   for (size_t si = 0; si < model.skins.size(); ++si) {
     const tg::Skin& s = model.skins[si];
     const std::string where = "skin " + std::to_string(si);
     GltfSkin skin;
     for (int j : s.joints) {
-      if (j < 0 || j >= static_cast<int>(a.nodes.size()))
+      if (j < 0 || j >= static_cast<int>(a->nodes.size()))
         r.fail(where, "joint node " + std::to_string(j) + " does not exist");
       skin.joints.push_back(j);
     }
@@ -519,68 +529,92 @@ GltfAsset readGltf(const std::string& path) {
       for (size_t j = 0; j < skin.joints.size(); ++j)
         for (int k = 0; k < 16; ++k) skin.inverse_bind[j](k % 4, k / 4) = ibm.at(j, k);
     }
-    a.skins.push_back(std::move(skin));
+    a->skins.push_back(std::move(skin));
   }
-  // Skinned primitives must name joints their skin has.
-  for (const GltfNode& n : a.nodes) {
+  for (const GltfNode& n : a->nodes) {
     if (n.mesh < 0 || n.skin < 0) continue;
-    for (const GltfPrimitive& p : a.meshes[n.mesh].primitives)
+    for (const GltfPrimitive& p : a->meshes[n.mesh].primitives)
       for (const auto& js : p.skin.joints)
         for (uint16_t j : js)
-          if (j >= a.skins[n.skin].joints.size())
+          if (j >= a->skins[n.skin].joints.size())
             r.fail("mesh " + std::to_string(n.mesh), "JOINTS_0 names joint " + std::to_string(j) +
                                                          " of a skin with " +
-                                                         std::to_string(a.skins[n.skin].joints.size()));
+                                                         std::to_string(a->skins[n.skin].joints.size()));
   }
+}
 
+// One animation channel; nullopt for one that targets something not ours (an extension).
+std::optional<GltfChannel> readChannel(const tg::Animation& ta, const tg::AnimationChannel& tc,
+                                       const Reader& r, size_t node_count, const std::string& where) {
+  if (tc.target_node < 0) return std::nullopt;  // targets something else (an extension)
+  if (tc.target_node >= static_cast<int>(node_count)) r.fail(where, "target node does not exist");
+  if (tc.sampler < 0 || tc.sampler >= static_cast<int>(ta.samplers.size()))
+    r.fail(where, "sampler " + std::to_string(tc.sampler) + " does not exist");
+  const tg::AnimationSampler& ts = ta.samplers[tc.sampler];
+  GltfChannel ch;
+  ch.node = tc.target_node;
+  if (tc.target_path == "translation") ch.path = GltfChannel::Path::kTranslation;
+  else if (tc.target_path == "rotation") ch.path = GltfChannel::Path::kRotation;
+  else if (tc.target_path == "scale") ch.path = GltfChannel::Path::kScale;
+  else if (tc.target_path == "weights") ch.path = GltfChannel::Path::kWeights;
+  else return std::nullopt;  // "pointer" and other extension paths are not ours
+  if (ts.interpolation.empty() || ts.interpolation == "LINEAR") ch.track.interpolation = Interpolation::kLinear;
+  else if (ts.interpolation == "STEP") ch.track.interpolation = Interpolation::kStep;
+  else if (ts.interpolation == "CUBICSPLINE") ch.track.interpolation = Interpolation::kCubicSpline;
+  else r.fail(where, "unknown interpolation '" + ts.interpolation + "'");
+  const AccessorData in = r.accessor(ts.input, where + " input");
+  const AccessorData out = r.accessor(ts.output, where + " output");
+  if (in.components != 1 || in.count == 0) r.fail(where, "input must be non-empty scalar times");
+  for (size_t k = 0; k < in.count; ++k) {
+    if (!std::isfinite(in.values[k]) || (k > 0 && in.values[k] < in.values[k - 1]))
+      r.fail(where, "key times must be finite and increasing (key " + std::to_string(k) + ")");
+  }
+  const size_t per_key = ch.track.interpolation == Interpolation::kCubicSpline ? 3 : 1;
+  const size_t total = out.values.size();
+  if (total % (in.count * per_key) != 0)
+    r.fail(where, std::to_string(total) + " output values do not divide into " +
+                      std::to_string(in.count) + " keys");
+  ch.track.width = static_cast<int>(total / (in.count * per_key));
+  const int expect = ch.path == GltfChannel::Path::kRotation ? 4
+                     : ch.path == GltfChannel::Path::kWeights ? ch.track.width : 3;
+  if (ch.track.width != expect || ch.track.width == 0)
+    r.fail(where, "output has " + std::to_string(ch.track.width) + " values per key, expected " +
+                      std::to_string(expect));
+  ch.track.times = in.values;
+  ch.track.values = out.values;
+  return ch;
+}
+
+void readAnimations(const tg::Model& model, const Reader& r, GltfAsset* a) {
   for (size_t ai = 0; ai < model.animations.size(); ++ai) {
     const tg::Animation& ta = model.animations[ai];
     GltfAnimation anim;
     anim.name = ta.name.empty() ? "animation" + std::to_string(ai) : ta.name;
     for (size_t ci = 0; ci < ta.channels.size(); ++ci) {
-      const tg::AnimationChannel& tc = ta.channels[ci];
       const std::string where = "animation '" + anim.name + "' channel " + std::to_string(ci);
-      if (tc.target_node < 0) continue;  // targets something else (an extension)
-      if (tc.target_node >= static_cast<int>(a.nodes.size())) r.fail(where, "target node does not exist");
-      if (tc.sampler < 0 || tc.sampler >= static_cast<int>(ta.samplers.size()))
-        r.fail(where, "sampler " + std::to_string(tc.sampler) + " does not exist");
-      const tg::AnimationSampler& ts = ta.samplers[tc.sampler];
-      GltfChannel ch;
-      ch.node = tc.target_node;
-      if (tc.target_path == "translation") ch.path = GltfChannel::Path::kTranslation;
-      else if (tc.target_path == "rotation") ch.path = GltfChannel::Path::kRotation;
-      else if (tc.target_path == "scale") ch.path = GltfChannel::Path::kScale;
-      else if (tc.target_path == "weights") ch.path = GltfChannel::Path::kWeights;
-      else continue;  // "pointer" and other extension paths are not ours
-      if (ts.interpolation.empty() || ts.interpolation == "LINEAR") ch.track.interpolation = Interpolation::kLinear;
-      else if (ts.interpolation == "STEP") ch.track.interpolation = Interpolation::kStep;
-      else if (ts.interpolation == "CUBICSPLINE") ch.track.interpolation = Interpolation::kCubicSpline;
-      else r.fail(where, "unknown interpolation '" + ts.interpolation + "'");
-      const AccessorData in = r.accessor(ts.input, where + " input");
-      const AccessorData out = r.accessor(ts.output, where + " output");
-      if (in.components != 1 || in.count == 0) r.fail(where, "input must be non-empty scalar times");
-      for (size_t k = 0; k < in.count; ++k) {
-        if (!std::isfinite(in.values[k]) || (k > 0 && in.values[k] < in.values[k - 1]))
-          r.fail(where, "key times must be finite and increasing (key " + std::to_string(k) + ")");
-      }
-      const size_t per_key = ch.track.interpolation == Interpolation::kCubicSpline ? 3 : 1;
-      const size_t total = out.values.size();
-      if (total % (in.count * per_key) != 0)
-        r.fail(where, std::to_string(total) + " output values do not divide into " +
-                          std::to_string(in.count) + " keys");
-      ch.track.width = static_cast<int>(total / (in.count * per_key));
-      const int expect = ch.path == GltfChannel::Path::kRotation ? 4
-                         : ch.path == GltfChannel::Path::kWeights ? ch.track.width : 3;
-      if (ch.track.width != expect || ch.track.width == 0)
-        r.fail(where, "output has " + std::to_string(ch.track.width) + " values per key, expected " +
-                          std::to_string(expect));
-      ch.track.times = in.values;
-      ch.track.values = out.values;
-      anim.duration = std::max(anim.duration, ch.track.endTime());
-      anim.channels.push_back(std::move(ch));
+      std::optional<GltfChannel> ch = readChannel(ta, ta.channels[ci], r, a->nodes.size(), where);
+      if (!ch) continue;
+      anim.duration = std::max(anim.duration, ch->track.endTime());
+      anim.channels.push_back(std::move(*ch));
     }
-    a.animations.push_back(std::move(anim));
+    a->animations.push_back(std::move(anim));
   }
+}
+
+}  // namespace
+
+GltfAsset readGltf(const std::string& path) {
+  const tg::Model model = parseModel(path);
+  const Reader r(model, path);
+  GltfAsset a;
+  a.path = path;
+  // Materials first: primitives resolve their colours through them.
+  std::vector<int> material_texcoord;
+  readMaterials(model, r, path, &a, &material_texcoord);
+  readMeshes(model, r, material_texcoord, &a);
+  readNodes(model, r, &a);
+  readSkins(model, r, &a);
+  readAnimations(model, r, &a);
   return a;
 }
 
