@@ -2,10 +2,9 @@
 // voxels deeper than the radius (every voxel within the radius inside; exact Euclidean distances
 // on the lattice), the dilation grows them back by the radius. The radii here are a few voxels,
 // so scanning the ball's offsets from the inside voxels is cheaper than two distance transforms
-// over the whole box (which it replaced in session 9, with the same result). What the opening
-// removes is everything a ball of that radius cannot reach: the ridges and wedges a visual hull
-// grows where few cameras see the body, and bumps thinner than the ball. Those are what would
-// otherwise leave spurs in the skeleton.
+// over the whole box, with the same result. The opening removes what a ball of that radius
+// cannot reach: the ridges and wedges a visual hull grows where few cameras see the body, and
+// bumps thinner than the ball, which would otherwise leave spurs in the skeleton.
 #pragma once
 
 #include <cstddef>

@@ -44,35 +44,20 @@ struct GraphOptions {
   // Cut every remaining cycle at its thinnest part (a performer's body has none; a hull has them
   // where a limb touches the body). Off for shapes whose loops are real (a torus).
   bool break_loops = true;
-  // Where the hull fuses a limb with the body over part of its length (a hanging arm's top
-  // third against the chest: the armpit is filled), the thinning's curve leaves the limb there
-  // and cuts straight to the junction. With this on, a limb part whose last straight piece
-  // points well past its junction (the junction lies more than continue_offset_ratio limb radii
-  // off the piece's line), and whose line leaves the volume within continue_exit_ratio limb
-  // radii without getting deeper than continue_depth_ratio limb radii (along a fused limb its own
-  // outer surface goes on beside the line), is continued along that line to continue_cap_ratio
-  // limb radii short of where the line leaves the volume (the limb's end inside the fused
-  // region: the shoulder joint, under the top of the shoulder), then joined to the junction
-  // straight. A limb whose line runs on into the body (a thigh into the pelvis, the neck into
-  // the chest) is joined where the thinning joined it.
-  // The straight piece that gives the line is the most proximal one at least twice as long as
-  // the limb is thick along it (shorter ones are the corner the thinning rounded). Where the
-  // fusion starts below the shoulder, the upper arm's piece is that thick only because the body
-  // beside it is (walking, an arm swung against the chest), so it is passed over for the forearm,
-  // whose line misses the shoulder. With continue_retry_proximal, when the chosen piece cannot
-  // be continued, each more proximal piece at least twice as long as the chosen one's radius is
-  // tried in its place (proximal first), with its own radius in the tests above.
-  // A continuation whose end lies within continue_min_join_ratio times the junction's radius of
-  // the junction has run into the torso's core, not to a limb's root: an arm raised overhead
-  // points its line down behind the shoulder, through the trapezius to the upper back, and the
-  // join from there hooked the arm behind the shoulder blade (7.7-8.2 cm off the bones). Such a
-  // limb keeps the thinning's curve.
+  // Continue a limb the hull fuses with the body (a hanging arm against the chest) along the
+  // line of its most proximal straight piece, to where the limb's root lies (docs/skeletons.md).
   bool continue_limbs = true;
+  // When the chosen piece cannot be continued, try each more proximal long piece in its place.
   bool continue_retry_proximal = true;
+  // Continue only when the junction lies more than this many limb radii off the piece's line.
   double continue_offset_ratio = 3.0;
+  // ... and the line leaves the volume within this many limb radii ...
   double continue_exit_ratio = 8.0;
+  // ... without getting deeper inside than this many (a line into the body is not a fused limb).
   double continue_depth_ratio = 1.5;
+  // The continued limb ends this many limb radii short of where its line leaves the volume.
   double continue_cap_ratio = 1.5;
+  // An end within this many junction radii of the junction has run into the torso: not continued.
   double continue_min_join_ratio = 1.2;
   // A joint folded sharply (a squatting knee: the thigh lies over the calf) is one block in the
   // volume, and the thinning rounds its corner off across the inside of the fold, so the bones

@@ -12,8 +12,8 @@
 
 namespace mugen::calib::synth {
 
-// The solver tests' ring: one tier at 3 m aimed at 1 m, a 60 degree lens (the studio rig of
-// session 1; the tests' numbers were tuned on it, and the solver does not care which ring).
+// The solver tests' ring: one tier at 3 m aimed at 1 m, a 60 degree lens (the studio's first
+// rig; the tests' numbers were set on it, and the solver does not care which ring).
 inline studio::RingRigSpec ringSpec() {
   studio::RingRigSpec spec;
   spec.camera_heights_m = {3.0};

@@ -1,8 +1,8 @@
 // The virtual studio must not dress its built-in actor in the room's colours: where a costume
 // has the colour of the surface behind it, no test of a pixel against its plate can find the
 // actor, and one camera that loses a part carves it from the hull for all (docs/reconstruction.md
-// "Camouflage"). Until session 7 the trousers had the skirting board's colour, and the lower
-// cameras cut the jump's waist in flight (docs/skeletons.md "Session 7").
+// "Camouflage"). Trousers of the skirting board's colour let the lower cameras cut the jump's
+// waist in flight (docs/skeletons.md, "Costume colours").
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -46,11 +46,11 @@ TEST(StudioCamouflage, EveryActorColourStandsOutFromTheWallsAndTheFloor) {
       std::printf("%-8s light %.1f: hidden against %.2f %% of the wall, %.2f %% of the floor\n", name, light,
                   100 * on_wall, 100 * on_floor);
       // The skirting board is 4 % of the wall: a costume its colour hides on all of it (the
-      // grey-brown trousers before session 7: 3.91 %).
+      // former grey-brown trousers: 3.91 %).
       EXPECT_LT(on_wall, 0.005) << name << " at light " << light;
-      // Until session 11 the hair was brown (58, 38, 24): the floor's hue, so the segmentation
-      // took it for a shadow on 30 % of the planks, and the upper cameras cut the top off the
-      // squatting actor's bent head (docs/skeletons.md "Session 11"). Auburn passes.
+      // Brown hair (58, 38, 24) has the floor's hue: the segmentation took it for a shadow on
+      // 30 % of the planks, and the upper cameras cut the top off the squatting actor's bent
+      // head (docs/skeletons.md, "Costume colours"). Auburn passes.
       EXPECT_LT(on_floor, 0.005) << name << " at light " << light;
     }
   }

@@ -293,7 +293,7 @@ TEST(SkeletonGraph, AFootKeepsOneEnd) {
 // A leg folded as in a squat, at 1 cm voxels (metres below): the foot, the shin up and forward
 // to the knee, the thigh back over it to the hip (a turn of 128°), a trunk up from the hip, and
 // the calf pressed against the thigh behind the knee, so that the fold is one block. Its
-// skeleton is drawn as the studio hulls' thinning leaves it (docs/skeletons.md, "Session 10"):
+// skeleton is drawn as the studio hulls' thinning leaves it (docs/skeletons.md, "Folded joints"):
 // along the shin to 6 cm short of the knee, then straight across the fold to the thigh's axis
 // 10 cm behind the knee, missing the knee by 5 cm.
 ThinResult foldedLeg() {
