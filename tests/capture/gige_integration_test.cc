@@ -1,12 +1,11 @@
-// Issue 4's integration bar: inside a private network namespace, 8 fake GigE Vision cameras on
+// The GigE capture bar: inside a private network namespace, 8 fake GigE Vision cameras on
 // 127.0.0.11-18 (this process; each stamps its id and frame number into every image); the
 // daemon (a child process) records a 10 s take at 1024x768, 30 fps, software trigger, frames
 // matched by timestamp; every set must be complete, nothing dropped, and every recorded pixel
 // what its camera sent.
 // Environment: MUGEN_GIGE_WIDTH / MUGEN_GIGE_HEIGHT / MUGEN_GIGE_SECONDS (size, length),
-// MUGEN_GIGE_SYNC=software (default) or hardware (trigger order), MUGEN_GIGE_LENIENT=1 (print
-// drops instead of failing on them, for a host that is known to be overloaded; the pixel checks
-// stay strict). docs/capture.md gives the measured numbers.
+// MUGEN_GIGE_SYNC=hardware (default: trigger order) or software (timestamps). docs/capture.md
+// gives the measured numbers.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -85,7 +84,6 @@ TEST(CaptureGigEIntegration, EightCamerasSoftwareTriggerEverySetCompleteAndExact
   const int seconds = envInt("MUGEN_GIGE_SECONDS", 10);
   const char* sync_env = std::getenv("MUGEN_GIGE_SYNC");
   const std::string sync = sync_env ? sync_env : "hardware";
-  const bool lenient = std::getenv("MUGEN_GIGE_LENIENT") != nullptr;
   test::TempDir tmp;
   test::FakeGigeCameras fakes(kCams);
   const std::string sock = tmp.str("capture.sock");
@@ -170,12 +168,10 @@ TEST(CaptureGigEIntegration, EightCamerasSoftwareTriggerEverySetCompleteAndExact
             << 100.0 * (cpu1 - cpu0) / wall << "% of one core, stop answered in " << stop_s << " s\n"
             << "CPU per thread during the take (% of one core): daemon" << cpuDiff(daemon0, daemon1, wall)
             << "; fake cameras' process" << cpuDiff(self0, self1, wall) << "\n";
-  // Issue 4's bar. MUGEN_GIGE_LENIENT only for a host known to be overloaded (docs/capture.md).
-  if (!lenient) {
-    EXPECT_EQ(r.info().incomplete_sets.size(), 0u);
-    EXPECT_EQ(r.info().dropped_sets, 0u);
-    EXPECT_EQ(dropped, 0u);
-  }
+  // Every set complete, nothing dropped.
+  EXPECT_EQ(r.info().incomplete_sets.size(), 0u);
+  EXPECT_EQ(r.info().dropped_sets, 0u);
+  EXPECT_EQ(dropped, 0u);
   // Nothing may ever be shifted or wrong: asserted image by image, always.
   std::vector<int64_t> offset(kCams, -1);
   size_t checked = 0;
