@@ -30,6 +30,8 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-deprecated-declarations)
 
+# Before OpenVDB's FindTBB is on the module path: Ceres's SuiteSparse loads TBB's own config.
+find_package(Ceres 2.1 REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 
 find_package(Threads REQUIRED)

@@ -9,3 +9,5 @@ target_include_directories(mugen_capture_lib PRIVATE /usr/include/stb)
 target_link_libraries(mugen_capture_lib PUBLIC stb)
 add_executable(mugen-capture main.cc)
 target_link_libraries(mugen-capture PRIVATE mugen_capture_lib)
+# The rig's bundle adjustment (capture/calibrate/bundle.cc) solves on Ceres.
+target_link_libraries(mugen_capture_lib PRIVATE Ceres::ceres)

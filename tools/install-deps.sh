@@ -10,7 +10,7 @@ PACKAGES=(
   # core and stages
   libopencv-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libopenvdb-dev libboost-iostreams-dev libcgal-dev libgmp-dev libmpfr-dev
-  libtinygltf-dev libstb-dev
+  libtinygltf-dev libstb-dev libceres-dev
   # devices
   libaravis-dev aravis-tools libusb-1.0-0-dev libhidapi-dev
   # GL

@@ -1,10 +1,11 @@
 #include "capture/calibrate/bundle.h"
 
-#include <Eigen/Cholesky>
+#include <ceres/ceres.h>
+
 #include <Eigen/Dense>
+#include <array>
 #include <cmath>
-#include <map>
-#include <optional>
+#include <memory>
 
 #include "core/error.h"
 
@@ -18,25 +19,161 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   return m;
 }
 
-using Mat = Eigen::MatrixXd;
-using Vec = Eigen::VectorXd;
+using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
-struct Layout {
-  int cam_params = 15;
-  std::vector<int> board_index;  // -1 when fixed
-  int free_boards = 0;
+// A pose parameter block: the rotation matrix (row-major, 9) and the translation (3). Its
+// tangent is projectWithJacobians' increment: a rotation vector applied on the left, then a
+// translation increment, so the analytic Jacobians serve the solver as they are.
+class PoseManifold : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 12; }
+  int TangentSize() const override { return 6; }
+
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    Eigen::Map<RowMatrix3> r(x_plus_delta);
+    r = rotationExp(Eigen::Vector3d(delta[0], delta[1], delta[2])) * Eigen::Map<const RowMatrix3>(x);
+    for (int i = 0; i < 3; ++i) x_plus_delta[9 + i] = x[9 + i] + delta[3 + i];
+    return true;
+  }
+
+  // d(exp(w) R)/dw_k at w = 0 is [e_k]x R; the translation passes through.
+  bool PlusJacobian(const double* x, double* jacobian) const override {
+    Eigen::Map<Eigen::Matrix<double, 12, 6, Eigen::RowMajor>> j(jacobian);
+    j.setZero();
+    const Eigen::Map<const RowMatrix3> r(x);
+    for (int k = 0; k < 3; ++k) {
+      const RowMatrix3 d = skew(Eigen::Vector3d::Unit(k)) * r;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) j(3 * a + b, k) = d(a, b);
+    }
+    j.block<3, 3>(9, 3).setIdentity();
+    return true;
+  }
+
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(Eigen::Map<const RowMatrix3>(y) *
+                                               Eigen::Map<const RowMatrix3>(x).transpose()));
+    const Eigen::Vector3d w = aa.angle() * aa.axis();
+    for (int i = 0; i < 3; ++i) {
+      y_minus_x[i] = w[i];
+      y_minus_x[3 + i] = y[9 + i] - x[9 + i];
+    }
+    return true;
+  }
+
+  // The pseudo-inverse of PlusJacobian: its rotation columns are orthogonal, each of squared
+  // norm 2, so the inverse is their transpose halved.
+  bool MinusJacobian(const double* x, double* jacobian) const override {
+    Eigen::Matrix<double, 12, 6, Eigen::RowMajor> plus;
+    PlusJacobian(x, plus.data());
+    Eigen::Map<Eigen::Matrix<double, 6, 12, Eigen::RowMajor>> j(jacobian);
+    j = plus.transpose();
+    j.topRows<3>() *= 0.5;
+    return true;
+  }
 };
 
-double problemCost(const BundleProblem& p, const std::vector<Camera>& cams,
-                   const std::vector<Eigen::Isometry3d>& boards, size_t* count) {
+// Intrinsics blocks: fx fy cx cy, and the distortion k1 k2 p1 p2 k3 (apart, so that a block
+// held constant costs no derivatives).
+constexpr int kPinhole = 4, kDistortion = 5;
+
+struct Blocks {
+  std::vector<std::array<double, 12>> cam_pose, board_pose;
+  std::vector<std::array<double, kPinhole>> pinhole;
+  std::vector<std::array<double, kDistortion>> distortion;
+};
+
+std::array<double, 12> poseBlock(const Eigen::Isometry3d& t) {
+  std::array<double, 12> b;
+  Eigen::Map<RowMatrix3> r(b.data());
+  r = t.linear();
+  for (int i = 0; i < 3; ++i) b[9 + i] = t.translation()(i);
+  return b;
+}
+
+Eigen::Isometry3d poseOf(const double* b) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Map<const RowMatrix3>(b);
+  t.translation() = Eigen::Vector3d(b[9], b[10], b[11]);
+  return t;
+}
+
+void setIntrinsics(Camera& c, const double* k, const double* d) {
+  c.fx = k[0], c.fy = k[1], c.cx = k[2], c.cy = k[3];
+  c.distortion.k1 = d[0], c.distortion.k2 = d[1], c.distortion.p1 = d[2];
+  c.distortion.p2 = d[3], c.distortion.k3 = d[4];
+}
+
+// The reprojection residuals of one view of the board (2 per corner), over the camera's pose,
+// its pinhole intrinsics, its distortion and the board's pose, with projectWithJacobians'
+// derivatives.
+class ViewCost : public ceres::CostFunction {
+ public:
+  ViewCost(const Camera& cam, const BundleObservation& ob, const std::vector<Eigen::Vector3d>& points)
+      : cam_(cam), ob_(ob), points_(points) {
+    set_num_residuals(static_cast<int>(2 * points.size()));
+    *mutable_parameter_block_sizes() = {12, kPinhole, kDistortion, 12};
+  }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    Camera cam = cam_;
+    cam.cam_from_world = poseOf(params[0]);
+    setIntrinsics(cam, params[1], params[2]);
+    const Eigen::Isometry3d wb = poseOf(params[3]);
+    const bool want = jacobians && (jacobians[0] || jacobians[1] || jacobians[2] || jacobians[3]);
+    const int n = num_residuals();
+    Eigen::Vector2d px;
+    Eigen::Matrix<double, 2, 15> jc;
+    Eigen::Matrix<double, 2, 6> jb;
+    for (size_t k = 0; k < points_.size(); ++k) {
+      projectWithJacobians(cam, wb, points_[k], &px, want ? &jc : nullptr, want ? &jb : nullptr);
+      const Eigen::Vector2d r = px - ob_.pixels[k];
+      if (!r.allFinite()) return false;
+      residuals[2 * k] = r.x();
+      residuals[2 * k + 1] = r.y();
+      if (!want) continue;
+      // The ambient rotation entries: d(pixel)/dR_ab = d(pixel)/d(rotated point)_a * point_b.
+      if (jacobians[0]) {
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 12, Eigen::RowMajor>> j(jacobians[0], n, 12);
+        const Eigen::Vector3d pw = wb * points_[k];
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) j.block<2, 1>(2 * k, 3 * a + b) = jc.col(3 + a) * pw[b];
+        j.block<2, 3>(2 * k, 9) = jc.block<2, 3>(0, 3);
+      }
+      if (jacobians[1]) {
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kPinhole, Eigen::RowMajor>> j(jacobians[1], n,
+                                                                                     kPinhole);
+        j.block<2, kPinhole>(2 * k, 0) = jc.block<2, kPinhole>(0, 6);
+      }
+      if (jacobians[2]) {
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kDistortion, Eigen::RowMajor>> j(jacobians[2], n,
+                                                                                        kDistortion);
+        j.block<2, kDistortion>(2 * k, 0) = jc.block<2, kDistortion>(0, 10);
+      }
+      if (jacobians[3]) {
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 12, Eigen::RowMajor>> j(jacobians[3], n, 12);
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) j.block<2, 1>(2 * k, 3 * a + b) = jb.col(3 + a) * points_[k][b];
+        j.block<2, 3>(2 * k, 9) = jb.block<2, 3>(0, 3);
+      }
+    }
+    return true;
+  }
+
+ private:
+  const Camera& cam_;
+  const BundleObservation& ob_;
+  const std::vector<Eigen::Vector3d>& points_;
+};
+
+double problemCost(const BundleProblem& p, size_t* count) {
   double cost = 0;
   size_t n = 0;
   for (const BundleObservation& o : p.observations) {
-    const Camera& c = cams[o.camera];
-    const Eigen::Isometry3d& wb = boards[o.board];
+    const Camera& c = p.cameras[o.camera];
+    const Eigen::Isometry3d& wb = p.world_from_board[o.board];
     for (size_t k = 0; k < o.pixels.size(); ++k) {
-      const Eigen::Vector2d px = c.project(wb * p.board_points[k]);
-      cost += (px - o.pixels[k]).squaredNorm();
+      cost += (c.project(wb * p.board_points[k]) - o.pixels[k]).squaredNorm();
       ++n;
     }
   }
@@ -44,26 +181,57 @@ double problemCost(const BundleProblem& p, const std::vector<Camera>& cams,
   return cost;
 }
 
-void applyCameraStep(Camera& c, const double* d, int n) {
-  c.cam_from_world.linear() =
-      rotationExp(Eigen::Vector3d(d[0], d[1], d[2])) * c.cam_from_world.linear();
-  c.cam_from_world.translation() += Eigen::Vector3d(d[3], d[4], d[5]);
-  if (n < 10) return;
-  c.fx += d[6];
-  c.fy += d[7];
-  c.cx += d[8];
-  c.cy += d[9];
-  if (n < 15) return;
-  c.distortion.k1 += d[10];
-  c.distortion.k2 += d[11];
-  c.distortion.p1 += d[12];
-  c.distortion.p2 += d[13];
-  c.distortion.k3 += d[14];
+// Throws when an index is out of range, sizes disagree, or a camera or board pose has no view.
+void checkProblem(const BundleProblem& p) {
+  const int nc = static_cast<int>(p.cameras.size());
+  const int nb = static_cast<int>(p.world_from_board.size());
+  MUGEN_CHECK(nc > 0, "bundle adjustment", "no cameras");
+  MUGEN_CHECK(static_cast<int>(p.board_fixed.size()) == nb, "bundle adjustment",
+              p.board_fixed.size() << " fixed flags for " << nb << " board poses");
+  std::vector<int> cam_obs(nc, 0), board_obs(nb, 0);
+  for (const BundleObservation& ob : p.observations) {
+    MUGEN_CHECK(ob.camera >= 0 && ob.camera < nc && ob.board >= 0 && ob.board < nb,
+                "bundle adjustment", "observation of camera " << ob.camera << ", board " << ob.board
+                                                              << " out of range");
+    MUGEN_CHECK(ob.pixels.size() == p.board_points.size(), "bundle adjustment",
+                "camera " << p.cameras[ob.camera].name << ": " << ob.pixels.size()
+                          << " pixels for " << p.board_points.size() << " board points");
+    ++cam_obs[ob.camera];
+    ++board_obs[ob.board];
+  }
+  for (int c = 0; c < nc; ++c)
+    MUGEN_CHECK(cam_obs[c] > 0, "camera " + p.cameras[c].name,
+                "no observation constrains this camera");
+  for (int b = 0; b < nb; ++b)
+    MUGEN_CHECK(board_obs[b] > 0 || p.board_fixed[b], "bundle adjustment",
+                "board pose " << b << " is observed by no camera");
 }
 
-void applyBoardStep(Eigen::Isometry3d& wb, const double* d) {
-  wb.linear() = rotationExp(Eigen::Vector3d(d[0], d[1], d[2])) * wb.linear();
-  wb.translation() += Eigen::Vector3d(d[3], d[4], d[5]);
+// The Ceres problem over `blocks`: one residual block per view; fixed boards and the intrinsics
+// the options leave alone are held constant; the boards are eliminated first (Schur).
+void buildProblem(const BundleProblem& p, const BundleOptions& o, Blocks& blocks,
+                  ceres::Problem& problem, ceres::ParameterBlockOrdering& ordering) {
+  for (const BundleObservation& ob : p.observations)
+    problem.AddResidualBlock(new ViewCost(p.cameras[ob.camera], ob, p.board_points), nullptr,
+                             blocks.cam_pose[ob.camera].data(), blocks.pinhole[ob.camera].data(),
+                             blocks.distortion[ob.camera].data(), blocks.board_pose[ob.board].data());
+  for (size_t c = 0; c < p.cameras.size(); ++c) {
+    problem.SetManifold(blocks.cam_pose[c].data(), new PoseManifold);
+    double* k = blocks.pinhole[c].data();
+    double* d = blocks.distortion[c].data();
+    if (o.refine == RefineIntrinsics::kNone) problem.SetParameterBlockConstant(k);
+    if (o.refine != RefineIntrinsics::kAll) problem.SetParameterBlockConstant(d);
+    ordering.AddElementToGroup(blocks.cam_pose[c].data(), 1);
+    ordering.AddElementToGroup(k, 1);
+    ordering.AddElementToGroup(d, 1);
+  }
+  for (size_t b = 0; b < p.world_from_board.size(); ++b) {
+    double* x = blocks.board_pose[b].data();
+    if (!problem.HasParameterBlock(x)) continue;  // a fixed board no view sees
+    problem.SetManifold(x, new PoseManifold);
+    if (p.board_fixed[b]) problem.SetParameterBlockConstant(x);
+    ordering.AddElementToGroup(x, 0);
+  }
 }
 
 }  // namespace
@@ -123,194 +291,52 @@ void projectWithJacobians(const Camera& cam, const Eigen::Isometry3d& world_from
   }
 }
 
-namespace {
-
-// Throws when an index is out of range, sizes disagree, or a camera or board pose has no view.
-void checkProblem(const BundleProblem& p) {
-  const int nc = static_cast<int>(p.cameras.size());
-  const int nb = static_cast<int>(p.world_from_board.size());
-  MUGEN_CHECK(nc > 0, "bundle adjustment", "no cameras");
-  MUGEN_CHECK(static_cast<int>(p.board_fixed.size()) == nb, "bundle adjustment",
-              p.board_fixed.size() << " fixed flags for " << nb << " board poses");
-  std::vector<int> cam_obs(nc, 0), board_obs(nb, 0);
-  for (const BundleObservation& ob : p.observations) {
-    MUGEN_CHECK(ob.camera >= 0 && ob.camera < nc && ob.board >= 0 && ob.board < nb,
-                "bundle adjustment", "observation of camera " << ob.camera << ", board " << ob.board
-                                                              << " out of range");
-    MUGEN_CHECK(ob.pixels.size() == p.board_points.size(), "bundle adjustment",
-                "camera " << p.cameras[ob.camera].name << ": " << ob.pixels.size()
-                          << " pixels for " << p.board_points.size() << " board points");
-    ++cam_obs[ob.camera];
-    ++board_obs[ob.board];
-  }
-  for (int c = 0; c < nc; ++c)
-    MUGEN_CHECK(cam_obs[c] > 0, "camera " + p.cameras[c].name,
-                "no observation constrains this camera");
-  for (int b = 0; b < nb; ++b)
-    MUGEN_CHECK(board_obs[b] > 0 || p.board_fixed[b], "bundle adjustment",
-                "board pose " << b << " is observed by no camera");
-}
-
-using Mat6 = Eigen::Matrix<double, 6, 6>;
-using Vec6 = Eigen::Matrix<double, 6, 1>;
-
-// Gauss-Newton normal equations: A (cameras, block diagonal), C (free boards, block diagonal),
-// B (camera-board coupling), gradients ga and gc.
-struct NormalEquations {
-  std::vector<Mat> A;
-  std::vector<Vec> ga;
-  std::vector<Mat6> C;
-  std::vector<Vec6> gc;
-  std::map<std::pair<int, int>, Mat> B;  // (camera, free board) -> pc x 6
-  std::vector<std::vector<std::pair<int, const Mat*>>> by_board;  // free board -> (camera, B)
-};
-
-NormalEquations normalEquations(const BundleProblem& p, const Layout& lay) {
-  const int nc = static_cast<int>(p.cameras.size());
-  const int pc = lay.cam_params;
-  NormalEquations ne;
-  ne.A.assign(nc, Mat::Zero(pc, pc));
-  ne.ga.assign(nc, Vec::Zero(pc));
-  ne.C.assign(lay.free_boards, Mat6::Zero());
-  ne.gc.assign(lay.free_boards, Vec6::Zero());
-  for (const BundleObservation& ob : p.observations) {
-    const Camera& cam = p.cameras[ob.camera];
-    const int fb = lay.board_index[ob.board];
-    Mat* bcb = nullptr;
-    if (fb >= 0) {
-      auto [itb, fresh] = ne.B.try_emplace({ob.camera, fb});
-      if (fresh) itb->second = Mat::Zero(pc, 6);
-      bcb = &itb->second;
-    }
-    for (size_t k = 0; k < ob.pixels.size(); ++k) {
-      Eigen::Vector2d px;
-      Eigen::Matrix<double, 2, 15> jc;
-      Eigen::Matrix<double, 2, 6> jb;
-      projectWithJacobians(cam, p.world_from_board[ob.board], p.board_points[k], &px, &jc, &jb);
-      const Eigen::Vector2d r = px - ob.pixels[k];
-      const auto jcu = jc.leftCols(pc);
-      ne.A[ob.camera].noalias() += jcu.transpose() * jcu;
-      ne.ga[ob.camera].noalias() += jcu.transpose() * r;
-      if (fb >= 0) {
-        ne.C[fb].noalias() += jb.transpose() * jb;
-        ne.gc[fb].noalias() += jb.transpose() * r;
-        bcb->noalias() += jcu.transpose() * jb;
-      }
-    }
-  }
-  ne.by_board.resize(lay.free_boards);
-  for (const auto& [key, m] : ne.B) ne.by_board[key.second].push_back({key.first, &m});
-  return ne;
-}
-
-// The damped step for the cameras, the boards eliminated by a Schur complement; c_inv receives
-// the damped board blocks' inverses for the back-substitution. nullopt when singular.
-std::optional<Vec> cameraStep(const NormalEquations& ne, const Layout& lay, double lambda,
-                              std::vector<Mat6>* c_inv) {
-  const int nc = static_cast<int>(ne.A.size());
-  const int pc = lay.cam_params;
-  Mat S = Mat::Zero(nc * pc, nc * pc);
-  Vec rhs(nc * pc);
-  for (int c = 0; c < nc; ++c) {
-    Mat a = ne.A[c];
-    for (int i = 0; i < pc; ++i) a(i, i) += lambda * std::max(a(i, i), 1e-12);
-    S.block(c * pc, c * pc, pc, pc) = a;
-    rhs.segment(c * pc, pc) = -ne.ga[c];
-  }
-  c_inv->assign(lay.free_boards, Mat6::Zero());
-  for (int b = 0; b < lay.free_boards; ++b) {
-    Mat6 cb = ne.C[b];
-    for (int i = 0; i < 6; ++i) cb(i, i) += lambda * std::max(cb(i, i), 1e-12);
-    Eigen::LDLT<Mat6> ldlt(cb);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0).all()) return std::nullopt;
-    (*c_inv)[b] = ldlt.solve(Mat6::Identity());
-    for (const auto& [ci, bi] : ne.by_board[b]) {
-      const Mat bc_cinv = *bi * (*c_inv)[b];
-      rhs.segment(ci * pc, pc) += bc_cinv * ne.gc[b];  // -(-B C^-1 (-gb))
-      for (const auto& [cj, bj] : ne.by_board[b])
-        S.block(ci * pc, cj * pc, pc, pc).noalias() -= bc_cinv * bj->transpose();
-    }
-  }
-  Eigen::LDLT<Mat> ldlt(S);
-  if (ldlt.info() != Eigen::Success) return std::nullopt;
-  Vec dc = ldlt.solve(rhs);
-  if (!dc.allFinite()) return std::nullopt;
-  return dc;
-}
-
-// Applies the camera step and the back-substituted board step db = C^-1 (-gb - B^T dc) to
-// copies of the problem's cameras and boards.
-void trialStep(const BundleProblem& p, const Layout& lay, const NormalEquations& ne,
-               const std::vector<Mat6>& c_inv, const Vec& dc, std::vector<Camera>* cams,
-               std::vector<Eigen::Isometry3d>* boards) {
-  const int pc = lay.cam_params;
-  *cams = p.cameras;
-  *boards = p.world_from_board;
-  for (size_t c = 0; c < cams->size(); ++c) applyCameraStep((*cams)[c], dc.data() + c * pc, pc);
-  for (size_t b = 0; b < boards->size(); ++b) {
-    const int fb = lay.board_index[b];
-    if (fb < 0) continue;
-    Vec6 g = -ne.gc[fb];
-    for (const auto& [ci, bi] : ne.by_board[fb]) g -= bi->transpose() * dc.segment(ci * pc, pc);
-    const Vec6 db = c_inv[fb] * g;
-    applyBoardStep((*boards)[b], db.data());
-  }
-}
-
-}  // namespace
-
 BundleResult bundleAdjust(BundleProblem& p, const BundleOptions& o) {
   checkProblem(p);
-  Layout lay;
-  lay.cam_params = static_cast<int>(o.refine);
-  lay.board_index.assign(p.world_from_board.size(), -1);
-  for (size_t b = 0; b < p.world_from_board.size(); ++b)
-    if (!p.board_fixed[b]) lay.board_index[b] = lay.free_boards++;
-
   BundleResult res;
   size_t n_res = 0;
-  double cost = problemCost(p, p.cameras, p.world_from_board, &n_res);
+  const double cost = problemCost(p, &n_res);
   MUGEN_CHECK(n_res > 0 && std::isfinite(cost), "bundle adjustment",
               "the initial reprojection error is not finite (a board behind a camera?)");
   res.initial_rms_px = std::sqrt(cost / n_res);
-  double lambda = 1e-4;
-  for (int it = 0; it < o.max_iterations && !res.converged; ++it) {
-    res.iterations = it + 1;
-    const NormalEquations ne = normalEquations(p, lay);
-    // Levenberg-Marquardt: raise the damping until a step lowers the cost.
-    for (bool accepted = false; !accepted;) {
-      std::vector<Mat6> c_inv;
-      const std::optional<Vec> dc = cameraStep(ne, lay, lambda, &c_inv);
-      if (!dc) {
-        lambda *= 10;
-        MUGEN_CHECK(lambda < 1e16, "bundle adjustment",
-                    "the normal equations are singular: some camera or board pose is not "
-                    "constrained by the observations");
-        continue;
-      }
-      std::vector<Camera> trial_cams;
-      std::vector<Eigen::Isometry3d> trial_boards;
-      trialStep(p, lay, ne, c_inv, *dc, &trial_cams, &trial_boards);
-      const double new_cost = problemCost(p, trial_cams, trial_boards, nullptr);
-      if (std::isfinite(new_cost) && new_cost < cost) {
-        const double drop = (cost - new_cost) / cost;
-        p.cameras = std::move(trial_cams);
-        p.world_from_board = std::move(trial_boards);
-        cost = new_cost;
-        lambda = std::max(lambda / 3, 1e-12);
-        accepted = true;
-        if (drop < o.relative_tolerance) res.converged = true;
-      } else {
-        lambda *= 4;
-        if (lambda > 1e10) {
-          // No step lowers the cost any more: a minimum to machine precision.
-          res.converged = true;
-          break;
-        }
-      }
-    }
+
+  Blocks blocks;
+  for (const Camera& c : p.cameras) {
+    blocks.cam_pose.push_back(poseBlock(c.cam_from_world));
+    const Distortion& d = c.distortion;
+    blocks.pinhole.push_back({c.fx, c.fy, c.cx, c.cy});
+    blocks.distortion.push_back({d.k1, d.k2, d.p1, d.p2, d.k3});
   }
-  res.final_rms_px = std::sqrt(cost / n_res);
+  for (const Eigen::Isometry3d& b : p.world_from_board) blocks.board_pose.push_back(poseBlock(b));
+  ceres::Problem problem;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  buildProblem(p, o, blocks, problem, *ordering);
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.linear_solver_ordering = ordering;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = o.relative_tolerance;
+  so.gradient_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-14;
+  so.num_threads = 1;  // the result must not depend on the thread count
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  MUGEN_CHECK(summary.termination_type != ceres::FAILURE, "bundle adjustment",
+              "the solver failed (" << summary.message
+                                    << "): some camera or board pose may not be constrained by "
+                                       "the observations");
+
+  for (size_t c = 0; c < p.cameras.size(); ++c) {
+    p.cameras[c].cam_from_world = poseOf(blocks.cam_pose[c].data());
+    setIntrinsics(p.cameras[c], blocks.pinhole[c].data(), blocks.distortion[c].data());
+  }
+  for (size_t b = 0; b < p.world_from_board.size(); ++b)
+    p.world_from_board[b] = poseOf(blocks.board_pose[b].data());
+  res.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  res.converged = summary.termination_type == ceres::CONVERGENCE;
+  res.final_rms_px = std::sqrt(problemCost(p, nullptr) / n_res);
   return res;
 }
 

@@ -1,6 +1,6 @@
-// Joint bundle adjustment of a rig and the board poses it saw: Levenberg-Marquardt over every
-// camera's pose (and optionally its intrinsics) and every board pose, with analytic Jacobians and
-// the normal equations reduced to the cameras by a Schur complement over the board poses (each
+// Joint bundle adjustment of a rig and the board poses it saw, on Ceres: Levenberg-Marquardt
+// over every camera's pose (and optionally its intrinsics) and every board pose, with analytic
+// Jacobians (projectWithJacobians) and the board poses eliminated by a Schur complement (each
 // board pose couples only with the cameras that saw it). Board poses marked fixed (the floor
 // pose) hold the world frame; the known square size holds the scale.
 #pragma once
@@ -44,7 +44,7 @@ struct BundleResult {
 };
 
 // Throws mugen::Error when the problem is malformed (indices out of range, sizes disagree) or
-// the normal equations are singular (a camera or board pose no observation constrains).
+// the solver fails (a camera or board pose no observation constrains).
 BundleResult bundleAdjust(BundleProblem& problem, const BundleOptions& options = {});
 
 // Residual Jacobian of one corner, exposed for tests: d(pixel)/d(camera params) (2x15: rotation

@@ -89,7 +89,7 @@ TEST(CalibrationIntegration, StudioRig8IntrinsicsAndExtrinsics) {
   RecordProperty("worst_centre_mm", std::to_string(1000 * worst_c));
   RecordProperty("worst_rotation_deg", std::to_string(worst_r));
   RecordProperty("worst_rms_px", std::to_string(worst_rms));
-  // The bars of issue #5.
+  // The calibration bars (docs/calibration.md, "Accuracy on the virtual studio").
   EXPECT_LT(worst_f_intr, 0.005);
   EXPECT_LT(worst_pp_intr, 2.0);
   EXPECT_LT(worst_f, 0.005);
