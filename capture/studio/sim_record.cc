@@ -107,8 +107,9 @@ Rig scaleRigImages(Rig rig, double scale) {
   return rig;
 }
 
-SimRecordResult recordSimTake(const SimRecordOptions& o) {
-  Stopwatch total;
+namespace {
+
+void checkSimOptions(const SimRecordOptions& o) {
   MUGEN_CHECK(o.frames >= 1, "record --frames", "needs at least one frame set");
   MUGEN_CHECK(std::isfinite(o.fps) && o.fps > 0 && o.fps <= 1000, "record --fps",
               "frame rate " << o.fps << " is not in (0, 1000]");
@@ -116,6 +117,64 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
               "start time " << o.start_s << " s must be >= 0");
   MUGEN_CHECK(!o.out_dir.empty(), "record --out", "needs the take folder to create");
   MUGEN_CHECK(!o.rig_path.empty(), "record --rig", "needs the rig (rig.json) to film through");
+}
+
+void checkMotion(const Actor& actor, const SimRecordOptions& o) {
+  bool known = false;
+  std::string names;
+  for (const MotionInfo& m : actor.motions()) {
+    known |= m.name == o.motion;
+    names += (names.empty() ? "" : ", ") + m.name;
+  }
+  MUGEN_CHECK(known, "actor " + o.actor,
+              "unknown motion '" << o.motion << "'; its motions are: " << names);
+}
+
+// The rig must see the actor's first pose (a warning when it leaves the capture volume).
+void checkFirstPose(const PosedActor& first, const Rig& rig, const SimRecordOptions& o) {
+  if (rig.capture_volume) {
+    const Eigen::AlignedBox3d b = meshBounds(first.mesh);
+    if (!rig.capture_volume->contains(b))
+      spdlog::warn("actor {} leaves the capture volume of {} in its first pose", o.actor,
+                   o.rig_path);
+  } else {
+    checkRigSeesBox(rig, meshBounds(first.mesh), o.rig_path + " (no capture_volume: the actor)");
+  }
+}
+
+// One rendered frame set on its way to the take.
+struct SimFrame {
+  PosedActor posed;
+  std::vector<CameraView> views;
+};
+
+// Frame set i at time t: the images, the ground-truth mesh (and its lit colours), the joints
+// and the masks.
+void writeSimFrame(TakeWriter& writer, StudioRenderer& renderer, const SimRecordOptions& o,
+                   const Rig& rig, const fs::path& gt, uint32_t i, double t, SimFrame& frame) {
+  std::vector<std::optional<Image>> images;
+  for (auto& v : frame.views) images.emplace_back(std::move(v.color));
+  writer.writeSet(i, t, images);
+  writePly((gt / frameName(i, "ply")).string(), frame.posed.mesh);
+  // The same surface in the colours the cameras record: what a reconstruction from
+  // these pictures can be held to (the albedo above is what it cannot separate from light).
+  if (o.lit_ground_truth) {
+    std::vector<Rgb> lit_colours = renderer.litActorColours(frame.posed);
+    Mesh lit = std::move(frame.posed.mesh);
+    lit.colors = std::move(lit_colours);
+    writePly(groundTruthLitMeshPath(o.out_dir, i), lit);
+  }
+  writeJsonAtomic((gt / frameName(i, "json")).string(), jointsJson(frame.posed, i, t));
+  if (o.masks)
+    for (size_t c = 0; c < frame.views.size(); ++c)
+      writeMaskPng(groundTruthMaskPath(o.out_dir, rig.cameras[c].name, i), frame.views[c].mask);
+}
+
+}  // namespace
+
+SimRecordResult recordSimTake(const SimRecordOptions& o) {
+  Stopwatch total;
+  checkSimOptions(o);
 
   const Rig rig = scaleRigImages(Rig::load(o.rig_path), o.image_scale);
   rig.validate(o.rig_path);
@@ -125,24 +184,9 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   if (rig.capture_volume) checkRigSeesVolume(rig, *rig.capture_volume, o.rig_path);
 
   const std::unique_ptr<Actor> actor = loadActor(o.actor, o.placement);
-  bool known = false;
-  std::string names;
-  for (const MotionInfo& m : actor->motions()) {
-    known |= m.name == o.motion;
-    names += (names.empty() ? "" : ", ") + m.name;
-  }
-  MUGEN_CHECK(known, "actor " + o.actor,
-              "unknown motion '" << o.motion << "'; its motions are: " << names);
-
+  checkMotion(*actor, o);
   const PosedActor first = actor->pose(o.motion, o.start_s);
-  if (rig.capture_volume) {
-    const Eigen::AlignedBox3d b = meshBounds(first.mesh);
-    if (!rig.capture_volume->contains(b))
-      spdlog::warn("actor {} leaves the capture volume of {} in its first pose", o.actor,
-                   o.rig_path);
-  } else {
-    checkRigSeesBox(rig, meshBounds(first.mesh), o.rig_path + " (no capture_volume: the actor)");
-  }
+  checkFirstPose(first, rig, o);
 
   const TakeInfo info = simTakeInfo(rig, o.fps);
 
@@ -186,30 +230,10 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
       write_tasks.wait();
       if (write_error) std::rethrow_exception(write_error);
       // TBB runs the task as a const functor: the frame's data travels behind a pointer.
-      struct Frame {
-        PosedActor posed;
-        std::vector<CameraView> views;
-      };
-      auto frame = std::make_shared<Frame>(Frame{std::move(posed), std::move(views)});
+      auto frame = std::make_shared<SimFrame>(SimFrame{std::move(posed), std::move(views)});
       write_tasks.run([&, i, t, frame] {
         try {
-          std::vector<std::optional<Image>> images;
-          for (auto& v : frame->views) images.emplace_back(std::move(v.color));
-          writer.writeSet(i, t, images);
-          writePly((gt / frameName(i, "ply")).string(), frame->posed.mesh);
-          // The same surface in the colours the cameras record: what a reconstruction from
-          // these pictures can be held to (the albedo above is what it cannot separate from light).
-          if (o.lit_ground_truth) {
-            std::vector<Rgb> lit_colours = renderer.litActorColours(frame->posed);
-            Mesh lit = std::move(frame->posed.mesh);
-            lit.colors = std::move(lit_colours);
-            writePly(groundTruthLitMeshPath(o.out_dir, i), lit);
-          }
-          writeJsonAtomic((gt / frameName(i, "json")).string(), jointsJson(frame->posed, i, t));
-          if (o.masks)
-            for (size_t c = 0; c < frame->views.size(); ++c)
-              writeMaskPng(groundTruthMaskPath(o.out_dir, rig.cameras[c].name, i),
-                           frame->views[c].mask);
+          writeSimFrame(writer, renderer, o, rig, gt, i, t, *frame);
         } catch (...) {
           write_error = std::current_exception();
         }
