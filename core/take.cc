@@ -21,9 +21,11 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <thread>
+#include <tbb/parallel_for.h>
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "core/take_codec.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -37,7 +39,8 @@ constexpr char kFileMagic[8] = {'M', 'U', 'G', 'F', 'R', 'M', 'S', '1'};
 constexpr char kWalMagic[8] = {'M', 'U', 'G', 'W', 'A', 'L', '0', '1'};
 constexpr uint32_t kRecordMagic = 0x314D5246;  // "FRM1" little-endian
 constexpr uint32_t kEntryMagic = 0x31544553;   // "SET1" little-endian
-constexpr uint32_t kFormatVersion = 1;
+constexpr uint32_t kFormatVersion = 1;      // take.json
+constexpr uint32_t kFrameFileVersion = 2;  // frame files: 2 adds the codec bytes to records
 constexpr size_t kFileHeaderSize = 96;
 constexpr size_t kRecordHeaderSize = 48;
 constexpr size_t kWalHeaderSize = 16;
@@ -60,9 +63,13 @@ struct RecordHeader {
   double timestamp = 0;
   uint32_t width = 0, height = 0;
   uint32_t format = 0;
-  uint64_t payload_size = 0;
-  uint32_t payload_crc = 0;
+  uint64_t payload_size = 0;  // bytes stored (compressed or raw)
+  uint32_t payload_crc = 0;   // CRC-32 of the stored bytes
+  FrameCodec codec = FrameCodec::kRaw;
+  FrameFilter filter = FrameFilter::kNone;
+  uint8_t flags = 0;  // kFlagRawFallback
 };
+constexpr uint8_t kFlagRawFallback = 1;  // stored raw because the compressor could not keep up
 
 void encodeRecordHeader(const RecordHeader& h, uint8_t* b) {
   std::memset(b, 0, kRecordHeaderSize);
@@ -72,7 +79,10 @@ void encodeRecordHeader(const RecordHeader& h, uint8_t* b) {
   put32(b + 16, h.width);
   put32(b + 20, h.height);
   put32(b + 24, h.format);
-  put32(b + 28, 0);
+  b[28] = static_cast<uint8_t>(h.codec);
+  b[29] = static_cast<uint8_t>(h.filter);
+  b[30] = h.flags;
+  b[31] = 0;
   put64(b + 32, h.payload_size);
   put32(b + 40, h.payload_crc);
   put32(b + 44, crc32(b, 44));
@@ -89,14 +99,26 @@ std::string decodeRecordHeader(const uint8_t* b, RecordHeader* h) {
   h->format = get32(b + 24);
   h->payload_size = get64(b + 32);
   h->payload_crc = get32(b + 40);
+  h->codec = static_cast<FrameCodec>(b[28]);
+  h->filter = static_cast<FrameFilter>(b[29]);
+  h->flags = b[30];
+  if (b[28] > static_cast<uint8_t>(FrameCodec::kLz4)) return "unknown codec id " + std::to_string(b[28]);
+  if (b[29] > static_cast<uint8_t>(FrameFilter::kUp)) return "unknown prediction filter id " + std::to_string(b[29]);
+  if ((b[30] & ~kFlagRawFallback) != 0 || b[31] != 0)
+    return "reserved record bytes 30..31 are " + std::to_string(b[30]) + ", " + std::to_string(b[31]);
+  if (h->codec == FrameCodec::kRaw && h->filter != FrameFilter::kNone)
+    return "a raw record has prediction filter id " + std::to_string(b[29]);
   if (h->payload_size > kMaxPayload) return "payload size " + std::to_string(h->payload_size) + " is implausible";
-  if (bytesPerPixel(static_cast<PixelFormat>(h->format)) == 0)
-    return "unknown pixel format " + std::to_string(h->format);
-  if (static_cast<uint64_t>(h->width) * h->height * bytesPerPixel(static_cast<PixelFormat>(h->format)) !=
-      h->payload_size)
-    return "payload size " + std::to_string(h->payload_size) + " does not match " +
-           std::to_string(h->width) + "x" + std::to_string(h->height) + " " +
-           pixelFormatName(static_cast<PixelFormat>(h->format));
+  const PixelFormat fmt = static_cast<PixelFormat>(h->format);
+  if (bytesPerPixel(fmt) == 0) return "unknown pixel format " + std::to_string(h->format);
+  const uint64_t raw = static_cast<uint64_t>(h->width) * h->height * bytesPerPixel(fmt);
+  if (raw > kMaxPayload) return "image " + std::to_string(h->width) + "x" + std::to_string(h->height) + " is implausible";
+  const std::string dims = std::to_string(h->width) + "x" + std::to_string(h->height) + " " + pixelFormatName(fmt);
+  if (h->codec == FrameCodec::kRaw && raw != h->payload_size)
+    return "payload size " + std::to_string(h->payload_size) + " does not match " + dims;
+  // The writer stores a frame compressed only when that is smaller than raw.
+  if (h->codec != FrameCodec::kRaw && (h->payload_size <= kCompressedPrefixBytes || h->payload_size >= raw))
+    return "compressed payload size " + std::to_string(h->payload_size) + " is impossible for " + dims;
   return "";
 }
 
@@ -108,7 +130,7 @@ struct FileHeader {
 void encodeFileHeader(const FileHeader& h, uint8_t* b) {
   std::memset(b, 0, kFileHeaderSize);
   std::memcpy(b, kFileMagic, 8);
-  put32(b + 8, kFormatVersion);
+  put32(b + 8, kFrameFileVersion);
   put32(b + 12, h.camera_index);
   put32(b + 16, h.camera_count);
   std::memcpy(b + 24, h.name.data(), std::min(h.name.size(), kNameBytes - 1));
@@ -118,9 +140,9 @@ void encodeFileHeader(const FileHeader& h, uint8_t* b) {
 std::string decodeFileHeader(const uint8_t* b, FileHeader* h) {
   if (std::memcmp(b, kFileMagic, 8) != 0) return "not a mugen frame file (bad magic)";
   const uint32_t version = get32(b + 8);
-  if (version > kFormatVersion)
+  if (version > kFrameFileVersion)
     return "format version " + std::to_string(version) + " is newer than this reader (" +
-           std::to_string(kFormatVersion) + ")";
+           std::to_string(kFrameFileVersion) + ")";
   if (version == 0) return "format version 0 is invalid";
   if (get32(b + 92) != crc32(b, 92)) return "file header checksum mismatch";
   h->camera_index = get32(b + 12);
@@ -231,6 +253,8 @@ json infoToJson(const TakeInfo& info) {
   j["has_ground_truth"] = info.has_ground_truth;
   j["dropped_sets"] = info.dropped_sets;
   j["incomplete_sets"] = info.incomplete_sets;
+  j["codec"] = info.codec;
+  j["raw_fallback_frames"] = info.rawFallbackFrames();
   json cams = json::array();
   for (const auto& c : info.cameras) {
     cams.push_back({{"name", c.name},
@@ -240,7 +264,8 @@ json infoToJson(const TakeInfo& info) {
                     {"pixel_format", pixelFormatName(c.format)},
                     {"frames_recorded", c.frames_recorded},
                     {"dropped", c.dropped},
-                    {"incomplete", c.incomplete}});
+                    {"incomplete", c.incomplete},
+                    {"raw_fallback", c.raw_fallback}});
   }
   j["cameras"] = cams;
   return j;
@@ -274,6 +299,11 @@ TakeInfo infoFromJson(const json& j, const std::string& path) {
   info.has_ground_truth = j.value("has_ground_truth", false);
   info.dropped_sets = j.value("dropped_sets", uint64_t{0});
   info.incomplete_sets = field<std::vector<uint32_t>>(j, "incomplete_sets", path);
+  // Takes from before frame compression have no codec: raw.
+  info.codec = j.contains("codec") ? field<std::string>(j, "codec", path) : std::string("raw");
+  FrameEncoding enc;
+  MUGEN_CHECK(parseFrameEncoding(info.codec, &enc), path + ": field \"codec\"",
+              "unknown frame codec \"" << info.codec << "\"");
   MUGEN_CHECK(j.contains("cameras") && j["cameras"].is_array(), path,
               "missing array field \"cameras\"");
   std::set<std::string> names;
@@ -298,6 +328,7 @@ TakeInfo infoFromJson(const json& j, const std::string& path) {
     cam.frames_recorded = c.value("frames_recorded", uint64_t{0});
     cam.dropped = c.value("dropped", uint64_t{0});
     cam.incomplete = c.value("incomplete", uint64_t{0});
+    cam.raw_fallback = c.value("raw_fallback", uint64_t{0});
     info.cameras.push_back(cam);
   }
   MUGEN_CHECK(!info.cameras.empty(), path, "take lists no cameras");
@@ -533,7 +564,8 @@ TakeWriter::TakeWriter(const std::string& dir, const Rig& rig, const TakeInfo& i
   m.info.status = "recording";
   m.info.error.clear();
   if (m.info.created.empty()) m.info.created = nowIso8601();
-  for (auto& c : m.info.cameras) c.frames_recorded = c.dropped = c.incomplete = 0;
+  for (auto& c : m.info.cameras) c.frames_recorded = c.dropped = c.incomplete = c.raw_fallback = 0;
+  m.info.codec = frameEncodingName(options.encoding);
   // A studio that is not calibrated yet records without rig.json; calibration adds it later.
   if (!rig.cameras.empty()) rig.save((fs::path(dir) / "rig.json").string());
 
@@ -574,6 +606,23 @@ TakeWriter::~TakeWriter() {
 
 void TakeWriter::writeSet(uint32_t set_index, double timestamp,
                           const std::vector<std::optional<Image>>& images) {
+  std::vector<EncodedFrame> encoded(images.size());
+  const FrameEncoding enc = impl_->options.encoding;
+  if (enc.codec != FrameCodec::kRaw) {
+    const auto& cams = impl_->info.cameras;
+    tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+      // A mismatched image is left for the checks below to name.
+      if (images[i] && i < cams.size() && images[i]->data.size() == images[i]->expectedSize() &&
+          images[i]->width == cams[i].width && images[i]->height == cams[i].height &&
+          images[i]->format == cams[i].format)
+        encoded[i] = encodeFrame(*images[i], enc);
+    });
+  }
+  writeSet(set_index, timestamp, images, encoded);
+}
+
+void TakeWriter::writeSet(uint32_t set_index, double timestamp, const std::vector<std::optional<Image>>& images,
+                          const std::vector<EncodedFrame>& encoded) {
   Impl& m = *impl_;
   MUGEN_CHECK(!m.finished, m.dir, "writeSet after finish()");
   MUGEN_CHECK(!m.failed, m.dir, "take already ended by an earlier error: " << m.failure);
@@ -586,8 +635,8 @@ void TakeWriter::writeSet(uint32_t set_index, double timestamp,
     if (!err.empty()) m.fail("frame set " + std::to_string(set_index), err);
   }
   const size_t n = m.info.cameras.size();
-  MUGEN_CHECK(images.size() == n, m.dir + ": frame set " + std::to_string(set_index),
-              images.size() << " images for " << n << " cameras");
+  MUGEN_CHECK(images.size() == n && encoded.size() == n, m.dir + ": frame set " + std::to_string(set_index),
+              images.size() << " images and " << encoded.size() << " encoded frames for " << n << " cameras");
   MUGEN_CHECK(!m.have_set || set_index > m.last_set, m.dir + ": frame set " + std::to_string(set_index),
               "frame sets must be written in increasing order (last was " << m.last_set << ")");
   MUGEN_CHECK(set_index < std::numeric_limits<uint32_t>::max(), m.dir, "frame set index overflow");
@@ -618,12 +667,17 @@ void TakeWriter::writeSet(uint32_t set_index, double timestamp,
     h.width = static_cast<uint32_t>(img.width);
     h.height = static_cast<uint32_t>(img.height);
     h.format = static_cast<uint32_t>(img.format);
-    h.payload_size = img.data.size();
-    h.payload_crc = crc32(img.data.data(), img.data.size());
+    const EncodedFrame& e = encoded[i];
+    const bool packed = e.encoding.codec != FrameCodec::kRaw;
+    const std::vector<uint8_t>& stored = packed ? e.bytes : img.data;
+    h.codec = e.encoding.codec;
+    h.filter = packed ? e.encoding.filter : FrameFilter::kNone;
+    h.flags = !packed && e.raw_fallback ? kFlagRawFallback : 0;
+    h.payload_size = stored.size();
+    h.payload_crc = crc32(stored.data(), stored.size());
     uint8_t hb[kRecordHeaderSize];
     encodeRecordHeader(h, hb);
-    iovec iov[2] = {{hb, kRecordHeaderSize},
-                    {const_cast<uint8_t*>(img.data.data()), img.data.size()}};
+    iovec iov[2] = {{hb, kRecordHeaderSize}, {const_cast<uint8_t*>(stored.data()), stored.size()}};
     const int fd = m.frame_fds[i].get();
     if (!writevAll(fd, iov, 2)) {
       const std::string why = errnoText();
@@ -635,7 +689,7 @@ void TakeWriter::writeSet(uint32_t set_index, double timestamp,
              "write failed: " + why);
     }
     entry.offsets[i] = m.frame_offsets[i];
-    m.frame_offsets[i] += kRecordHeaderSize + img.data.size();
+    m.frame_offsets[i] += kRecordHeaderSize + stored.size();
   }
   encodeWalEntry(entry, &m.wal_buf);
   if (!writeAll(m.wal_fd.get(), m.wal_buf.data(), m.wal_buf.size())) {
@@ -657,6 +711,7 @@ void TakeWriter::writeSet(uint32_t set_index, double timestamp,
   for (size_t i = 0; i < n; ++i) {
     if (images[i]) {
       ++m.info.cameras[i].frames_recorded;
+      if (encoded[i].raw_fallback && encoded[i].encoding.codec == FrameCodec::kRaw) ++m.info.cameras[i].raw_fallback;
       any = true;
     } else {
       ++m.info.cameras[i].incomplete;
@@ -822,6 +877,30 @@ int TakeReader::cameraIndex(const std::string& name) const {
   return -1;
 }
 
+namespace {
+// The stored payload of a record whose header decoded: its CRC, then the codec.
+Image decodePayload(const RecordHeader& h, const uint8_t* payload, const std::string& where) {
+  MUGEN_CHECK(crc32(payload, h.payload_size) == h.payload_crc, where,
+              "payload checksum mismatch: the frame is corrupted");
+  Image img;
+  img.width = static_cast<int>(h.width);
+  img.height = static_cast<int>(h.height);
+  img.format = static_cast<PixelFormat>(h.format);
+  decodeFramePayload(h.codec, h.filter, payload, h.payload_size, &img, where);
+  return img;
+}
+}  // namespace
+
+Image decodeFrameRecord(const uint8_t* data, size_t n, const std::string& where) {
+  MUGEN_CHECK(n >= kRecordHeaderSize, where, "record of " << n << " bytes is shorter than its header");
+  RecordHeader h;
+  const std::string why = decodeRecordHeader(data, &h);
+  MUGEN_CHECK(why.empty(), where, why);
+  MUGEN_CHECK(h.payload_size == n - kRecordHeaderSize, where,
+              "record header says " << h.payload_size << " payload bytes, " << n - kRecordHeaderSize << " follow");
+  return decodePayload(h, data + kRecordHeaderSize, where);
+}
+
 std::optional<Image> TakeReader::readImage(uint32_t set_index, size_t camera) const {
   const Impl& m = *impl_;
   MUGEN_CHECK(set_index < m.entries.size(), m.dir,
@@ -849,16 +928,16 @@ std::optional<Image> TakeReader::readImage(uint32_t set_index, size_t camera) co
   MUGEN_CHECK(off + kRecordHeaderSize + h.payload_size <= m.sizes[camera], where,
               "record payload of " << h.payload_size << " bytes runs past the end of the file ("
                                    << m.sizes[camera] << " bytes): truncated");
-  Image img;
-  img.width = c.width;
-  img.height = c.height;
-  img.format = c.format;
-  img.data.resize(h.payload_size);
-  MUGEN_CHECK(readAt(m.fds[camera].get(), img.data.data(), img.data.size(), off + kRecordHeaderSize),
+  std::vector<uint8_t> payload(h.payload_size);
+  MUGEN_CHECK(readAt(m.fds[camera].get(), payload.data(), payload.size(), off + kRecordHeaderSize),
               where, "payload is truncated");
-  MUGEN_CHECK(crc32(img.data.data(), img.data.size()) == h.payload_crc, where,
-              "payload checksum mismatch: the frame is corrupted");
-  return img;
+  return decodePayload(h, payload.data(), where);
+}
+
+double TakeReader::timestamp(uint32_t set_index) const {
+  MUGEN_CHECK(set_index < impl_->entries.size(), impl_->dir,
+              "frame " << set_index << " is past the end of the take (" << impl_->entries.size() << " frame sets)");
+  return impl_->entries[set_index].timestamp;
 }
 
 std::vector<std::optional<Image>> TakeReader::readSet(uint32_t set_index) const {
@@ -968,6 +1047,8 @@ RecoverResult recoverTake(const std::string& dir) {
 
   // Scan every frame file, keeping the valid prefix of records and cutting the torn tail.
   std::vector<std::map<uint32_t, std::pair<uint64_t, double>>> records(n);
+  std::vector<std::set<uint32_t>> fallbacks(n);  // records flagged as raw fallback
+  std::string seen_codec;
   for (size_t i = 0; i < n; ++i) {
     const auto& c = info.cameras[i];
     const std::string path = framesPath(dir, c.name);
@@ -996,6 +1077,8 @@ RecoverResult recoverTake(const std::string& dir) {
       if (!readAt(fd.get(), payload.data(), payload.size(), off + kRecordHeaderSize)) break;
       if (crc32(payload.data(), payload.size()) != h.payload_crc) break;
       records[i][h.set_index] = {off, h.timestamp};
+      if (h.flags & kFlagRawFallback) fallbacks[i].insert(h.set_index);
+      if (h.codec != FrameCodec::kRaw && seen_codec.empty()) seen_codec = frameEncodingName({h.codec, h.filter});
       last = h.set_index;
       off += kRecordHeaderSize + h.payload_size;
     }
@@ -1048,7 +1131,8 @@ RecoverResult recoverTake(const std::string& dir) {
   std::vector<uint8_t> buf;
   info.incomplete_sets.clear();
   info.dropped_sets = 0;
-  for (auto& c : info.cameras) c.frames_recorded = c.incomplete = 0;
+  for (auto& c : info.cameras) c.frames_recorded = c.incomplete = c.raw_fallback = 0;
+  if (!have_info && !seen_codec.empty()) info.codec = seen_codec;
   for (uint32_t s = 0; s < frame_count; ++s) {
     WalEntry e{s, 0.0, std::vector<uint64_t>(n, kMissing)};
     bool complete = true, any = false;
@@ -1058,6 +1142,7 @@ RecoverResult recoverTake(const std::string& dir) {
         e.offsets[i] = it->second.first;
         e.timestamp = it->second.second;
         ++info.cameras[i].frames_recorded;
+        if (fallbacks[i].count(s)) ++info.cameras[i].raw_fallback;
         any = true;
       } else {
         ++info.cameras[i].incomplete;

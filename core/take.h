@@ -3,7 +3,8 @@
 //   TAKE_DIR/take.json              metadata, written when the take is finalized
 //   TAKE_DIR/rig.json               the calibration the take was recorded with
 //   TAKE_DIR/background/<cam>.png   background plate per camera (lossless)
-//   TAKE_DIR/frames/<cam>.frames    per-camera append-only frame records (raw, lossless)
+//   TAKE_DIR/frames/<cam>.frames    per-camera append-only frame records (raw or losslessly
+//                                   compressed, take_codec.h)
 //   TAKE_DIR/frames/index.wal       write-ahead index: frame set -> record offset per camera
 //   TAKE_DIR/ground_truth/          virtual studio only: frame_NNNNNN.ply, frame_NNNNNN.json
 //
@@ -19,6 +20,7 @@
 
 #include "core/image.h"
 #include "core/rig.h"
+#include "core/take_codec.h"
 
 namespace mugen {
 
@@ -30,6 +32,7 @@ struct TakeCamera {
   uint64_t frames_recorded = 0;
   uint64_t dropped = 0;     // frames the camera or the stream lost
   uint64_t incomplete = 0;  // frame sets in which this camera's image is missing
+  uint64_t raw_fallback = 0;  // frames stored raw because the compressor could not keep up
 };
 
 struct TakeInfo {
@@ -44,6 +47,14 @@ struct TakeInfo {
   std::string error;                      // why the take ended early, if it did
   bool has_ground_truth = false;
   std::string created;  // ISO 8601 UTC
+  // The take's default frame codec (take_codec.h names: "raw", "zstd+left", ...). Each record
+  // names its own codec; this is what the writer was asked for.
+  std::string codec = "raw";
+  uint64_t rawFallbackFrames() const {
+    uint64_t n = 0;
+    for (const auto& c : cameras) n += c.raw_fallback;
+    return n;
+  }
 };
 
 struct TakeWriterOptions {
@@ -52,6 +63,8 @@ struct TakeWriterOptions {
   // for a while than the cameras never stalls the caller (the page cache takes the slack; a
   // killed process loses nothing written). A sync error ends the take at the next writeSet().
   bool background_sync = false;
+  // How writeSet(images) stores frames; the take's "codec". Raw by default.
+  FrameEncoding encoding;
 };
 
 class TakeWriter {
@@ -65,8 +78,13 @@ class TakeWriter {
 
   // One frame set: images[i] is camera i's image (rig/info order) or nullopt when missing.
   // Throws mugen::Error on a write failure (everything written before stays readable).
+  // Frames are encoded with options.encoding, cameras in parallel.
   void writeSet(uint32_t set_index, double timestamp,
                 const std::vector<std::optional<Image>>& images);
+  // The same with frames encoded by the caller: encoded[i] is stored for images[i] (kRaw:
+  // images[i]'s bytes; raw_fallback counted). encoded.size() == images.size().
+  void writeSet(uint32_t set_index, double timestamp, const std::vector<std::optional<Image>>& images,
+                const std::vector<EncodedFrame>& encoded);
   void countDropped(size_t camera, uint64_t n);
   void writeBackground(size_t camera, const Image& plate);
   // Writes take.json (atomic). status "complete" or "aborted" with the error.
@@ -99,6 +117,7 @@ class TakeReader {
   std::vector<std::optional<Image>> readSet(uint32_t set_index) const;
   std::optional<Image> readImage(uint32_t set_index, size_t camera) const;
   std::optional<Image> background(size_t camera) const;  // nullopt when not recorded
+  double timestamp(uint32_t set_index) const;  // the set's time in the take, seconds
 
   std::string groundTruthMeshPath(uint32_t set_index) const;    // ground_truth/frame_N.ply
   std::string groundTruthJointsPath(uint32_t set_index) const;  // ground_truth/frame_N.json
@@ -107,6 +126,11 @@ class TakeReader {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// One record as stored in a frame file (48-byte header and payload, docs/formats.md): checks
+// both CRCs and decodes the image. Throws mugen::Error(where + offset in the record, why); never
+// reads outside [data, data + n). The fuzzing harness drives this.
+Image decodeFrameRecord(const uint8_t* data, size_t n, const std::string& where);
 
 struct RecoverResult {
   uint32_t frame_sets = 0;

@@ -11,6 +11,8 @@ PACKAGES=(
   libopencv-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libopenvdb-dev libboost-iostreams-dev libcgal-dev libgmp-dev libmpfr-dev
   libtinygltf-dev libstb-dev
+  # take frame codecs (and the libavcodec/libpng peers the codec benchmark compares)
+  libzstd-dev liblz4-dev libavcodec-dev libavutil-dev libpng-dev
   # devices
   libaravis-dev aravis-tools libusb-1.0-0-dev libhidapi-dev
   # GL

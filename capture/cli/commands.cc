@@ -17,6 +17,7 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
+#include "core/take_recompress.h"
 
 using nlohmann::json;
 
@@ -103,6 +104,7 @@ void addCaptureCommands(CLI::App& app) {
   };
   struct Opts {
     std::string config, socket = daemon::kDefaultSocket, report, take, out, dir, backend;
+    std::string codec = frameEncodingName(defaultFrameEncoding());
     uint32_t frames = 0;
     int bg_frames = 30;
   };
@@ -200,6 +202,39 @@ void addCaptureCommands(CLI::App& app) {
                 {"discarded_bytes", r.discarded_bytes},
                 {"incomplete_sets", reader.info().incomplete_sets.size()},
                 {"seconds", sw.seconds()}};
+      writeReport(o->report, j);
+      std::cout << j.dump(2) << "\n";
+      return 0;
+    });
+    if (rc) throw CLI::RuntimeError(rc);
+  });
+
+  auto* recompress = app.add_subcommand(
+      "recompress", "rewrite a take's frames with another codec; every frame is checked before the swap");
+  recompress->add_option("TAKE_DIR", o->dir, "the take folder")->required()->check(CLI::ExistingDirectory);
+  recompress->add_option("--codec", o->codec, "raw, zstd, zstd+left, zstd+up, lz4, lz4+left, ... (\":LEVEL\" optional)")
+      ->capture_default_str();
+  recompress->add_option("--report", o->report, "write a JSON summary here");
+  recompress->callback([o] {
+    const int rc = runMain("capture", [&] {
+      FrameEncoding enc;
+      MUGEN_CHECK(parseFrameEncoding(o->codec, &enc), "recompress --codec", "unknown frame codec \"" << o->codec << "\"");
+      std::unique_ptr<Progress> progress;
+      const RecompressResult r = recompressTake(o->dir, enc, [&](size_t done, size_t total) {
+        if (!progress) progress = std::make_unique<Progress>("recompress " + o->dir, total);
+        progress->tick();
+        (void)done;
+      });
+      if (progress) progress->finish();
+      json j = {{"take", o->dir},
+                {"codec", frameEncodingName(enc)},
+                {"frame_sets", r.frame_sets},
+                {"frames", r.frames},
+                {"bytes_before", r.bytes_before},
+                {"bytes_after", r.bytes_after},
+                {"raw_payload_bytes", r.raw_payload_bytes},
+                {"ratio", r.raw_payload_bytes ? static_cast<double>(r.bytes_after) / r.raw_payload_bytes : 1.0},
+                {"seconds", r.seconds}};
       writeReport(o->report, j);
       std::cout << j.dump(2) << "\n";
       return 0;

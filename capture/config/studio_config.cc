@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "core/take_codec.h"
 
 namespace mugen::capture {
 
@@ -51,6 +52,16 @@ StudioConfig StudioConfig::parse(const std::string& text, const std::string& pat
               "must be in (0, 1] so a crash loses at most a second, got " << c.fsync_interval_s);
   c.reconnect_interval_s = get<double>(j, "reconnect_interval_s", 2, path);
   c.realtime = get<bool>(j, "realtime", true, path);
+  c.codec = get<std::string>(j, "codec", c.codec, path);
+  FrameEncoding enc;
+  MUGEN_CHECK(parseFrameEncoding(c.codec, &enc), path + ": codec",
+              "unknown frame codec \"" << c.codec << "\" (raw, zstd, zstd+left, zstd+up, lz4, lz4+left, ...)");
+  c.codec_threads = get<int>(j, "codec_threads", 0, path);
+  MUGEN_CHECK(c.codec_threads >= 0 && c.codec_threads <= 64, path + ": codec_threads",
+              "must be in 0..64, got " << c.codec_threads);
+  c.codec_patience_s = get<double>(j, "codec_patience_s", c.codec_patience_s, path);
+  MUGEN_CHECK(c.codec_patience_s >= 0 && c.codec_patience_s <= 0.5, path + ": codec_patience_s",
+              "must be in [0, 0.5] so a crash loses at most a second, got " << c.codec_patience_s);
   if (j.contains("sync")) {
     const json& s = j["sync"];
     const std::string where = path + ": sync";

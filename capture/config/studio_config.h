@@ -50,6 +50,12 @@ struct StudioConfig {
   double fsync_interval_s = 0.5;
   // Receive, grab and trigger threads at SCHED_FIFO (else nice -10) where permitted.
   bool realtime = true;
+  // Frame compression in takes (core/take_codec.h names; "raw" turns it off), its worker
+  // threads (0: one per processor) and how long a frame set may wait for them before its
+  // remaining frames are written raw (the raw fallback).
+  std::string codec = "zstd+left";
+  int codec_threads = 0;
+  double codec_patience_s = 0.25;
   std::vector<CameraConfig> cameras;
 
   // How late after its set's nominal time (plus learned latency) a frame may come.

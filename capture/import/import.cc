@@ -327,7 +327,7 @@ nlohmann::json importFootage(const ImportOptions& o) {
 
   std::vector<cv::VideoCapture> caps;
   for (const auto& c : o.cameras) caps.push_back(openVideo(c, c.video));
-  TakeWriter writer(o.out_dir, rig, info);
+  TakeWriter writer(o.out_dir, rig, info, {.encoding = defaultFrameEncoding()});
   try {
     for (size_t i = 0; i < plates.size(); ++i)
       if (plates[i]) writer.writeBackground(i, *plates[i]);

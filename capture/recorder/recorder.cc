@@ -45,6 +45,11 @@ struct Recorder::Slot {
 Recorder::Recorder(StudioConfig config, Rig rig, CameraOpener opener)
     : config_(std::move(config)), rig_(std::move(rig)), opener_(std::move(opener)) {
   if (!opener_) opener_ = [](const StudioConfig& s, size_t i) { return openCamera(s, i); };
+  MUGEN_CHECK(parseFrameEncoding(config_.codec, &encoding_), config_.path + ": codec",
+              "unknown frame codec \"" << config_.codec << "\"");
+  const int threads = config_.codec_threads > 0 ? config_.codec_threads
+                                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  encoder_ = std::make_unique<FrameEncoder>(encoding_, threads, config_.codec_patience_s);
   for (size_t i = 0; i < config_.cameras.size(); ++i) {
     auto s = std::make_unique<Slot>();
     s->index = i;
@@ -268,12 +273,15 @@ void Recorder::cameraTriggerLoop(size_t i) {
   }
 }
 
-void Recorder::writeSets(std::vector<FrameSet>& sets) {
+void Recorder::writeSets(std::vector<std::shared_ptr<PendingSet>>& sets) {
   // Called with write_mutex_ held.
   if (!writer_) return;
-  for (auto& set : sets) {
+  for (auto& p : sets) {
+    FrameSet& set = p->set;
     if (max_sets_ && set.index >= max_sets_) break;
+    encoder_->claim(*p);
     std::vector<std::optional<Image>> images(slots_.size());
+    std::vector<EncodedFrame> encoded(slots_.size());
     const auto& cams = writer_->info().cameras;
     for (size_t i = 0; i < slots_.size(); ++i) {
       if (!set.frames[i]) continue;
@@ -283,9 +291,10 @@ void Recorder::writeSets(std::vector<FrameSet>& sets) {
         continue;
       }
       images[i] = std::move(img);
+      encoded[i] = std::move(p->encoded[i]);
     }
     try {
-      writer_->writeSet(set.index, set.time_s - take_start_s_, images);
+      writer_->writeSet(set.index, set.time_s - take_start_s_, images, encoded);
       ++sets_written_;
     } catch (const Error& e) {
       spdlog::error("take {} ends: {}", take_dir_, e.what());
@@ -325,7 +334,7 @@ void Recorder::enqueueLocked(std::vector<FrameSet>& sets) {
         bytes = 0;
       }
       queue_bytes_ += bytes;
-      queue_.push_back(std::move(set));
+      queue_.push_back(encoder_->submit(std::move(set)));
     }
   }
   queue_cv_.notify_one();
@@ -344,9 +353,9 @@ void Recorder::assembleLoop() {
 }
 
 namespace {
-uint64_t setBytes(const FrameSet& set) {
+uint64_t setBytes(const PendingSet& p) {
   uint64_t b = 0;
-  for (const auto& f : set.frames)
+  for (const auto& f : p.set.frames)
     if (f) b += f->image.data.size();
   return b;
 }
@@ -367,16 +376,14 @@ void Recorder::writerLoop() {
     // same lock) can never write a later set before an earlier one.
     std::lock_guard<std::mutex> wl(write_mutex_);
     for (;;) {
-      FrameSet set;
+      std::vector<std::shared_ptr<PendingSet>> one(1);
       {
         std::lock_guard<std::mutex> q(queue_mutex_);
         if (queue_.empty()) break;
-        set = std::move(queue_.front());
+        one[0] = std::move(queue_.front());
         queue_.pop_front();
-        queue_bytes_ -= setBytes(set);
+        queue_bytes_ -= setBytes(*one[0]);
       }
-      std::vector<FrameSet> one(1);
-      one[0] = std::move(set);
       writeSets(one);
     }
   }
@@ -391,10 +398,10 @@ void Recorder::endTakeLocked(const std::string& status, const std::string& error
     // Whatever is still queued belongs to this take but will not be written (an error ended it,
     // or max_sets was reached): it goes with the take as dropped.
     std::lock_guard<std::mutex> q(queue_mutex_);
-    for (const auto& set : queue_)
-      if (!max_sets_ || set.index < max_sets_)
-        for (size_t i = 0; i < set.frames.size(); ++i)
-          if (set.frames[i]) writer_->countDropped(i, 1);
+    for (const auto& p : queue_)
+      if (!max_sets_ || p->set.index < max_sets_)
+        for (size_t i = 0; i < p->set.frames.size(); ++i)
+          if (p->set.frames[i]) writer_->countDropped(i, 1);
     queue_.clear();
     queue_bytes_ = 0;
     for (size_t i = 0; i < queue_overflow_.size(); ++i) writer_->countDropped(i, queue_overflow_[i]);
@@ -469,6 +476,7 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
   TakeWriterOptions opt;
   opt.fsync_interval_s = config_.fsync_interval_s;
   opt.background_sync = true;
+  opt.encoding = encoding_;
   writer_ = std::make_unique<TakeWriter>(dir, rig_, info, opt);
   for (size_t i = 0; i < slots_.size(); ++i)
     if (backgrounds_[i] && backgrounds_[i]->width == info.cameras[i].width &&
@@ -534,7 +542,7 @@ std::optional<TakeInfo> Recorder::stopTake() {
     sleepFor(0.01);
   }
   std::lock_guard<std::mutex> wl(write_mutex_);
-  std::vector<FrameSet> sets;
+  std::vector<std::shared_ptr<PendingSet>> sets;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (sync_) {
@@ -721,10 +729,24 @@ nlohmann::json Recorder::status() {
       c["take_frames"] = tc.frames_recorded;
       c["take_incomplete"] = tc.incomplete;
       c["take_dropped"] = tc.dropped + dropped;
+      c["take_raw_fallback"] = tc.raw_fallback;
     }
     cams.push_back(c);
   }
   j["cameras"] = cams;
+  {
+    // Since the recorder started: frames the workers encoded, their ratio, and frames the
+    // writer stored raw because the workers had not got to them in time.
+    const uint64_t raw = encoder_->rawBytes(), stored = encoder_->storedBytes();
+    j["codec"] = {{"name", frameEncodingName(encoding_)},
+                  {"threads", encoder_->threads()},
+                  {"encoded_frames", encoder_->encodedFrames()},
+                  {"raw_fallback_frames", encoder_->fallbackFrames()},
+                  {"ratio", raw > 0 ? static_cast<double>(stored) / static_cast<double>(raw) : 1.0}};
+    uint64_t take_fallback = 0;
+    for (const auto& tc : take_cams) take_fallback += tc.raw_fallback;
+    if (recording) j["take_raw_fallback_frames"] = take_fallback;
+  }
   std::error_code ec;
   fs::path dir = config_.takes_dir;
   while (!dir.empty() && !fs::exists(dir, ec)) dir = dir.parent_path();

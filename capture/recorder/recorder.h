@@ -5,7 +5,9 @@
 //
 // Threads: one grab and one trigger thread per camera (raised priority where permitted, see
 // thread_priority.h), a tick thread, the assembler (FrameSync -> write queue) and the writer
-// (write queue -> TakeWriter). Only the writer touches the disk, so a slow disk delays neither
+// (write queue -> TakeWriter), and beside them the compression workers (FrameEncoder), which
+// encode queued frames while the writer waits for each set at most the studio's
+// codec_patience_s before writing what is left raw. Only the writer touches the disk, so a slow disk delays neither
 // the cameras nor the control socket; the queue is bounded (max_queue_bytes) and a set that
 // does not fit is recorded as missing and counted, never silently lost.
 #pragma once
@@ -24,6 +26,7 @@
 
 #include "capture/camera/camera.h"
 #include "capture/config/studio_config.h"
+#include "capture/recorder/frame_encoder.h"
 #include "capture/sync/frame_sync.h"
 #include "core/rig.h"
 #include "core/take.h"
@@ -80,7 +83,7 @@ class Recorder {
   // Hands sets to the writer; called with mutex_ held so sets enter the queue in index order.
   void enqueueLocked(std::vector<FrameSet>& sets);
   void endTakeLocked(const std::string& status, const std::string& error);
-  void writeSets(std::vector<FrameSet>& sets);
+  void writeSets(std::vector<std::shared_ptr<PendingSet>>& sets);
   void publishTakeLocked();  // copies the writer's counts for status()
 
   StudioConfig config_;
@@ -111,7 +114,9 @@ class Recorder {
   // The write queue (assembler -> writer).
   std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
-  std::deque<FrameSet> queue_;
+  std::deque<std::shared_ptr<PendingSet>> queue_;
+  std::unique_ptr<FrameEncoder> encoder_;
+  FrameEncoding encoding_;
   uint64_t queue_bytes_ = 0;
   uint64_t max_queue_bytes_ = kDefaultMaxQueueBytes;
   std::vector<uint64_t> queue_overflow_;  // frames recorded as missing because the queue was full

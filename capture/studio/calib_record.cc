@@ -224,7 +224,7 @@ CalibrationRecordResult recordCalibration(const CalibrationRecordOptions& o) {
         calibrationPoses(rig, o.board, o.poses, o.seed, o.min_cameras, o.rig_path);
 
     const TakeInfo info = simTakeInfo(rig, 1);
-    TakeWriter writer(o.take_dir, rig, info);
+    TakeWriter writer(o.take_dir, rig, info, {.encoding = defaultFrameEncoding()});
     try {
       const fs::path gt = fs::path(o.take_dir) / "ground_truth";
       fs::create_directories(gt);

@@ -22,6 +22,7 @@ struct RecordArgs {
   std::string place;  // "X,Y,YAW"
   bool no_masks = false;
   bool lit_ground_truth = false;
+  std::string codec = frameEncodingName(defaultFrameEncoding());
   CLI::App* record = nullptr;  // capture's `record`, for --frames --out --report
   // Only for the standalone command:
   std::string backend = "sim";
@@ -55,6 +56,8 @@ int runRecordWith(uint32_t frames, const std::string& out, const std::string& re
   o.out_dir = out;
   o.masks = !a.no_masks;
   o.lit_ground_truth = a.lit_ground_truth;
+  MUGEN_CHECK(parseFrameEncoding(a.codec, &o.encoding), "record --codec",
+              "unknown frame codec \"" << a.codec << "\" (raw, zstd, zstd+left, lz4+left, ...; \":LEVEL\" optional)");
   MUGEN_CHECK(std::isfinite(o.placement.height_m) && o.placement.height_m >= 0, "record --height",
               "height " << o.placement.height_m << " must be >= 0 metres (0: as stored)");
   const double height = o.placement.height_m;
@@ -107,6 +110,7 @@ void addSimRecordOptions(CLI::App& record) {
       ->check(CLI::Range(1, 16));
   g->add_option("--seed", a.sim.seed, "noise and texture seed")->capture_default_str();
   g->add_flag("--no-masks", a.no_masks, "do not write ground_truth/masks/");
+  g->add_option("--codec", a.codec, "frame compression in the take (raw: none)")->capture_default_str();
   g->add_flag("--lit-ground-truth", a.lit_ground_truth,
               "also write ground_truth/lit/: the actor in the colours the cameras record");
 }

@@ -147,7 +147,7 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
   const TakeInfo info = simTakeInfo(rig, o.fps);
 
   StudioRenderer renderer(rig, {.samples = o.samples, .noise_sigma = o.noise_sigma, .seed = o.seed});
-  TakeWriter writer(o.out_dir, rig, info);
+  TakeWriter writer(o.out_dir, rig, info, {.encoding = o.encoding});
   const fs::path gt = fs::path(o.out_dir) / "ground_truth";
   SimRecordResult result;
   result.cameras = rig.cameras.size();

@@ -36,6 +36,7 @@ struct SimRecordOptions {
   bool lit_ground_truth = false;
   uint32_t seed = 1;
   bool progress = true;
+  FrameEncoding encoding = defaultFrameEncoding();  // how the take stores its frames
 };
 
 struct SimRecordResult {

@@ -8,3 +8,6 @@ foreach(src IN LISTS bench_srcs)
   target_link_libraries(${n} PRIVATE mugen_capture_lib mugen_preprocess_lib mugen_runtime_lib benchmark::benchmark)
   target_compile_definitions(${n} PRIVATE MUGEN_SHARED_DATA="${MUGEN_SHARED_DATA}")
 endforeach()
+# The codec comparison's peers: FFV1 (libavcodec) and PNG (libpng).
+pkg_check_modules(CODEC_PEERS REQUIRED IMPORTED_TARGET libavcodec libavutil libpng)
+target_link_libraries(codec_bench PRIVATE PkgConfig::CODEC_PEERS)

@@ -87,6 +87,8 @@ class FakeGigeCameras {
   FakeGigeCameras(const FakeGigeCameras&) = delete;
   FakeGigeCameras& operator=(const FakeGigeCameras&) = delete;
   const std::string& priority() const { return priority_; }
+  // Camera i's ArvFakeCamera (to install another fill pattern).
+  ArvFakeCamera* fake(int i) const { return arv_gv_fake_camera_get_fake_camera(cams_.at(static_cast<size_t>(i))); }
 
  private:
   std::vector<ArvGvFakeCamera*> cams_;

@@ -1,0 +1,116 @@
+#include "capture/recorder/frame_encoder.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "capture/camera/camera.h"
+#include "capture/camera/thread_priority.h"
+#include "core/error.h"
+
+namespace mugen::capture {
+
+FrameEncoder::FrameEncoder(FrameEncoding encoding, int threads, double patience_s)
+    : encoding_(encoding), patience_s_(patience_s) {
+  if (encoding_.codec == FrameCodec::kRaw) threads = 0;
+  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { workLoop(); });
+}
+
+FrameEncoder::~FrameEncoder() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  work_cv_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+std::shared_ptr<PendingSet> FrameEncoder::submit(FrameSet set) {
+  auto p = std::make_shared<PendingSet>();
+  const size_t n = set.frames.size();
+  p->set = std::move(set);
+  p->encoded.resize(n);
+  p->state.assign(n, PendingSet::State::kRaw);
+  p->deadline_s = steadySeconds() + patience_s_;
+  if (!enabled()) return p;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (size_t i = 0; i < n; ++i)
+      if (p->set.frames[i]) {
+        p->state[i] = PendingSet::State::kPending;
+        jobs_.emplace_back(p, i);
+      }
+  }
+  work_cv_.notify_all();
+  return p;
+}
+
+void FrameEncoder::claim(PendingSet& p) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  auto all_done = [&] {
+    for (auto s : p.state)
+      if (s == PendingSet::State::kPending || s == PendingSet::State::kWorking) return false;
+    return true;
+  };
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(std::max(0.0, p.deadline_s - steadySeconds())));
+  done_cv_.wait_until(lock, deadline, all_done);
+  for (size_t i = 0; i < p.state.size(); ++i)
+    if (p.state[i] == PendingSet::State::kPending) {
+      p.state[i] = PendingSet::State::kRaw;
+      p.encoded[i] = EncodedFrame{};
+      p.encoded[i].raw_fallback = true;
+      ++fallback_;
+    }
+  done_cv_.wait(lock, all_done);
+}
+
+void FrameEncoder::workLoop() {
+  nameThisThread("encode");
+  // The recorder starts from a raised thread; compression is the work that may fall behind.
+  lowerThisThread();
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    work_cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+    if (stop_) return;
+    auto [p, i] = std::move(jobs_.front());
+    jobs_.pop_front();
+    if (p->state[i] != PendingSet::State::kPending) continue;  // the writer took it raw
+    p->state[i] = PendingSet::State::kWorking;
+    lock.unlock();
+    EncodedFrame e;
+    try {
+      e = encodeFrame(p->set.frames[i]->image, encoding_);
+    } catch (const Error& err) {
+      spdlog::warn("frame set {}: {} (stored raw)", p->set.index, err.what());
+      e = EncodedFrame{};
+    }
+    lock.lock();
+    ++encoded_;
+    raw_bytes_ += p->set.frames[i]->image.data.size();
+    stored_bytes_ += e.encoding.codec == FrameCodec::kRaw ? p->set.frames[i]->image.data.size() : e.bytes.size();
+    p->encoded[i] = std::move(e);
+    p->state[i] = PendingSet::State::kDone;
+    done_cv_.notify_all();
+  }
+}
+
+uint64_t FrameEncoder::encodedFrames() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return encoded_;
+}
+uint64_t FrameEncoder::fallbackFrames() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return fallback_;
+}
+uint64_t FrameEncoder::rawBytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return raw_bytes_;
+}
+uint64_t FrameEncoder::storedBytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stored_bytes_;
+}
+
+}  // namespace mugen::capture
