@@ -27,7 +27,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string writeStudio(const test::TempDir& tmp, int cameras, int w, int h) {
+// codec: the studio's frame codec ("" = its default).
+std::string writeStudio(const test::TempDir& tmp, int cameras, int w, int h, const std::string& codec = "") {
   json j = {{"name", "fake"},
             {"fps", 30},
             {"takes_dir", tmp.str("takes")},
@@ -36,6 +37,7 @@ std::string writeStudio(const test::TempDir& tmp, int cameras, int w, int h) {
   for (int i = 0; i < cameras; ++i)
     j["cameras"].push_back({{"name", "cam" + std::to_string(i)}, {"device_id", "Fake_1"}, {"width", w},
                             {"height", h}, {"test_stamp", true}, {"trigger", "free"}});
+  if (!codec.empty()) j["codec"] = codec;
   const std::string path = tmp.str("studio.json");
   writeJsonAtomic(path, j);
   return path;
@@ -155,7 +157,9 @@ TEST(CaptureDaemon, ServesTakesAndSurvivesKill9WithRecover) {
 TEST(CaptureRecord, WriteFailureEndsTheTakeCleanly) {
   if (!test::enterPrivateNetns()) return;
   test::TempDir tmp;
-  const std::string studio = writeStudio(tmp, 2, 320, 240);
+  // Raw frames, so that the file-size limit below is reached after a known number of them (the
+  // stamp pattern compresses to almost nothing).
+  const std::string studio = writeStudio(tmp, 2, 320, 240, "raw");
   const std::string take = tmp.str("take");
   std::string out;
   // 6000 blocks of 512 bytes (sh) per file: each camera file holds about 39 frames of 76.8 kB.
@@ -195,7 +199,7 @@ TEST(CaptureRecord, BadConfigAndMissingCameraGiveClearErrors) {
 TEST(CaptureDaemon, WriteFailureEndsTheTakeAndStatusShowsTheError) {
   if (!test::enterPrivateNetns()) return;
   test::TempDir tmp;
-  const std::string studio = writeStudio(tmp, 2, 320, 240);
+  const std::string studio = writeStudio(tmp, 2, 320, 240, "raw");  // raw frames, as above
   const std::string sock = tmp.str("capture.sock");
   // 3 MB per file: about 39 frames of 76.8 kB per camera.
   const pid_t pid = spawnDaemon(studio, tmp.str("daemon.log"), 3'000'000);

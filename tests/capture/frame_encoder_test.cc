@@ -67,13 +67,13 @@ TEST(FrameEncoder, EncodesEveryFrameWhenItHasTime) {
 TEST(FrameEncoder, FallsBackToRawWhenTheDeadlineHasPassed) {
   // One worker, no patience: the writer claims at once and takes what was not started raw.
   FrameEncoder enc(defaultFrameEncoding(), 1, 0.0);
+  std::vector<FrameSet> made;
+  for (uint32_t s = 0; s < 4; ++s) made.push_back(bigSet(s, 4));  // made first: submitting is quick
   std::vector<std::shared_ptr<PendingSet>> sets;
-  for (uint32_t s = 0; s < 4; ++s) sets.push_back(enc.submit(bigSet(s, 4)));
+  for (auto& s : made) sets.push_back(enc.submit(std::move(s)));
+  for (auto& p : sets) enc.claim(*p);  // back to back, as a writer that is behind does
   size_t fallback = 0;
-  for (auto& p : sets) {
-    enc.claim(*p);
-    fallback += checkClaimed(*p);
-  }
+  for (auto& p : sets) fallback += checkClaimed(*p);
   EXPECT_GE(fallback, 8u) << "one worker cannot have encoded 16 large frames in no time";
   EXPECT_EQ(enc.fallbackFrames(), fallback);
   EXPECT_EQ(enc.encodedFrames() + fallback, 16u);  // each frame one or the other, none lost

@@ -181,7 +181,9 @@ TEST(TakeCodec, TakesOfEveryPixelFormatAndCodecReadBackByteIdentical) {
     for (const auto& c : r.info().cameras) stored += fs::file_size(dir + "/frames/" + c.name + ".frames");
     // LZ4 finds no repeats in noise of +-3 levels and stores such frames raw; zstd's entropy
     // coder still gains.
-    if (std::string(name).rfind("zstd", 0) == 0) EXPECT_LT(stored, raw) << name << ": compressed frames take less than raw";
+    if (std::string(name).rfind("zstd", 0) == 0) {
+      EXPECT_LT(stored, raw) << name << ": compressed frames take less than raw";
+    }
   }
 }
 
