@@ -45,7 +45,7 @@ std::shared_ptr<PendingSet> FrameEncoder::submit(FrameSet set) {
   return p;
 }
 
-void FrameEncoder::claim(PendingSet& p) {
+std::vector<size_t> FrameEncoder::claim(PendingSet& p) {
   std::unique_lock<std::mutex> lock(mutex_);
   auto all_done = [&] {
     for (auto s : p.state)
@@ -56,14 +56,18 @@ void FrameEncoder::claim(PendingSet& p) {
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                             std::chrono::duration<double>(std::max(0.0, p.deadline_s - steadySeconds())));
   done_cv_.wait_until(lock, deadline, all_done);
-  for (size_t i = 0; i < p.state.size(); ++i)
-    if (p.state[i] == PendingSet::State::kPending) {
-      p.state[i] = PendingSet::State::kRaw;
-      p.encoded[i] = EncodedFrame{};
-      p.encoded[i].raw_fallback = true;
-      ++fallback_;
-    }
-  done_cv_.wait(lock, all_done);
+  // Past the deadline nothing more is waited for: a worker descheduled on a busy host must not
+  // hold the writer up.
+  std::vector<size_t> in_use;
+  for (size_t i = 0; i < p.state.size(); ++i) {
+    if (p.state[i] != PendingSet::State::kPending && p.state[i] != PendingSet::State::kWorking) continue;
+    if (p.state[i] == PendingSet::State::kWorking) in_use.push_back(i);
+    p.state[i] = p.state[i] == PendingSet::State::kWorking ? PendingSet::State::kAbandoned : PendingSet::State::kRaw;
+    p.encoded[i] = EncodedFrame{};
+    p.encoded[i].raw_fallback = true;
+    ++fallback_;
+  }
+  return in_use;
 }
 
 void FrameEncoder::workLoop() {
@@ -74,8 +78,10 @@ void FrameEncoder::workLoop() {
   for (;;) {
     work_cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
     if (stop_) return;
-    auto [p, i] = std::move(jobs_.front());
-    jobs_.pop_front();
+    // Newest first: when the workers are behind, the oldest frames are the ones the writer is
+    // about to take raw, and work on them would be thrown away.
+    auto [p, i] = std::move(jobs_.back());
+    jobs_.pop_back();
     if (p->state[i] != PendingSet::State::kPending) continue;  // the writer took it raw
     p->state[i] = PendingSet::State::kWorking;
     lock.unlock();
@@ -87,6 +93,7 @@ void FrameEncoder::workLoop() {
       e = EncodedFrame{};
     }
     lock.lock();
+    if (p->state[i] == PendingSet::State::kAbandoned) continue;  // written raw meanwhile
     ++encoded_;
     raw_bytes_ += p->set.frames[i]->image.data.size();
     stored_bytes_ += e.encoding.codec == FrameCodec::kRaw ? p->set.frames[i]->image.data.size() : e.bytes.size();

@@ -1,5 +1,5 @@
 // The recorder's compression stage: worker threads that encode the frames of sets waiting in
-// the write queue, oldest first, while the writer waits for each set at most until its
+// the write queue, newest first, while the writer waits for each set at most until its
 // deadline. Frames still unstarted then are written raw (the raw fallback), so a machine that
 // cannot compress at capture rate stores more bytes but loses no frame. Grab threads never
 // touch it; only the assembler (submit) and the writer (claim) do.
@@ -24,7 +24,9 @@ struct PendingSet {
   FrameSet set;
   std::vector<EncodedFrame> encoded;  // one per camera
   double deadline_s = 0;              // steady clock: claim() stops waiting here
-  enum class State : uint8_t { kPending, kWorking, kDone, kRaw };
+  // kAbandoned: a worker is still encoding the frame but the writer has taken it raw (and a
+  // copy of the image); the worker drops its result.
+  enum class State : uint8_t { kPending, kWorking, kDone, kRaw, kAbandoned };
   std::vector<State> state;           // guarded by the encoder's mutex
 };
 
@@ -38,9 +40,10 @@ class FrameEncoder {
 
   // Queues the set's frames for encoding (non-blocking).
   std::shared_ptr<PendingSet> submit(FrameSet set);
-  // Waits until every frame of p is encoded or p's deadline passes, then marks the frames
-  // no worker has started as raw fallback (those started are waited for: one encode at most).
-  void claim(PendingSet& p);
+  // Waits until every frame of p is encoded or p's deadline passes; every frame not encoded
+  // by then becomes a raw fallback. Returns the frames a worker is still reading: the caller
+  // must copy those images, not move them (the worker's job keeps the set alive).
+  std::vector<size_t> claim(PendingSet& p);
 
   bool enabled() const { return !workers_.empty(); }
   uint64_t encodedFrames() const;

@@ -279,7 +279,7 @@ void Recorder::writeSets(std::vector<std::shared_ptr<PendingSet>>& sets) {
   for (auto& p : sets) {
     FrameSet& set = p->set;
     if (max_sets_ && set.index >= max_sets_) break;
-    encoder_->claim(*p);
+    const std::vector<size_t> in_use = encoder_->claim(*p);
     std::vector<std::optional<Image>> images(slots_.size());
     std::vector<EncodedFrame> encoded(slots_.size());
     const auto& cams = writer_->info().cameras;
@@ -290,7 +290,11 @@ void Recorder::writeSets(std::vector<std::shared_ptr<PendingSet>>& sets) {
         writer_->countDropped(i, 1);  // a camera that came back with other settings
         continue;
       }
-      images[i] = std::move(img);
+      // A frame a worker still reads is copied; the worker's job keeps the original alive.
+      if (std::find(in_use.begin(), in_use.end(), i) != in_use.end())
+        images[i] = img;
+      else
+        images[i] = std::move(img);
       encoded[i] = std::move(p->encoded[i]);
     }
     try {

@@ -9,7 +9,7 @@
 // (colon-separated; e.g. a `mugen-capture record --backend sim` take). Each RGB8 picture also
 // gives a Mono8 one (its luma) and a BayerRG8 one (its RGGB mosaic), as a mono or Bayer sensor
 // would have seen it. MUGEN_CODEC_BENCH_IMAGES caps the pictures per set (default 16).
-// The host is shared: speeds are relative, measured side by side in one run.
+// Speeds are MB of raw image per second of this thread's processor time (one core).
 #include <png.h>
 
 extern "C" {
@@ -19,6 +19,7 @@ extern "C" {
 }
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -43,7 +44,13 @@ namespace {
 
 using Bytes = std::vector<uint8_t>;
 
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+// Processor time of this thread: speeds per core that the other processes on a shared host do
+// not dilute (each codec runs on the calling thread).
+double now() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // ---- pictures ---------------------------------------------------------------------------------
 
@@ -183,7 +190,7 @@ class Ffv1 {
     e_ = avcodec_alloc_context3(enc);
     e_->width = like.width;
     e_->height = like.height;
-    e_->pix_fmt = rgb_ ? AV_PIX_FMT_GBRP : AV_PIX_FMT_GRAY8;
+    e_->pix_fmt = rgb_ ? AV_PIX_FMT_0RGB32 : AV_PIX_FMT_GRAY8;  // FFV1 takes 8-bit RGB as packed B G R 0
     e_->time_base = {1, 30};
     e_->gop_size = 1;
     e_->level = 3;
@@ -220,11 +227,8 @@ class Ffv1 {
         std::memcpy(frame_->data[0] + y * frame_->linesize[0], s, w);
         continue;
       }
-      // GBRP planes: 0 = G, 1 = B, 2 = R.
-      uint8_t* g = frame_->data[0] + y * frame_->linesize[0];
-      uint8_t* b = frame_->data[1] + y * frame_->linesize[1];
-      uint8_t* r = frame_->data[2] + y * frame_->linesize[2];
-      for (size_t x = 0; x < w; ++x) r[x] = s[3 * x], g[x] = s[3 * x + 1], b[x] = s[3 * x + 2];
+      uint8_t* d = frame_->data[0] + y * frame_->linesize[0];
+      for (size_t x = 0; x < w; ++x) d[4 * x] = s[3 * x + 2], d[4 * x + 1] = s[3 * x + 1], d[4 * x + 2] = s[3 * x], d[4 * x + 3] = 0;
     }
     frame_->pts = pts_++;
     if (avcodec_send_frame(e_, frame_) < 0 || avcodec_receive_packet(e_, pkt_) < 0)
@@ -247,10 +251,8 @@ class Ffv1 {
         std::memcpy(d, frame_->data[0] + y * frame_->linesize[0], w);
         continue;
       }
-      const uint8_t* g = frame_->data[0] + y * frame_->linesize[0];
-      const uint8_t* b = frame_->data[1] + y * frame_->linesize[1];
-      const uint8_t* r = frame_->data[2] + y * frame_->linesize[2];
-      for (size_t x = 0; x < w; ++x) d[3 * x] = r[x], d[3 * x + 1] = g[x], d[3 * x + 2] = b[x];
+      const uint8_t* s = frame_->data[0] + y * frame_->linesize[0];
+      for (size_t x = 0; x < w; ++x) d[3 * x] = s[4 * x + 2], d[3 * x + 1] = s[4 * x + 1], d[3 * x + 2] = s[4 * x];
     }
     av_frame_unref(frame_);
     pkt_->data = nullptr;
