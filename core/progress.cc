@@ -28,6 +28,15 @@ void Progress::tick(size_t n) {
   draw(false);
 }
 
+void Progress::setNote(std::string note) {
+  std::lock_guard lock(mutex_);
+  if (note == note_ || finished_) return;
+  note_ = std::move(note);
+  if (!tty_ && done_ >= total_) return;  // the final line from finish() says it
+  last_draw_ = std::chrono::steady_clock::now();
+  draw(false);
+}
+
 void Progress::finish() {
   std::lock_guard lock(mutex_);
   if (finished_) return;
@@ -45,12 +54,13 @@ void Progress::draw(bool final_line) {
     const int filled = total_ ? static_cast<int>(width * done / total_) : width;
     std::string bar(filled, '#');
     bar.resize(width, '.');
-    std::fprintf(stderr, "\r%s [%s] %zu/%zu  %.0fs elapsed, %.0fs left%s", label_.c_str(),
-                 bar.c_str(), done, total_, elapsed, left, final_line ? "\n" : "");
+    const std::string note = note_.empty() ? "" : ", " + note_;
+    std::fprintf(stderr, "\r%s [%s] %zu/%zu%s  %.0fs elapsed, %.0fs left\033[K%s", label_.c_str(),
+                 bar.c_str(), done, total_, note.c_str(), elapsed, left, final_line ? "\n" : "");
     std::fflush(stderr);
   } else {
-    spdlog::info("{}: {}/{} done, {:.0f}s elapsed, {:.0f}s left", label_, done, total_, elapsed,
-                 left);
+    spdlog::info("{}: {}/{} done{}, {:.0f}s elapsed, {:.0f}s left", label_, done, total_,
+                 note_.empty() ? "" : ", " + note_, elapsed, left);
   }
 }
 

@@ -15,10 +15,13 @@ class Progress {
   ~Progress();  // finishes the line
   void tick(size_t n = 1);
   void finish();
+  // A short status shown after the count ("2 running, 1 failed"); redraws when it changes.
+  void setNote(std::string note);
 
  private:
   void draw(bool final_line);
   std::string label_;
+  std::string note_;
   size_t total_;
   std::atomic<size_t> done_{0};
   std::chrono::steady_clock::time_point start_, last_draw_;

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/cli.h"
+#include "preprocess/cluster/cluster_commands.h"
 #include "preprocess/link/link_command.h"
 #include "preprocess/reconstruct/commands.h"
 #include "preprocess/skeleton/skeleton_command.h"
@@ -19,6 +20,8 @@ int programMain(int argc, char** argv) {
   reconstruct::addReconstructCommand(app);
   reconstruct::addExportCommand(app);
   skeleton::addSkeletonCommand(app);
+  cluster::addSubmitCommand(app);
+  cluster::addMergeCommand(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -18,6 +18,8 @@ PACKAGES=(
   xvfb xauth
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev assimp-utils ffmpeg python3-skimage iproute2 util-linux
+  # preprocessing on Slurm (the tests run a one-node cluster)
+  slurm-wlm munge
 )
 
 missing=()

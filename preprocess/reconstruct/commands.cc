@@ -16,6 +16,7 @@
 #include "core/fileio.h"
 #include "core/report.h"
 #include "core/take.h"
+#include "preprocess/cluster/chunk.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/pipeline.h"
 #include "preprocess/reconstruct/segment.h"
@@ -69,6 +70,7 @@ void addReconstructCommand(CLI::App& app) {
     std::string take, out, config, report, frames, masks;
     double voxel = 0;
     int threads = 0;
+    bool chunk = false;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("TAKE_DIR", args->take, "Take folder (take.json, rig.json, frames/)")
@@ -80,6 +82,9 @@ void addReconstructCommand(CLI::App& app) {
   cmd->add_option("--config", args->config, "Reconstruction config JSON (docs/reconstruction.md)");
   cmd->add_option("--masks", args->masks, "Also write every silhouette as DIR/frame_N/<cam>.png");
   cmd->add_option("--report", args->report, "Write a JSON report of timings and counts here");
+  cmd->add_flag("--chunk", args->chunk,
+                "The clip is one chunk of the take (with --frames): also write OUT.chunk.json, which "
+                "`merge` reads (docs/cluster.md)");
   cmd->callback([args] {
     runOrExit([&] {
       ReconstructConfig config;
@@ -92,8 +97,15 @@ void addReconstructCommand(CLI::App& app) {
       MUGEN_CHECK(args->threads >= 0, "--threads", "must not be negative");
       opt.threads = args->threads;
       opt.masks_dir = args->masks;
+      // A chunk run again must not pair its new clip with an earlier run's manifest.
+      if (args->chunk) std::filesystem::remove(cluster::manifestPath(args->out));
       const nlohmann::json report = reconstructTake(opt, config, skeletonHook());
       writeReport(args->report, report);
+      if (args->chunk) {
+        const uint32_t take_frames = TakeReader(args->take).frameCount();
+        cluster::writeManifest(args->out, cluster::manifestFromReport(report, args->take, take_frames, opt.first_frame,
+                                                                      opt.end_frame.value_or(take_frames)));
+      }
       spdlog::info("wrote {} frames to {} ({} skipped)", report["frames_written"].get<int>(),
                    args->out, report["frames_skipped"].get<int>());
       return 0;

@@ -1,0 +1,14 @@
+// `mugen-preprocess submit` (preprocessing as Slurm jobs) and `mugen-preprocess merge` (chunks
+// into one clip); docs/cluster.md.
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace mugen::cluster {
+
+void addSubmitCommand(CLI::App& app);
+void addMergeCommand(CLI::App& app);
+
+}  // namespace mugen::cluster

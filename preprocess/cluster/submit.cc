@@ -1,0 +1,379 @@
+#include "preprocess/cluster/submit.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/fileio.h"
+#include "core/take.h"
+#include "preprocess/cluster/chunk.h"
+#include "preprocess/cluster/layout.h"
+#include "preprocess/cluster/slurm.h"
+
+namespace fs = std::filesystem;
+
+namespace mugen::cluster {
+
+std::string Layout::chunkName(uint32_t a, uint32_t b) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%06u-%06u", a, b);
+  return buf;
+}
+
+std::vector<TakePlan> takesFromPlan(const nlohmann::json& plan) {
+  std::vector<TakePlan> out;
+  for (const auto& t : plan.at("takes")) {
+    TakePlan p;
+    p.name = t.at("name").get<std::string>();
+    p.dir = t.at("dir").get<std::string>();
+    p.frames = t.at("frames").get<uint32_t>();
+    for (const auto& c : t.at("chunks")) p.chunks.emplace_back(c.at(0).get<uint32_t>(), c.at(1).get<uint32_t>());
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+int defaultFramesPerTask(uint32_t frames, size_t cameras) {
+  const int target = std::max(1, static_cast<int>(1024 / std::max<size_t>(1, cameras)));
+  const int tasks = std::max(1, static_cast<int>((frames + target - 1) / target));
+  return static_cast<int>((frames + tasks - 1) / tasks);
+}
+
+namespace {
+
+std::string absolutePath(const std::string& p) {
+  std::string s = fs::absolute(p).lexically_normal().string();
+  while (s.size() > 1 && s.back() == '/') s.pop_back();
+  return s;
+}
+
+std::string selfBinary() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  MUGEN_CHECK(!ec, "/proc/self/exe", "cannot find this program's path: " << ec.message());
+  return p.string();
+}
+
+bool fileSafe(const std::string& s) {
+  return !s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-") ==
+                           std::string::npos;
+}
+
+std::vector<TakePlan> planTakes(const SubmitOptions& opt) {
+  MUGEN_CHECK(!opt.takes.empty(), "submit", "no takes given");
+  MUGEN_CHECK(opt.frames_per_task >= 0, "--frames-per-task", "must not be negative");
+  std::vector<TakePlan> plans;
+  std::map<std::string, std::string> seen;
+  for (const std::string& t : opt.takes) {
+    const TakeReader take(t);
+    TakePlan p;
+    p.dir = absolutePath(t);
+    p.name = fs::path(p.dir).filename().string();
+    MUGEN_CHECK(fileSafe(p.name), t, "the take's folder name '" << p.name << "' names its clip and jobs: use letters, digits, '.', '_', '-'");
+    MUGEN_CHECK(!seen.count(p.name), t, "a take named '" << p.name << "' was already given (" << seen[p.name] << "); clip names must differ");
+    seen[p.name] = t;
+    p.frames = take.frameCount();
+    MUGEN_CHECK(p.frames > 0, t, "the take has no frames");
+    const uint32_t per = opt.frames_per_task > 0 ? static_cast<uint32_t>(opt.frames_per_task)
+                                                 : static_cast<uint32_t>(defaultFramesPerTask(p.frames, take.cameraCount()));
+    for (uint32_t a = 0; a < p.frames; a += per) p.chunks.emplace_back(a, std::min(p.frames, a + per));
+    plans.push_back(std::move(p));
+  }
+  return plans;
+}
+
+// The tail every batch script ends with: run the step; when it fails, leave a note for the
+// follower (exit status, log, host), written under a temporary name and renamed.
+std::string failNote(const std::string& failed_var, const std::string& log_var) {
+  return "rc=$?\n"
+         "if [ \"$rc\" -ne 0 ]; then\n"
+         "  printf '{\"exit\": %d, \"log\": \"%s\", \"host\": \"%s\"}\\n' \"$rc\" \"$" + log_var +
+         "\" \"$(hostname)\" > \"$" + failed_var + ".tmp.$$\" && mv \"$" + failed_var + ".tmp.$$\" \"$" + failed_var +
+         "\"\n"
+         "fi\n"
+         "exit \"$rc\"\n";
+}
+
+std::string scriptHead(const std::string& what) {
+  return "#!/bin/bash\n# " + what + "\n# Written by `mugen-preprocess submit` (docs/cluster.md).\nset -u\n";
+}
+
+void writeScripts(const Layout& L, const std::vector<TakePlan>& takes, const nlohmann::json& plan) {
+  const std::string bin = shellQuote(plan["binary"].get<std::string>());
+  std::string recon_opts;
+  if (!plan["config"].get<std::string>().empty()) recon_opts += " --config " + shellQuote(plan["config"].get<std::string>());
+  if (!plan["voxel_size"].is_null()) recon_opts += " --voxel-size " + plan["voxel_size"].dump();
+  for (const TakePlan& t : takes) {
+    std::string first = "FIRST=(", end = "END=(";
+    for (const auto& [a, b] : t.chunks) {
+      first += std::to_string(a) + " ";
+      end += std::to_string(b) + " ";
+    }
+    first.back() = ')';
+    end.back() = ')';
+    const std::string chunk_dir = L.root + "/chunks/" + t.name, rep_dir = L.root + "/reports/" + t.name;
+    std::string s = scriptHead("Reconstructs one chunk of take " + t.name + ": array task i does frames FIRST[i]:END[i].");
+    s += first + "\n" + end + "\n";
+    s += "i=${SLURM_ARRAY_TASK_ID:?run this as a Slurm array task}\n"
+         "name=$(printf '%06d-%06d' \"${FIRST[$i]}\" \"${END[$i]}\")\n";
+    s += "log=" + shellQuote(L.root + "/logs/reconstruct-" + t.name + "-") + "\"${SLURM_ARRAY_JOB_ID}_${i}.log\"\n";
+    s += "failed=" + shellQuote(L.root + "/status/" + t.name + "/") + "\"$name.failed\"\n";
+    s += "rm -f \"$failed\"\n";
+    s += bin + " reconstruct " + shellQuote(t.dir) + " --frames \"${FIRST[$i]}:${END[$i]}\" --chunk --out " +
+         shellQuote(chunk_dir + "/") + "\"$name.clip\" --threads \"${SLURM_CPUS_PER_TASK:-1}\" --report " +
+         shellQuote(rep_dir + "/") + "\"$name.json\"" + recon_opts + "\n";
+    s += failNote("failed", "log");
+    writeFileAtomic(L.script("reconstruct", t.name), s);
+
+    std::string m = scriptHead("Merges the chunks of take " + t.name + " into its clip.");
+    m += "log=" + shellQuote(L.root + "/logs/merge-" + t.name + "-") + "\"${SLURM_JOB_ID}.log\"\n";
+    m += "failed=" + shellQuote(L.mergeFailed(t.name)) + "\nrm -f \"$failed\"\n";
+    m += bin + " merge";
+    for (const auto& [a, b] : t.chunks) m += " " + shellQuote(L.chunkClip(t.name, a, b));
+    m += " --out " + shellQuote(L.clip(t.name)) + " --report " + shellQuote(L.mergeReport(t.name)) + "\n";
+    m += failNote("failed", "log");
+    writeFileAtomic(L.script("merge", t.name), m);
+  }
+  if (plan["link"]["enabled"].get<bool>()) {
+    std::string k = scriptHead("Links the merged clips into the motion graph.");
+    k += "log=" + shellQuote(L.root + "/logs/link-") + "\"${SLURM_JOB_ID}.log\"\n";
+    k += "failed=" + shellQuote(L.linkFailed()) + "\nrm -f \"$failed\"\n";
+    k += bin + " link";
+    for (const TakePlan& t : takes) k += " " + shellQuote(L.clip(t.name));
+    for (const auto& a : plan["link"]["args"]) k += " " + shellQuote(a.get<std::string>());
+    k += " --out " + shellQuote(L.graph()) + " --report " + shellQuote(L.linkReport()) + "\n";
+    k += failNote("failed", "log");
+    writeFileAtomic(L.script("link"), k);
+  }
+  for (const auto& f : fs::directory_iterator(L.root + "/slurm"))
+    fs::permissions(f.path(), fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+}
+
+// Options every job gets: resources, then --sbatch-arg as given (later options win in sbatch).
+std::vector<std::string> resourceArgs(const nlohmann::json& slurm, int cpus) {
+  std::vector<std::string> a;
+  for (const char* k : {"partition", "account", "time", "mem"})
+    if (!slurm[k].get<std::string>().empty()) a.push_back("--" + std::string(k) + "=" + slurm[k].get<std::string>());
+  a.push_back("--cpus-per-task=" + std::to_string(cpus));
+  for (const auto& e : slurm["extra"]) a.push_back(e.get<std::string>());
+  return a;
+}
+
+std::string arraySpec(const std::vector<int>& tasks) {
+  std::string s;
+  for (size_t i = 0; i < tasks.size();) {
+    size_t j = i;
+    while (j + 1 < tasks.size() && tasks[j + 1] == tasks[j] + 1) ++j;
+    s += (s.empty() ? "" : ",") + std::to_string(tasks[i]) + (j > i ? "-" + std::to_string(tasks[j]) : "");
+    i = j + 1;
+  }
+  return s;
+}
+
+// What one submission sends: per take the chunk indices and whether to merge; the link.
+struct Work {
+  std::map<std::string, std::vector<int>> chunks;
+  std::set<std::string> merges;
+  bool link = false;
+};
+
+// Submits `work` (or prints it as a shell transcript with dry_run); returns the submission's
+// record for jobs.json.
+nlohmann::json sendWork(const Layout& L, const nlohmann::json& plan, const std::vector<TakePlan>& takes,
+                        const Work& work, bool dry_run) {
+  const nlohmann::json& slurm = plan["slurm"];
+  const int cpus = slurm["cpus_per_task"].get<int>();
+  const int link_cpus = slurm["link_cpus_per_task"].get<int>() > 0 ? slurm["link_cpus_per_task"].get<int>() : cpus;
+  nlohmann::json jobs = nlohmann::json::array();
+  std::vector<std::string> merge_ids;
+  auto send = [&](const std::string& var, std::vector<std::string> args) {
+    if (!dry_run) return sbatch(args);
+    // Placeholders for earlier jobs' ids stay expandable: double quotes, not single.
+    std::string line = "sbatch --parsable";
+    for (const auto& a : args) line += " " + (a.find('$') != std::string::npos ? "\"" + a + "\"" : shellQuote(a));
+    std::cout << var << "=$(" << line << ")\n";
+    return "$" + var;
+  };
+  for (const TakePlan& t : takes) {
+    std::string rec_id;
+    const auto it = work.chunks.find(t.name);
+    if (it != work.chunks.end() && !it->second.empty()) {
+      auto args = resourceArgs(slurm, cpus);
+      args.insert(args.begin(), {"--job-name=mugen-reconstruct-" + t.name, "--array=" + arraySpec(it->second),
+                                 "--output=" + L.root + "/logs/reconstruct-" + t.name + "-%A_%a.log",
+                                 "--chdir=" + L.root});
+      args.push_back(L.script("reconstruct", t.name));
+      rec_id = send("RECONSTRUCT_" + std::to_string(jobs.size()), args);
+      jobs.push_back({{"kind", "reconstruct"}, {"take", t.name}, {"id", rec_id}, {"tasks", it->second}});
+    }
+    if (!work.merges.count(t.name)) continue;
+    auto args = resourceArgs(slurm, 1);
+    args.insert(args.begin(), {"--job-name=mugen-merge-" + t.name,
+                               "--output=" + L.root + "/logs/merge-" + t.name + "-%j.log", "--chdir=" + L.root});
+    if (!rec_id.empty()) args.insert(args.begin(), "--dependency=afterok:" + rec_id);
+    args.push_back(L.script("merge", t.name));
+    const std::string id = send("MERGE_" + std::to_string(jobs.size()), args);
+    jobs.push_back({{"kind", "merge"}, {"take", t.name}, {"id", id}});
+    merge_ids.push_back(id);
+  }
+  if (work.link) {
+    auto args = resourceArgs(slurm, link_cpus);
+    args.insert(args.begin(), {"--job-name=mugen-link", "--output=" + L.root + "/logs/link-%j.log", "--chdir=" + L.root});
+    if (!merge_ids.empty()) {
+      std::string dep = "--dependency=afterok";
+      for (const auto& m : merge_ids) dep += ":" + m;
+      args.insert(args.begin(), dep);
+    }
+    args.push_back(L.script("link"));
+    jobs.push_back({{"kind", "link"}, {"id", send("LINK", args)}});
+  }
+  return {{"dry_run", dry_run}, {"jobs", jobs}};
+}
+
+void recordSubmission(const Layout& L, const nlohmann::json& submission) {
+  nlohmann::json all = fs::exists(L.jobs()) ? readJsonFile(L.jobs()) : nlohmann::json{{"submissions", nlohmann::json::array()}};
+  all["submissions"].push_back(submission);
+  writeJsonAtomic(L.jobs(), all);
+}
+
+size_t taskCount(const nlohmann::json& submission) {
+  size_t n = 0;
+  for (const auto& j : submission["jobs"]) n += j["kind"] == "reconstruct" ? j["tasks"].size() : 1;
+  return n;
+}
+
+}  // namespace
+
+nlohmann::json submit(const SubmitOptions& opt) {
+  MUGEN_CHECK(!opt.out.empty(), "--out", "no output folder given");
+  MUGEN_CHECK(opt.slurm.cpus_per_task > 0, "--cpus-per-task", "must be positive");
+  Layout L{absolutePath(opt.out)};
+  MUGEN_CHECK(!fs::exists(L.plan()), L.plan(),
+              "the folder already holds a submission: send what is missing with `submit --resume " << L.root
+                                                                                                << "`, or choose another --out");
+  const std::vector<TakePlan> takes = planTakes(opt);
+  if (!opt.config.empty()) MUGEN_CHECK(fs::is_regular_file(opt.config), opt.config, "no such config file");
+  for (const char* d : {"slurm", "chunks", "clips", "logs", "status", "reports"}) fs::create_directories(L.root + "/" + d);
+  for (const TakePlan& t : takes)
+    for (const char* d : {"chunks", "status", "reports"}) fs::create_directories(L.root + "/" + d + "/" + t.name);
+
+  nlohmann::json jtakes = nlohmann::json::array();
+  for (const TakePlan& t : takes) {
+    nlohmann::json chunks = nlohmann::json::array();
+    for (const auto& [a, b] : t.chunks) chunks.push_back({a, b});
+    jtakes.push_back({{"name", t.name}, {"dir", t.dir}, {"frames", t.frames}, {"chunks", chunks}});
+  }
+  nlohmann::json plan = {
+      {"binary", opt.binary.empty() ? selfBinary() : absolutePath(opt.binary)},
+      {"config", opt.config.empty() ? "" : absolutePath(opt.config)},
+      {"voxel_size", opt.voxel_size ? nlohmann::json(*opt.voxel_size) : nlohmann::json()},
+      {"frames_per_task", opt.frames_per_task},
+      {"link", {{"enabled", opt.link}, {"args", opt.link_args}}},
+      {"slurm",
+       {{"partition", opt.slurm.partition}, {"account", opt.slurm.account}, {"time", opt.slurm.time},
+        {"mem", opt.slurm.mem}, {"cpus_per_task", opt.slurm.cpus_per_task},
+        {"link_cpus_per_task", opt.slurm.link_cpus_per_task}, {"extra", opt.slurm.extra}}},
+      {"takes", jtakes}};
+  writeScripts(L, takes, plan);
+
+  Work work;
+  for (const TakePlan& t : takes) {
+    for (size_t i = 0; i < t.chunks.size(); ++i) work.chunks[t.name].push_back(static_cast<int>(i));
+    work.merges.insert(t.name);
+  }
+  work.link = opt.link;
+  const nlohmann::json submission = sendWork(L, plan, takes, work, opt.dry_run);
+  if (opt.dry_run) {
+    // A dry run leaves the scripts to read but no plan, so that a real submit may follow.
+    return {{"command", "submit"}, {"dir", L.root}, {"dry_run", true}, {"plan", plan}, {"tasks", taskCount(submission)}};
+  }
+  writeJsonAtomic(L.plan(), plan);
+  recordSubmission(L, submission);
+  for (const auto& j : submission["jobs"])
+    spdlog::info("submit: {} job {}{}", j["kind"].get<std::string>(), j["id"].get<std::string>(),
+                 j.contains("take") ? " (take " + j["take"].get<std::string>() + ")" : "");
+  return {{"command", "submit"}, {"dir", L.root}, {"dry_run", false}, {"submission", submission},
+          {"tasks", taskCount(submission)}};
+}
+
+nlohmann::json resume(const std::string& dir, bool dry_run) {
+  Layout L{absolutePath(dir)};
+  MUGEN_CHECK(fs::is_regular_file(L.plan()), L.root, "no plan.json: not a folder `submit` wrote");
+  const nlohmann::json plan = readJsonFile(L.plan());
+  const std::vector<TakePlan> takes = takesFromPlan(plan);
+  const nlohmann::json all = fs::exists(L.jobs()) ? readJsonFile(L.jobs()) : nlohmann::json{{"submissions", nlohmann::json::array()}};
+
+  // Earlier jobs: refuse while any still runs; cancel those waiting on a dependency never met.
+  std::vector<std::string> ids, stale;
+  for (const auto& s : all["submissions"])
+    for (const auto& j : s["jobs"]) ids.push_back(j["id"].get<std::string>());
+  const auto queue = squeue(ids);
+  for (const auto& [id, e] : queue) {
+    if (finalState(e.state)) continue;
+    if (e.state == "PENDING" && e.reason == "DependencyNeverSatisfied") {
+      stale.push_back(id);
+      continue;
+    }
+    throw Error(L.root, "job " + id + " of an earlier submission is still " + e.state +
+                            ": wait for it to end, or scancel it, then resume");
+  }
+  if (!dry_run) scancel(stale);
+
+  Work work;
+  size_t chunks_done = 0;
+  for (const TakePlan& t : takes) {
+    for (size_t i = 0; i < t.chunks.size(); ++i) {
+      const auto [a, b] = t.chunks[i];
+      if (chunkDone(L.chunkClip(t.name, a, b))) {
+        ++chunks_done;
+        continue;
+      }
+      work.chunks[t.name].push_back(static_cast<int>(i));
+      if (!dry_run) fs::remove(L.chunkFailed(t.name, a, b));
+    }
+    const bool merged = fs::exists(L.mergeReport(t.name)) && fs::exists(L.clip(t.name));
+    if (work.chunks.count(t.name) || !merged) {
+      work.merges.insert(t.name);
+      if (!dry_run) {
+        fs::remove(L.mergeReport(t.name));
+        fs::remove(L.mergeFailed(t.name));
+      }
+    }
+  }
+  work.link = plan["link"]["enabled"].get<bool>() && (!work.merges.empty() || !fs::exists(L.linkReport()));
+  if (work.link && !dry_run) {
+    fs::remove(L.linkReport());
+    fs::remove(L.linkFailed());
+  }
+  nlohmann::json resent = nlohmann::json::object();
+  size_t chunks_resent = 0;
+  for (const auto& [take, tasks] : work.chunks) {
+    resent[take] = tasks;
+    chunks_resent += tasks.size();
+  }
+  nlohmann::json submission = sendWork(L, plan, takes, work, dry_run);
+  if (!dry_run && !submission["jobs"].empty()) recordSubmission(L, submission);
+  spdlog::info("resume: {} chunks done, {} sent again, {} merges, link {}; {} stale jobs cancelled", chunks_done,
+               chunks_resent, work.merges.size(), work.link ? "yes" : "no", stale.size());
+  return {{"command", "submit --resume"},
+          {"dir", L.root},
+          {"dry_run", dry_run},
+          {"chunks_done", chunks_done},
+          {"chunks_resubmitted", chunks_resent},
+          {"chunks_resubmitted_by_take", resent},
+          {"merges_resubmitted", work.merges.size()},
+          {"link_resubmitted", work.link},
+          {"stale_jobs_cancelled", stale},
+          {"submission", submission},
+          {"tasks", taskCount(submission)}};
+}
+
+}  // namespace mugen::cluster
