@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include "core/error.h"
@@ -32,6 +33,7 @@ struct Task {
   std::function<bool()> done;
   State state = State::kPending;
   std::string slurm_state;
+  std::vector<size_t> deps;  // tasks this one waits on (afterok)
   int completed_without_output = 0;  // polls seen COMPLETED with no output yet (shared FS lag)
   std::string error;
 };
@@ -40,6 +42,8 @@ std::vector<Task> tasksOf(const Layout& L, const std::vector<TakePlan>& takes, c
   std::map<std::string, const TakePlan*> by_name;
   for (const auto& t : takes) by_name[t.name] = &t;
   std::vector<Task> out;
+  std::map<std::string, std::vector<size_t>> take_tasks;  // a take's chunk tasks
+  std::vector<size_t> merges;
   for (const auto& j : submission["jobs"]) {
     const std::string kind = j["kind"], id = j["id"];
     if (kind == "reconstruct") {
@@ -55,6 +59,7 @@ std::vector<Task> tasksOf(const Layout& L, const std::vector<TakePlan>& takes, c
         k.failed_note = L.chunkFailed(t.name, a, b);
         const std::string clip = L.chunkClip(t.name, a, b);
         k.done = [clip] { return chunkDone(clip); };
+        take_tasks[t.name].push_back(out.size());
         out.push_back(std::move(k));
       }
     } else if (kind == "merge") {
@@ -66,6 +71,8 @@ std::vector<Task> tasksOf(const Layout& L, const std::vector<TakePlan>& takes, c
       k.failed_note = L.mergeFailed(take);
       const std::string rep = L.mergeReport(take), clip = L.clip(take);
       k.done = [rep, clip] { return fs::exists(rep) && fs::exists(clip); };
+      k.deps = take_tasks[take];
+      merges.push_back(out.size());
       out.push_back(std::move(k));
     } else {
       Task k;
@@ -75,6 +82,7 @@ std::vector<Task> tasksOf(const Layout& L, const std::vector<TakePlan>& takes, c
       k.failed_note = L.linkFailed();
       const std::string rep = L.linkReport();
       k.done = [rep] { return fs::exists(rep); };
+      k.deps = merges;
       out.push_back(std::move(k));
     }
   }
@@ -167,6 +175,10 @@ nlohmann::json follow(const std::string& dir, double poll_seconds) {
         const State before = k.state;
         update(k, queue, sw.seconds());
         if (k.state == State::kFailed && before != State::kFailed) spdlog::error("failed: {}", k.error);
+        // Waiting on a failed or blocked task: Slurm may still say "Dependency" for a while.
+        if (k.state == State::kPending)
+          for (size_t d : k.deps)
+            if (tasks[d].state == State::kFailed || tasks[d].state == State::kBlocked) k.state = State::kBlocked;
       }
       now_done += k.state == State::kDone;
       failed += k.state == State::kFailed;

@@ -137,7 +137,7 @@ void writeScripts(const Layout& L, const std::vector<TakePlan>& takes, const nlo
     m += "log=" + shellQuote(L.root + "/logs/merge-" + t.name + "-") + "\"${SLURM_JOB_ID}.log\"\n";
     m += "failed=" + shellQuote(L.mergeFailed(t.name)) + "\nrm -f \"$failed\"\n";
     m += bin + " merge";
-    for (const auto& [a, b] : t.chunks) m += " " + shellQuote(L.chunkClip(t.name, a, b));
+    for (const auto& [a, b] : t.chunks) m.append(1, ' ').append(shellQuote(L.chunkClip(t.name, a, b)));
     m += " --out " + shellQuote(L.clip(t.name)) + " --report " + shellQuote(L.mergeReport(t.name)) + "\n";
     m += failNote("failed", "log");
     writeFileAtomic(L.script("merge", t.name), m);
@@ -147,8 +147,8 @@ void writeScripts(const Layout& L, const std::vector<TakePlan>& takes, const nlo
     k += "log=" + shellQuote(L.root + "/logs/link-") + "\"${SLURM_JOB_ID}.log\"\n";
     k += "failed=" + shellQuote(L.linkFailed()) + "\nrm -f \"$failed\"\n";
     k += bin + " link";
-    for (const TakePlan& t : takes) k += " " + shellQuote(L.clip(t.name));
-    for (const auto& a : plan["link"]["args"]) k += " " + shellQuote(a.get<std::string>());
+    for (const TakePlan& t : takes) k.append(1, ' ').append(shellQuote(L.clip(t.name)));
+    for (const auto& a : plan["link"]["args"]) k.append(1, ' ').append(shellQuote(a.get<std::string>()));
     k += " --out " + shellQuote(L.graph()) + " --report " + shellQuote(L.linkReport()) + "\n";
     k += failNote("failed", "log");
     writeFileAtomic(L.script("link"), k);
@@ -172,7 +172,9 @@ std::string arraySpec(const std::vector<int>& tasks) {
   for (size_t i = 0; i < tasks.size();) {
     size_t j = i;
     while (j + 1 < tasks.size() && tasks[j + 1] == tasks[j] + 1) ++j;
-    s += (s.empty() ? "" : ",") + std::to_string(tasks[i]) + (j > i ? "-" + std::to_string(tasks[j]) : "");
+    if (!s.empty()) s += ',';
+    s += std::to_string(tasks[i]);
+    if (j > i) s.append(1, '-').append(std::to_string(tasks[j]));
     i = j + 1;
   }
   return s;
@@ -198,7 +200,13 @@ nlohmann::json sendWork(const Layout& L, const nlohmann::json& plan, const std::
     if (!dry_run) return sbatch(args);
     // Placeholders for earlier jobs' ids stay expandable: double quotes, not single.
     std::string line = "sbatch --parsable";
-    for (const auto& a : args) line += " " + (a.find('$') != std::string::npos ? "\"" + a + "\"" : shellQuote(a));
+    for (const auto& a : args) {
+      line += ' ';
+      if (a.find('$') == std::string::npos)
+        line += shellQuote(a);
+      else
+        line.append(1, '"').append(a).append(1, '"');
+    }
     std::cout << var << "=$(" << line << ")\n";
     return "$" + var;
   };
@@ -311,18 +319,24 @@ nlohmann::json resume(const std::string& dir, bool dry_run) {
   const std::vector<TakePlan> takes = takesFromPlan(plan);
   const nlohmann::json all = fs::exists(L.jobs()) ? readJsonFile(L.jobs()) : nlohmann::json{{"submissions", nlohmann::json::array()}};
 
-  // Earlier jobs: refuse while any still runs; cancel those waiting on a dependency never met.
+  // Earlier jobs: refuse while a reconstruction task is queued or any task runs. Merges and
+  // links still waiting are cancelled: they wait on a dependency that may never be met, and
+  // resume sends again every merge and link whose output is missing.
   std::vector<std::string> ids, stale;
+  std::set<std::string> waiting_kind;
   for (const auto& s : all["submissions"])
-    for (const auto& j : s["jobs"]) ids.push_back(j["id"].get<std::string>());
+    for (const auto& j : s["jobs"]) {
+      ids.push_back(j["id"].get<std::string>());
+      if (j["kind"] != "reconstruct") waiting_kind.insert(j["id"].get<std::string>());
+    }
   const auto queue = squeue(ids);
   for (const auto& [id, e] : queue) {
     if (finalState(e.state)) continue;
-    if (e.state == "PENDING" && e.reason == "DependencyNeverSatisfied") {
+    if (e.state == "PENDING" && waiting_kind.count(id)) {
       stale.push_back(id);
       continue;
     }
-    throw Error(L.root, "job " + id + " of an earlier submission is still " + e.state +
+    throw Error(L.root, "task " + id + " of an earlier submission is still " + e.state +
                             ": wait for it to end, or scancel it, then resume");
   }
   if (!dry_run) scancel(stale);

@@ -45,9 +45,9 @@ int defaultFramesPerTask(uint32_t frames, size_t cameras);
 nlohmann::json submit(const SubmitOptions& options);
 
 // Sends again what `dir` is missing: chunks without a complete manifest, merges whose clip is
-// missing or whose chunks were sent again, the link when any merge was. Refuses while tasks of an
-// earlier submission are still queued or running; cancels its merges and links that wait on a
-// dependency that can no longer be met.
+// missing or whose chunks were sent again, the link when any merge was. Refuses while a
+// reconstruction task of an earlier submission is queued or any of its jobs runs; cancels its
+// merges and links still waiting (they may wait on a dependency that can no longer be met).
 nlohmann::json resume(const std::string& dir, bool dry_run);
 
 // Follows the jobs of the latest submission in `dir` until nothing more can run: progress with

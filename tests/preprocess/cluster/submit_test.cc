@@ -148,8 +148,8 @@ TEST(ClusterSubmitIntegration, FailedTaskNamesTakeFrameAndLogAndNoMergeRuns) {
   TempDir dir;
   ASSERT_EQ(recordTake("idle", 6, dir.str("idle")), "");
   {
-    // The last record of cam3's file is frame 5's image: flip a byte of its payload.
-    std::fstream f(dir.str("idle/frames/cam3.frames"), std::ios::in | std::ios::out | std::ios::binary);
+    // The last record of cam03's file is frame 5's image: flip a byte of its payload.
+    std::fstream f(dir.str("idle/frames/cam03.frames"), std::ios::in | std::ios::out | std::ios::binary);
     ASSERT_TRUE(f.good());
     f.seekg(-100, std::ios::end);
     char c;
