@@ -29,3 +29,11 @@ set_tests_properties(
   CaptureRecord.BadConfigAndMissingCameraGiveClearErrors
   CaptureGigEIntegration.EightCamerasSoftwareTriggerEverySetCompleteAndExact
   PROPERTIES RESOURCE_LOCK mugen_realtime_cameras)
+
+# The Slurm tests each start a one-node cluster of two CPUs on this host: one at a time, so that
+# two clusters do not share the same cores.
+set_tests_properties(
+  ClusterSubmitIntegration.ClipsAndGraphEqualALocalRun
+  ClusterSubmitIntegration.ResumeSendsOnlyTheCancelledTask
+  ClusterSubmitIntegration.FailedTaskNamesTakeFrameAndLogAndNoMergeRuns
+  PROPERTIES RESOURCE_LOCK slurm_cluster)
