@@ -123,7 +123,9 @@ void update(Task& k, const std::map<std::string, QueueEntry>& queue, double elap
       } catch (const std::exception&) {
       }
     }
-    k.error = k.what + " (Slurm task " + k.key + (k.slurm_state.empty() ? "" : ", " + k.slurm_state) + exit +
+    // The note may be seen before Slurm has ended the task: name only a final state.
+    const std::string state = finalState(k.slurm_state) ? ", " + k.slurm_state : "";
+    k.error = k.what + " (Slurm task " + k.key + state + exit +
               "): " + errorLines(k.log) + "\n    log: " + k.log;
     return;
   }
