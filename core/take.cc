@@ -241,6 +241,7 @@ json infoToJson(const TakeInfo& info) {
                     {"frames_recorded", c.frames_recorded},
                     {"dropped", c.dropped},
                     {"incomplete", c.incomplete}});
+    if (c.masks) cams.back()["masks"] = true;
   }
   j["cameras"] = cams;
   return j;
@@ -298,6 +299,7 @@ TakeInfo infoFromJson(const json& j, const std::string& path) {
     cam.frames_recorded = c.value("frames_recorded", uint64_t{0});
     cam.dropped = c.value("dropped", uint64_t{0});
     cam.incomplete = c.value("incomplete", uint64_t{0});
+    cam.masks = c.value("masks", false);
     info.cameras.push_back(cam);
   }
   MUGEN_CHECK(!info.cameras.empty(), path, "take lists no cameras");

@@ -3,6 +3,7 @@
 //   TAKE_DIR/take.json              metadata, written when the take is finalized
 //   TAKE_DIR/rig.json               the calibration the take was recorded with
 //   TAKE_DIR/background/<cam>.png   background plate per camera (lossless)
+//   TAKE_DIR/masks/<cam>/           silhouettes brought by an import (core/take_masks.h)
 //   TAKE_DIR/frames/<cam>.frames    per-camera append-only frame records (raw, lossless)
 //   TAKE_DIR/frames/index.wal       write-ahead index: frame set -> record offset per camera
 //   TAKE_DIR/ground_truth/          virtual studio only: frame_NNNNNN.ply, frame_NNNNNN.json
@@ -30,6 +31,7 @@ struct TakeCamera {
   uint64_t frames_recorded = 0;
   uint64_t dropped = 0;     // frames the camera or the stream lost
   uint64_t incomplete = 0;  // frame sets in which this camera's image is missing
+  bool masks = false;       // masks/<cam>/ holds a silhouette for every frame set
 };
 
 struct TakeInfo {

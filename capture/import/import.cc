@@ -7,7 +7,6 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <sstream>
 
 #include "core/cli.h"
@@ -15,6 +14,8 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
+#include "core/take_masks.h"
+#include "capture/import/frame_source.h"
 
 namespace mugen::importer {
 
@@ -24,41 +25,6 @@ namespace {
 
 std::string where(const ImportCameraSpec& c, const std::string& file) {
   return "camera " + c.name + ": " + file;
-}
-
-cv::VideoCapture openVideo(const ImportCameraSpec& c, const std::string& path) {
-  MUGEN_CHECK(fs::is_regular_file(path), where(c, path), "video file does not exist");
-  cv::VideoCapture cap(path, cv::CAP_FFMPEG);
-  MUGEN_CHECK(cap.isOpened(), where(c, path),
-              "cannot open video (OpenCV's FFmpeg back end does not read it)");
-  return cap;
-}
-
-struct VideoProbe {
-  uint64_t frames = 0;
-  int width = 0, height = 0;
-  double fps = 0;
-};
-
-// Seeking and CAP_PROP_FRAME_COUNT are estimates for many containers; only a sequential
-// decode gives the true frame count.
-VideoProbe probeVideo(const ImportCameraSpec& c, const std::string& path) {
-  cv::VideoCapture cap = openVideo(c, path);
-  VideoProbe p;
-  p.fps = cap.get(cv::CAP_PROP_FPS);
-  cv::Mat m;
-  while (cap.read(m)) {
-    if (p.frames == 0) {
-      p.width = m.cols;
-      p.height = m.rows;
-    }
-    MUGEN_CHECK(m.cols == p.width && m.rows == p.height, where(c, path),
-                "frame " << p.frames << " is " << m.cols << "x" << m.rows << ", frame 0 was "
-                         << p.width << "x" << p.height);
-    ++p.frames;
-  }
-  MUGEN_CHECK(p.frames > 0, where(c, path), "no frame could be decoded");
-  return p;
 }
 
 Image toImage(const cv::Mat& bgr) {
@@ -89,21 +55,21 @@ bool isImageFile(const std::string& path) {
   return false;
 }
 
-// The per-pixel median of every frame of a background video (lower median for an even count),
-// so that a passer-by in a few frames does not stay in the plate.
+// The per-pixel median of every frame of a background video or image sequence (lower median for
+// an even count), so that a passer-by in a few frames does not stay in the plate.
 Image backgroundPlate(const ImportCameraSpec& c, int width, int height) {
   const std::string& path = c.background;
   Image plate;
-  if (isImageFile(path)) {
+  if (isImageFile(path) && !FrameSource::isPattern(path)) {
     MUGEN_CHECK(fs::is_regular_file(path), where(c, path), "background image does not exist");
     cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
     MUGEN_CHECK(!m.empty(), where(c, path), "cannot read background image");
     plate = toImage(m);
   } else {
-    cv::VideoCapture cap = openVideo(c, path);
+    FrameSource src("camera " + c.name, path, false);
     std::vector<Image> frames;
     cv::Mat m;
-    while (cap.read(m)) {
+    while (src.read(&m)) {
       frames.push_back(toImage(m));
       MUGEN_CHECK(frames.back().width == frames.front().width &&
                       frames.back().height == frames.front().height,
@@ -122,9 +88,20 @@ Image backgroundPlate(const ImportCameraSpec& c, int width, int height) {
     }
   }
   MUGEN_CHECK(plate.width == width && plate.height == height, where(c, path),
-              "background is " << plate.width << "x" << plate.height << " but the video is "
+              "background is " << plate.width << "x" << plate.height << " but the images are "
                                << width << "x" << height);
   return plate;
+}
+
+Image toMask(const cv::Mat& grey) {
+  Image img;
+  img.width = grey.cols;
+  img.height = grey.rows;
+  img.format = PixelFormat::kMono8;
+  img.data.resize(img.expectedSize());
+  for (int y = 0; y < grey.rows; ++y)
+    std::copy_n(grey.ptr<uint8_t>(y), grey.cols, img.data.data() + static_cast<size_t>(y) * grey.cols);
+  return img;
 }
 
 Eigen::Vector3d parseUp(const std::string& s) {
@@ -143,7 +120,8 @@ ImportCameraSpec parseCameraSpec(const std::string& text) {
   std::vector<std::string> parts;
   std::stringstream in(text);
   for (std::string p; std::getline(in, p, ',');) parts.push_back(p);
-  MUGEN_CHECK(!parts.empty(), w, "expected NAME=VIDEO[,background=FILE][,calibration=FILE]");
+  MUGEN_CHECK(!parts.empty(), w,
+              "expected NAME=VIDEO_OR_PATTERN[,background=FILE][,calibration=FILE][,mask=FILE]");
   const size_t eq = parts[0].find('=');
   MUGEN_CHECK(eq != std::string::npos && eq > 0 && eq + 1 < parts[0].size(), w,
               "expected NAME=VIDEO first");
@@ -165,8 +143,11 @@ ImportCameraSpec parseCameraSpec(const std::string& text) {
       s.calibration = v;
     else if (k == "par")
       s.par_image = v;
+    else if (k == "mask")
+      s.mask = v;
     else
-      throw Error(w, "unknown key '" + k + "' (background, calibration, par)");
+      throw Error(w, "unknown key '" + k + "' (background, calibration, mask, par)");
+    MUGEN_CHECK(!v.empty(), w, "'" << k << "=' names no file");
   }
   return s;
 }
@@ -238,13 +219,13 @@ static Camera parCamera(const std::string& par, const ImportCameraSpec& c, int w
                   "); name it with --camera " + c.name + "=VIDEO,par=IMAGE");
 }
 
-nlohmann::json importFootage(const ImportOptions& o) {
-  Stopwatch clock;
+namespace {
+
+void checkOptions(const ImportOptions& o) {
   MUGEN_CHECK(!o.cameras.empty(), "import", "no --camera given");
   MUGEN_CHECK(!o.out_dir.empty(), "import --out", "no take folder given");
   MUGEN_CHECK(o.metres_per_unit > 0 && std::isfinite(o.metres_per_unit),
               "import --calibration-unit", "must be positive");
-  const Eigen::Vector3d up = parseUp(o.world_up);
   for (size_t i = 0; i < o.cameras.size(); ++i) {
     MUGEN_CHECK(!o.cameras[i].calibration.empty() || !o.par_file.empty(),
                 "camera " + o.cameras[i].name,
@@ -254,62 +235,156 @@ nlohmann::json importFootage(const ImportOptions& o) {
       MUGEN_CHECK(o.cameras[i].name != o.cameras[j].name, "camera " + o.cameras[i].name,
                   "given twice");
   }
+}
 
-  // Everything is checked before the take is created, so bad input leaves no half take.
-  std::vector<VideoProbe> probes;
-  for (const auto& c : o.cameras) probes.push_back(probeVideo(c, c.video));
+// Every camera's images and masks decoded once: counts and sizes agree, the range [first, end)
+// is in every source, and every mask has the size of its camera's images.
+struct Probes {
+  std::vector<SourceProbe> images, masks;
   uint32_t first = 0, end = 0;
+};
+
+std::string lengthWhy(const FrameSource& src, const SourceProbe& p) {
+  std::ostringstream s;
+  s << "has " << p.frames << " frames";
+  if (src.isSequence()) s << " (" << src.file(p.frames) << " does not exist)";
+  return s.str();
+}
+
+Probes probeSources(const ImportOptions& o) {
+  Probes p;
+  std::vector<FrameSource> sources;
+  sources.reserve(o.cameras.size());
+  for (const auto& c : o.cameras) {
+    sources.emplace_back("camera " + c.name, c.video, false);
+    p.images.push_back(sources.back().probe());
+  }
   if (o.frames) {
-    first = o.frames->first;
-    end = o.frames->second;
+    p.first = o.frames->first;
+    p.end = o.frames->second;
     for (size_t i = 0; i < o.cameras.size(); ++i)
-      MUGEN_CHECK(probes[i].frames >= end, where(o.cameras[i], o.cameras[i].video),
-                  "has " << probes[i].frames << " frames; --frames " << first << ":" << end
-                         << " needs " << end);
+      MUGEN_CHECK(p.images[i].frames >= p.end, sources[i].where(),
+                  lengthWhy(sources[i], p.images[i]) << "; --frames " << p.first << ":" << p.end
+                                                     << " needs " << p.end);
   } else {
     for (size_t i = 1; i < o.cameras.size(); ++i)
-      MUGEN_CHECK(probes[i].frames == probes[0].frames, where(o.cameras[i], o.cameras[i].video),
-                  "has " << probes[i].frames << " frames but camera " << o.cameras[0].name
-                         << " (" << o.cameras[0].video << ") has " << probes[0].frames
-                         << "; cut them to a common range with --frames A:B");
-    end = static_cast<uint32_t>(probes[0].frames);
+      MUGEN_CHECK(p.images[i].frames == p.images[0].frames, sources[i].where(),
+                  lengthWhy(sources[i], p.images[i])
+                      << " but camera " << o.cameras[0].name << " (" << o.cameras[0].video
+                      << ") has " << p.images[0].frames
+                      << "; cut them to a common range with --frames A:B");
+    p.end = static_cast<uint32_t>(p.images[0].frames);
   }
+  p.masks.resize(o.cameras.size());
+  for (size_t i = 0; i < o.cameras.size(); ++i) {
+    const auto& c = o.cameras[i];
+    if (c.mask.empty()) continue;
+    const FrameSource m("camera " + c.name + " mask", c.mask, true);
+    p.masks[i] = m.probe();
+    MUGEN_CHECK(p.masks[i].frames >= p.end, m.where(),
+                "mask missing for frame " << p.masks[i].frames
+                                          << (m.isSequence() ? ": " + m.file(p.masks[i].frames) +
+                                                                   " does not exist"
+                                                             : std::string(" (the video ends)"))
+                                          << "; the images have frames up to " << p.end - 1);
+    MUGEN_CHECK(p.masks[i].width == p.images[i].width && p.masks[i].height == p.images[i].height,
+                "camera " + c.name + " mask: " + m.file(0),
+                "frame 0: mask is " << p.masks[i].width << "x" << p.masks[i].height
+                                    << " but the images (" << c.video << ") are "
+                                    << p.images[i].width << "x" << p.images[i].height);
+  }
+  return p;
+}
 
-  const Eigen::Isometry3d mugen_from_file = zUpFromUp(up);
+Rig importRig(const ImportOptions& o, const Probes& p) {
+  const Eigen::Isometry3d mugen_from_file = zUpFromUp(parseUp(o.world_up));
   Rig file_rig;
   file_rig.name = fs::path(o.out_dir).filename().string();
   if (file_rig.name.empty()) file_rig.name = "import";
   for (size_t i = 0; i < o.cameras.size(); ++i) {
     const auto& c = o.cameras[i];
+    const SourceProbe& pr = p.images[i];
     Camera cam;
     if (c.calibration.empty()) {
-      cam = parCamera(o.par_file, c, probes[i].width, probes[i].height, o.metres_per_unit);
+      cam = parCamera(o.par_file, c, pr.width, pr.height, o.metres_per_unit);
     } else {
       try {
-        cam = importOpenCvCamera(c.calibration, c.name, o.metres_per_unit, o.keys,
-                                 probes[i].width, probes[i].height);
+        cam = importOpenCvCamera(c.calibration, c.name, o.metres_per_unit, o.keys, pr.width,
+                                 pr.height);
       } catch (const Error& e) {
         throw Error("camera " + c.name + ": " + e.where(), e.why());
       }
     }
-    MUGEN_CHECK(cam.width == probes[i].width && cam.height == probes[i].height,
-                where(c, c.calibration),
-                "calibration is for " << cam.width << "x" << cam.height << " images but video "
-                                      << c.video << " is " << probes[i].width << "x"
-                                      << probes[i].height);
+    MUGEN_CHECK(cam.width == pr.width && cam.height == pr.height, where(c, c.calibration),
+                "calibration is for " << cam.width << "x" << cam.height << " images but "
+                                      << c.video << " is " << pr.width << "x" << pr.height);
     cam.serial = "import:" + c.video;
     file_rig.cameras.push_back(cam);
   }
   const Rig rig = transformRig(file_rig, mugen_from_file);
   rig.validate("import");
+  return rig;
+}
+
+// Frames before the range are decoded and dropped: seeking lands on key frames in many codecs,
+// so only sequential reading is frame-accurate.
+void writeFrames(const ImportOptions& o, const Probes& p, double fps, TakeWriter* writer) {
+  std::vector<FrameSource> images;
+  std::vector<std::optional<FrameSource>> masks(o.cameras.size());
+  images.reserve(o.cameras.size());
+  for (size_t i = 0; i < o.cameras.size(); ++i) {
+    const auto& c = o.cameras[i];
+    images.emplace_back("camera " + c.name, c.video, false);
+    if (!c.mask.empty()) masks[i].emplace("camera " + c.name + " mask", c.mask, true);
+  }
+  cv::Mat m;
+  auto next = [&](FrameSource& src, uint32_t f) {
+    MUGEN_CHECK(src.read(&m), src.where(), "decoding failed at frame " << f);
+  };
+  for (uint32_t f = 0; f < p.first; ++f)
+    for (size_t i = 0; i < images.size(); ++i) {
+      next(images[i], f);
+      if (masks[i]) next(*masks[i], f);
+    }
+  std::optional<Progress> progress;
+  if (o.progress) progress.emplace("import", p.end - p.first);
+  for (uint32_t f = p.first; f < p.end; ++f) {
+    std::vector<std::optional<Image>> set(images.size());
+    for (size_t i = 0; i < images.size(); ++i) {
+      next(images[i], f);
+      set[i] = toImage(m);
+      MUGEN_CHECK(set[i]->width == p.images[i].width && set[i]->height == p.images[i].height,
+                  images[i].where(), "frame " << f << " changes size");
+      if (!masks[i]) continue;
+      next(*masks[i], f);
+      MUGEN_CHECK(m.cols == p.images[i].width && m.rows == p.images[i].height,
+                  "camera " + o.cameras[i].name + " mask: " + masks[i]->file(f),
+                  "frame " << f << ": mask is " << m.cols << "x" << m.rows << " but the images are "
+                           << p.images[i].width << "x" << p.images[i].height);
+      writeTakeMask(o.out_dir, writer->info().cameras[i], f - p.first, toMask(m));
+    }
+    writer->writeSet(f - p.first, (f - p.first) / fps, set);
+    if (progress) progress->tick();
+  }
+}
+
+}  // namespace
+
+nlohmann::json importFootage(const ImportOptions& o) {
+  Stopwatch clock;
+  checkOptions(o);
+  parseUp(o.world_up);
+  // Everything is checked before the take is created, so bad input leaves no half take.
+  const Probes p = probeSources(o);
+  const Rig rig = importRig(o, p);
 
   std::vector<std::optional<Image>> plates(o.cameras.size());
   for (size_t i = 0; i < o.cameras.size(); ++i)
     if (!o.cameras[i].background.empty())
-      plates[i] = backgroundPlate(o.cameras[i], probes[i].width, probes[i].height);
+      plates[i] = backgroundPlate(o.cameras[i], p.images[i].width, p.images[i].height);
 
   double fps = o.fps;
-  if (fps <= 0) fps = probes[0].fps > 0 && std::isfinite(probes[0].fps) ? probes[0].fps : 30;
+  if (fps <= 0) fps = p.images[0].fps > 0 && std::isfinite(p.images[0].fps) ? p.images[0].fps : 30;
   MUGEN_CHECK(fps > 0 && fps <= 1000, "import --fps", "frame rate " << fps << " not in (0, 1000]");
 
   TakeInfo info;
@@ -319,39 +394,18 @@ nlohmann::json importFootage(const ImportOptions& o) {
     TakeCamera tc;
     tc.name = o.cameras[i].name;
     tc.serial = "import:" + o.cameras[i].video;
-    tc.width = probes[i].width;
-    tc.height = probes[i].height;
+    tc.width = p.images[i].width;
+    tc.height = p.images[i].height;
     tc.format = PixelFormat::kRgb8;
+    tc.masks = !o.cameras[i].mask.empty();
     info.cameras.push_back(tc);
   }
 
-  std::vector<cv::VideoCapture> caps;
-  for (const auto& c : o.cameras) caps.push_back(openVideo(c, c.video));
   TakeWriter writer(o.out_dir, rig, info);
   try {
     for (size_t i = 0; i < plates.size(); ++i)
       if (plates[i]) writer.writeBackground(i, *plates[i]);
-    cv::Mat m;
-    // Frames before the range are decoded and dropped: seeking lands on key frames in many
-    // codecs, so only sequential reading is frame-accurate.
-    for (uint32_t f = 0; f < first; ++f)
-      for (size_t i = 0; i < caps.size(); ++i)
-        MUGEN_CHECK(caps[i].read(m), where(o.cameras[i], o.cameras[i].video),
-                    "decoding failed at frame " << f);
-    std::optional<Progress> progress;
-    if (o.progress) progress.emplace("import", end - first);
-    for (uint32_t f = first; f < end; ++f) {
-      std::vector<std::optional<Image>> set(caps.size());
-      for (size_t i = 0; i < caps.size(); ++i) {
-        MUGEN_CHECK(caps[i].read(m), where(o.cameras[i], o.cameras[i].video),
-                    "decoding failed at frame " << f);
-        set[i] = toImage(m);
-        MUGEN_CHECK(set[i]->width == probes[i].width && set[i]->height == probes[i].height,
-                    where(o.cameras[i], o.cameras[i].video), "frame " << f << " changes size");
-      }
-      writer.writeSet(f - first, (f - first) / fps, set);
-      if (progress) progress->tick();
-    }
+    writeFrames(o, p, fps, &writer);
     writer.finish();
   } catch (const Error& e) {
     writer.finish("aborted", e.where() + ": " + e.why());
@@ -361,25 +415,32 @@ nlohmann::json importFootage(const ImportOptions& o) {
   nlohmann::json cams = nlohmann::json::array();
   for (size_t i = 0; i < o.cameras.size(); ++i) {
     const auto& c = o.cameras[i];
+    auto orNull = [](const std::string& s) {
+      return s.empty() ? nlohmann::json(nullptr) : nlohmann::json(s);
+    };
     cams.push_back({{"name", c.name},
                     {"video", c.video},
-                    {"video_frames", probes[i].frames},
-                    {"video_fps", probes[i].fps},
-                    {"width", probes[i].width},
-                    {"height", probes[i].height},
+                    {"video_kind", FrameSource::isPattern(c.video) ? "image sequence" : "video"},
+                    {"video_frames", p.images[i].frames},
+                    {"video_fps", p.images[i].fps},
+                    {"width", p.images[i].width},
+                    {"height", p.images[i].height},
                     {"calibration", c.calibration.empty() ? o.par_file : c.calibration},
                     {"calibration_kind", c.calibration.empty() ? "middlebury par" : "opencv"},
-                    {"background", c.background.empty() ? nlohmann::json(nullptr)
-                                                        : nlohmann::json(c.background)},
-                    {"background_kind", c.background.empty()   ? "none"
-                                        : isImageFile(c.background) ? "image"
-                                                                    : "video median"}});
+                    {"mask", orNull(c.mask)},
+                    {"mask_frames", p.masks[i].frames},
+                    {"background", orNull(c.background)},
+                    {"background_kind",
+                     c.background.empty() ? "none"
+                     : FrameSource::isPattern(c.background) ? "sequence median"
+                     : isImageFile(c.background)            ? "image"
+                                                            : "video median"}});
   }
   return {{"command", "import"},
           {"out", o.out_dir},
           {"cameras", cams},
-          {"frame_range", {first, end}},
-          {"frame_count", end - first},
+          {"frame_range", {p.first, p.end}},
+          {"frame_count", p.end - p.first},
           {"fps", fps},
           {"calibration_metres_per_unit", o.metres_per_unit},
           {"world_up", o.world_up},
@@ -394,11 +455,12 @@ void addImportCommand(CLI::App& app) {
     double fps = 0;
   };
   static Args a;
-  auto* cmd = app.add_subcommand("import", "import existing multi-view footage (one video per "
-                                           "camera, OpenCV calibrations) into a take");
+  auto* cmd = app.add_subcommand("import", "import existing multi-view footage (a video or an "
+                                           "image sequence per camera, masks, OpenCV "
+                                           "calibrations) into a take");
   cmd->add_option("--camera", a.cameras,
-                  "NAME=VIDEO[,background=VIDEO_OR_IMAGE][,calibration=FILE][,par=IMAGE], once "
-                  "per camera")
+                  "NAME=SOURCE[,background=FILE][,calibration=FILE][,mask=SOURCE][,par=IMAGE], "
+                  "once per camera; a SOURCE is a video or an image sequence (images/%06d.jpg)")
       ->required();
   cmd->add_option("--calibration-unit", a.unit, "unit of the calibrations' translations: mm or m")
       ->capture_default_str();

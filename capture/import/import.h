@@ -20,10 +20,13 @@ namespace mugen::importer {
 
 struct ImportCameraSpec {
   std::string name;
-  std::string video;
+  std::string video;        // a video file, or an image sequence's printf pattern (%06d)
   std::string background;   // a video or an image; empty: no plate
   std::string calibration;  // OpenCV FileStorage (XML/YAML)
   std::string par_image;    // the image name to look up in ImportOptions::par_file (default: name)
+  // Per-frame silhouettes (8-bit grey, 255 = performer): an image pattern or a video, frame k
+  // belonging to source frame k; empty: none, reconstruction segments the images.
+  std::string mask;
 };
 
 struct ImportOptions {
@@ -40,16 +43,18 @@ struct ImportOptions {
   bool progress = true;
 };
 
-// "NAME=VIDEO[,background=FILE][,calibration=FILE][,par=IMAGE]"; throws mugen::Error naming the text.
+// "NAME=SOURCE[,background=FILE][,calibration=FILE][,mask=SOURCE][,par=IMAGE]"; throws
+// mugen::Error naming the text.
 ImportCameraSpec parseCameraSpec(const std::string& text);
 // "camera_matrix=K,distortion=D,...": each name is tried before the defaults.
 void applyKeyOverrides(const std::string& text, CvCalibrationKeys* keys);
 // "A:B" -> [A, B)
 std::pair<uint32_t, uint32_t> parseFrameRange(const std::string& text);
 
-// Imports into options.out_dir; returns the report. Throws mugen::Error naming the camera and
-// file for a video that cannot be opened or decoded, cameras of different lengths (without
-// --frames), a calibration whose size differs from its video, or missing calibration keys.
+// Imports into options.out_dir; returns the report. Throws mugen::Error naming the camera, file
+// and frame for a source that cannot be opened or decoded, cameras of different lengths (without
+// --frames), a mask missing for a frame or of another size, a calibration whose size differs
+// from its images, or missing calibration keys.
 nlohmann::json importFootage(const ImportOptions& options);
 
 void addImportCommand(CLI::App& app);

@@ -86,7 +86,9 @@ void parseSegment(const json& j, const std::string& where, SegmentParams* p,
   if (auto m = f.string("method")) {
     if (*m == "background") p->method = SegmentParams::Method::kBackground;
     else if (*m == "threshold") p->method = SegmentParams::Method::kThreshold;
-    else throw Error(f.at("method"), "expected \"background\" or \"threshold\", got \"" + *m + "\"");
+    else if (*m == "mask") p->method = SegmentParams::Method::kMask;
+    else throw Error(f.at("method"), "expected \"background\", \"threshold\" or \"mask\", got \"" + *m + "\"");
+    p->method_given = true;
   }
   f.number("chroma_threshold", &p->chroma_threshold, 0, 1);
   f.number("shadow_min", &p->shadow_min, 0, 1);
@@ -126,7 +128,10 @@ void parseSegment(const json& j, const std::string& where, SegmentParams* p,
 json segmentJson(const SegmentParams& p) {
   json morph = json::array();
   for (const auto& s : p.morphology) morph.push_back({{"op", opName(s.op)}, {"px", s.px}});
-  return {{"method", p.method == SegmentParams::Method::kBackground ? "background" : "threshold"},
+  const char* method = p.method == SegmentParams::Method::kBackground ? "background"
+                       : p.method == SegmentParams::Method::kThreshold ? "threshold"
+                                                                        : "mask";
+  return {{"method", method},
           {"chroma_threshold", p.chroma_threshold},
           {"shadow_min", p.shadow_min},
           {"highlight_max", p.highlight_max},

@@ -22,7 +22,10 @@ struct SegmentParams {
   // kBackground: compare with the camera's background plate (hue-aware, shadow tolerant).
   // kThreshold: foreground where the image is brighter than `threshold` (dark backdrop, no plate:
   // the Middlebury recipe).
-  enum class Method { kBackground, kThreshold } method = Method::kBackground;
+  // kMask: the silhouettes the take brought with it (an import's mask=), thresholded at 128 and
+  // used as they are. A camera whose take has masks uses them unless the config names a method.
+  enum class Method { kBackground, kThreshold, kMask } method = Method::kBackground;
+  bool method_given = false;  // the config named `method` (else a take's masks take precedence)
 
   // kBackground. A pixel I against plate B (RGB in 0..1) is foreground when its chroma differs:
   // the sine of the angle between I and B exceeds chroma_threshold (brightness-independent, so a

@@ -12,10 +12,12 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
+#include "core/take_masks.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/segment.h"
 #include "preprocess/reconstruct/surface.h"
+#include "preprocess/reconstruct/volume.h"
 
 namespace mugen::reconstruct {
 namespace {
@@ -63,6 +65,43 @@ nlohmann::json boxJson(const Eigen::AlignedBox3d& b) {
           {"max", {b.max().x(), b.max().y(), b.max().z()}}};
 }
 
+// Cameras whose take holds masks use them (method "mask") unless the config names a method for
+// them; a camera the config sends to "mask" must have them.
+void useTakeMasks(const TakeReader& take, const Rig& rig, ReconstructConfig* config) {
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const std::string& name = rig.cameras[c].name;
+    SegmentParams sp = config->segmentFor(name);
+    const bool has = take.info().cameras[c].masks;
+    if (has && !sp.method_given) {
+      sp.method = SegmentParams::Method::kMask;
+      config->camera_segment[name] = sp;
+    }
+    MUGEN_CHECK(has || sp.method != SegmentParams::Method::kMask, take.dir() + "/take.json",
+                "camera " << name << ": segmentation method \"mask\" but the take has no masks "
+                                     "for it (import --camera NAME=...,mask=PATTERN brings them)");
+  }
+}
+
+// Frame f's images (RGB8), the take's plates and, for the cameras segmented by mask, its masks.
+FrameInput readFrame(const TakeReader& take, const Rig& rig, const ReconstructConfig& config,
+                     const std::vector<Image>& plates, uint32_t f) {
+  FrameInput in;
+  in.frame = f;
+  in.timestamp = f / take.info().fps;
+  const auto set = take.readSet(f);
+  MUGEN_CHECK(set.size() == rig.cameras.size(), frameWhere(f),
+              "frame set has " << set.size() << " images for " << rig.cameras.size()
+                               << " cameras");
+  for (size_t c = 0; c < set.size(); ++c)
+    in.images.push_back(checkedRgb(set[c], rig.cameras[c], cameraWhere(f, rig.cameras[c].name)));
+  in.plates = plates;
+  in.masks.resize(set.size());
+  for (size_t c = 0; c < set.size(); ++c)
+    if (config.segmentFor(rig.cameras[c].name).method == SegmentParams::Method::kMask)
+      in.masks[c] = *readTakeMask(take, c, f);
+  return in;
+}
+
 }  // namespace
 
 nlohmann::json FrameReport::toJson() const {
@@ -97,6 +136,35 @@ Eigen::AlignedBox3d captureVolume(const Rig& rig, const ReconstructConfig& confi
   return *rig.capture_volume;
 }
 
+namespace {
+
+// The config's capture volume, else the rig's, else one derived from the cameras and the take's
+// silhouettes (volume.h). *info gets "source" and, when derived, "derived".
+Eigen::AlignedBox3d takeCaptureVolume(const TakeReader& take, const Rig& rig,
+                                      const ReconstructConfig& config,
+                                      const std::vector<Image>& plates, nlohmann::json* info) {
+  if (config.carve.capture_volume || rig.capture_volume) {
+    (*info)["source"] = config.carve.capture_volume ? "config" : "rig";
+    return captureVolume(rig, config);
+  }
+  Stopwatch sw;
+  const DerivedVolume d = deriveCaptureVolume(
+      rig.cameras, config.carve, take.frameCount(), [&](uint32_t f) {
+        return segmentFrame(rig, readFrame(take, rig, config, plates, f), config, nullptr);
+      });
+  const auto& b = d.box;
+  spdlog::info("capture volume derived from the cameras and {} frames: [{:.3f}, {:.3f}, {:.3f}] "
+               "to [{:.3f}, {:.3f}, {:.3f}] m ({:.1f} s)",
+               d.frames_sampled.size(), b.min().x(), b.min().y(), b.min().z(), b.max().x(),
+               b.max().y(), b.max().z(), sw.seconds());
+  (*info)["source"] = "derived";
+  (*info)["derived"] = d.toJson();
+  (*info)["derived"]["seconds"] = sw.seconds();
+  return d.box;
+}
+
+}  // namespace
+
 void parseFrameRange(const std::string& text, uint32_t* first, std::optional<uint32_t>* end) {
   auto number = [&](const std::string& s) -> uint32_t {
     MUGEN_CHECK(!s.empty() && s.find_first_not_of("0123456789") == std::string::npos &&
@@ -121,27 +189,44 @@ void parseFrameRange(const std::string& text, uint32_t* first, std::optional<uin
   }
 }
 
+std::vector<Mask> segmentFrame(const Rig& rig, const FrameInput& in,
+                               const ReconstructConfig& config,
+                               std::vector<size_t>* foreground_px) {
+  const size_t nc = rig.cameras.size();
+  MUGEN_CHECK(in.images.size() == nc && in.plates.size() == nc &&
+                  (in.masks.empty() || in.masks.size() == nc),
+              frameWhere(in.frame),
+              nc << " cameras but " << in.images.size() << " images, " << in.plates.size()
+                 << " plates and " << in.masks.size() << " masks");
+  std::vector<Mask> silhouettes(nc);
+  std::vector<size_t> fg(nc, 0);
+  tbb::parallel_for(size_t{0}, nc, [&](size_t c) {
+    const Camera& cam = rig.cameras[c];
+    const SegmentParams& sp = config.segmentFor(cam.name);
+    const std::string where = cameraWhere(in.frame, cam.name);
+    SegmentStats ss;
+    if (sp.method == SegmentParams::Method::kMask) {
+      MUGEN_CHECK(!in.masks.empty() && !in.masks[c].empty(), where,
+                  "segmentation method \"mask\" but the take has no masks for this camera");
+      silhouettes[c] = silhouetteFromMask(in.masks[c], cam.width, cam.height, where, &ss);
+    } else {
+      const Image* plate = in.plates[c].empty() ? nullptr : &in.plates[c];
+      silhouettes[c] = segment(in.images[c], plate, sp, where, &ss);
+    }
+    fg[c] = ss.foreground_px;
+  });
+  if (foreground_px) *foreground_px = fg;
+  return silhouettes;
+}
+
 FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const ReconstructConfig& config,
                              const Eigen::AlignedBox3d& volume, const SkeletonHook& skeleton) {
-  const size_t nc = rig.cameras.size();
-  MUGEN_CHECK(in.images.size() == nc && in.plates.size() == nc, frameWhere(in.frame),
-              nc << " cameras but " << in.images.size() << " images and " << in.plates.size()
-                 << " plates");
   FrameOutput out;
   FrameReport& rep = out.report;
   rep.frame = in.frame;
 
   Stopwatch sw;
-  out.silhouettes.resize(nc);
-  rep.foreground_px.assign(nc, 0);
-  tbb::parallel_for(size_t{0}, nc, [&](size_t c) {
-    const Camera& cam = rig.cameras[c];
-    const SegmentParams& sp = config.segmentFor(cam.name);
-    const Image* plate = in.plates[c].empty() ? nullptr : &in.plates[c];
-    SegmentStats ss;
-    out.silhouettes[c] = segment(in.images[c], plate, sp, cameraWhere(in.frame, cam.name), &ss);
-    rep.foreground_px[c] = ss.foreground_px;
-  });
+  out.silhouettes = segmentFrame(rig, in, config, &rep.foreground_px);
   rep.timings.segment_s = sw.seconds();
 
   Stopwatch sw_carve;
@@ -209,7 +294,7 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
   MUGEN_CHECK(!opt.out_path.empty(), "--out", "no output clip given");
   TakeReader take(opt.take_dir);
   const Rig rig = alignRig(take);
-  const Eigen::AlignedBox3d volume = captureVolume(rig, config);
+  useTakeMasks(take, rig, &config);
   const uint32_t n_frames = take.frameCount();
   const uint32_t first = opt.first_frame;
   const uint32_t end = opt.end_frame ? *opt.end_frame : n_frames;
@@ -231,6 +316,8 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
     }
     plates[c] = checkedRgb(plate, cam, "camera " + cam.name + " background plate");
   }
+  nlohmann::json volume_json;
+  const Eigen::AlignedBox3d volume = takeCaptureVolume(take, rig, config, plates, &volume_json);
   if (!opt.masks_dir.empty()) std::filesystem::create_directories(opt.masks_dir);
 
   ClipWriter writer(opt.out_path, std::filesystem::path(opt.take_dir).filename().string(),
@@ -266,17 +353,7 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
                   auto item = std::make_shared<Item>();
                   item->frame = f;
                   try {
-                    FrameInput in;
-                    in.frame = f;
-                    in.timestamp = f / take.info().fps;
-                    const auto set = take.readSet(f);
-                    MUGEN_CHECK(set.size() == rig.cameras.size(), frameWhere(f),
-                                "frame set has " << set.size() << " images for "
-                                                 << rig.cameras.size() << " cameras");
-                    for (size_t c = 0; c < set.size(); ++c)
-                      in.images.push_back(
-                          checkedRgb(set[c], rig.cameras[c], cameraWhere(f, rig.cameras[c].name)));
-                    in.plates = plates;
+                    const FrameInput in = readFrame(take, rig, config, plates, f);
                     item->out = std::make_unique<FrameOutput>(
                         reconstructFrame(rig, in, config, volume, skeleton));
                     if (!opt.masks_dir.empty()) {
@@ -335,6 +412,7 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
       {"threads", threads},
       {"voxel_size", config.carve.voxel_size},
       {"capture_volume", boxJson(volume)},
+      {"capture_volume_source", volume_json["source"]},
       {"cameras", rig.cameras.size()},
       {"frames_requested", end - first},
       {"frames_written", writer.framesWritten()},
@@ -352,6 +430,7 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
       {"total_s", total.seconds()},
       {"config", config.toJson()},
       {"frames", frames}};
+  if (volume_json.contains("derived")) report["capture_volume_derived"] = volume_json["derived"];
   return report;
 }
 

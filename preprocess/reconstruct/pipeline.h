@@ -42,14 +42,22 @@ struct FrameReport {
   nlohmann::json toJson() const;
 };
 
-// Everything one frame needs, already read: images[i] and plates[i] belong to rig.cameras[i]
-// (plates may hold empty images for the threshold method).
+// Everything one frame needs, already read: images[i], plates[i] and masks[i] belong to
+// rig.cameras[i] (plates may hold empty images for the threshold and mask methods; masks, Mono8,
+// only for the cameras segmented by method "mask", and may be empty when none is).
 struct FrameInput {
   uint32_t frame = 0;
   double timestamp = 0;
   std::vector<Image> images;
   std::vector<Image> plates;
+  std::vector<Image> masks;
 };
+
+// Every camera's silhouette of one frame by its segmentation method; foreground pixel counts
+// per camera into *foreground_px when given.
+std::vector<Mask> segmentFrame(const Rig& rig, const FrameInput& input,
+                               const ReconstructConfig& config,
+                               std::vector<size_t>* foreground_px = nullptr);
 
 struct FrameOutput {
   ClipFrame clip_frame;
@@ -79,8 +87,8 @@ struct ReconstructOptions {
 nlohmann::json reconstructTake(const ReconstructOptions& options, const ReconstructConfig& config,
                                const SkeletonHook& skeleton = nullptr);
 
-// The box the carve covers: the config's capture volume, else the rig's; an error naming both
-// when neither has one.
+// The config's capture volume, else the rig's; an error naming both when neither has one.
+// reconstructTake() derives one from the cameras and the take in that case (volume.h).
 Eigen::AlignedBox3d captureVolume(const Rig& rig, const ReconstructConfig& config);
 
 // "A:B" (B exclusive), "A:" (to the end), "A" (one frame). Throws mugen::Error on bad syntax.

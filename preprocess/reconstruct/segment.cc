@@ -160,9 +160,25 @@ void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
   if (stats) stats->foreground_px = mask->count();
 }
 
+Mask silhouetteFromMask(const Image& mask, int width, int height, const std::string& where,
+                        SegmentStats* stats) {
+  MUGEN_CHECK(mask.format == PixelFormat::kMono8 && mask.data.size() == mask.expectedSize(),
+              where, "a silhouette mask must be 8-bit grey, is " << pixelFormatName(mask.format));
+  MUGEN_CHECK(mask.width == width && mask.height == height, where,
+              "mask is " << mask.width << "x" << mask.height << ", the image " << width << "x"
+                         << height);
+  Mask out(width, height);
+  for (size_t i = 0; i < out.data.size(); ++i) out.data[i] = mask.data[i] >= 128 ? 255 : 0;
+  if (stats) stats->foreground_px = out.count();
+  return out;
+}
+
 Mask segment(const Image& image, const Image* plate, const SegmentParams& p,
              const std::string& where, SegmentStats* stats) {
   checkRgb(image, where, "image");
+  MUGEN_CHECK(p.method != SegmentParams::Method::kMask, where,
+              "segmentation method \"mask\" needs the take's own masks (import --camera "
+              "NAME=...,mask=PATTERN); this camera has none");
   Mask mask(image.width, image.height);
   if (p.method == SegmentParams::Method::kThreshold) {
     const float t = static_cast<float>(p.threshold * 255.0);

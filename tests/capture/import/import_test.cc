@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/rig.h"
 #include "core/take.h"
+#include "core/take_masks.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::importer {
@@ -69,12 +70,13 @@ struct Footage {
     }
   }
   std::string video(const std::string& n) const { return dir.str(n + ".mkv"); }
+  std::string sequence(const std::string& n) const { return dir.str("png_" + n) + "/%06d.png"; }
   std::string calibration(const std::string& n) const { return dir.str(n + ".yml"); }
 
   ImportOptions options(const std::string& out) const {
     ImportOptions o;
     for (const auto& n : names)
-      o.cameras.push_back({n, video(n), dir.str(n + "_bg.png"), calibration(n), ""});
+      o.cameras.push_back({n, video(n), dir.str(n + "_bg.png"), calibration(n), "", ""});
     o.metres_per_unit = 0.001;
     o.world_up = "-z";
     o.out_dir = dir.str(out);
@@ -228,6 +230,101 @@ TEST(ImportIntegration, BadInputsNameTheCameraAndFile) {
   }
 }
 
+
+// Soft masks for every camera and frame as 8-bit PNGs: each pixel's grey level, so that every
+// value 0..255 occurs and a lossy or thresholded store would show.
+std::string writeMasks(const Footage& f, const std::string& tag, uint32_t frames,
+                       int width = 0, int height = 0) {
+  const std::string pattern_dir = f.dir.str("masks_" + tag);
+  const TakeReader r(f.take);
+  for (size_t c = 0; c < r.cameraCount(); ++c) {
+    fs::create_directories(pattern_dir + "/" + f.names[c]);
+    for (uint32_t fr = 0; fr < frames; ++fr) {
+      const Image img = *r.readImage(fr, c);
+      cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.data.data()));
+      cv::Mat grey;
+      cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+      if (width) cv::resize(grey, grey, cv::Size(width, height));
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "/%06u.png", fr);
+      EXPECT_TRUE(cv::imwrite(pattern_dir + "/" + f.names[c] + buf, grey));
+    }
+  }
+  return pattern_dir;
+}
+
+TEST(ImportIntegration, ImageSequencesAndMasksComeIntoTheTake) {
+  const Footage& f = footage();
+  const std::string masks = writeMasks(f, "full", kFrames);
+  ImportOptions o = f.options("sequence");
+  for (size_t c = 0; c < o.cameras.size(); ++c) {
+    o.cameras[c].video = f.sequence(f.names[c]);
+    if (c != 2) o.cameras[c].mask = masks + "/" + f.names[c] + "/%06d.png";
+  }
+  o.frames = std::make_pair(1u, 5u);
+  const nlohmann::json report = importFootage(o);
+  EXPECT_EQ(report["cameras"][0]["video_kind"], "image sequence");
+  EXPECT_EQ(report["cameras"][0]["mask_frames"], kFrames);
+  const TakeReader orig(f.take), imp(o.out_dir);
+  ASSERT_EQ(imp.frameCount(), 4u);
+  for (size_t c = 0; c < imp.cameraCount(); ++c) {
+    EXPECT_EQ(imp.info().cameras[c].masks, c != 2);
+    for (uint32_t fr = 0; fr < 4; ++fr) {
+      const Image x = *orig.readImage(fr + 1, c);
+      EXPECT_TRUE(x.data == imp.readImage(fr, c)->data) << f.names[c] << " frame " << fr;
+      const auto m = readTakeMask(imp, c, fr);
+      ASSERT_EQ(m.has_value(), c != 2);
+      if (!m) continue;
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "/%06u.png", fr + 1);
+      const cv::Mat want =
+          cv::imread(masks + "/" + f.names[c] + buf, cv::IMREAD_GRAYSCALE);
+      ASSERT_EQ(m->format, PixelFormat::kMono8);
+      EXPECT_TRUE(std::equal(m->data.begin(), m->data.end(), want.data))
+          << f.names[c] << " frame " << fr << ": the mask must come back exactly";
+    }
+  }
+  // A background given as an image sequence becomes its median, like a video.
+  ImportOptions b = f.options("sequence_bg");
+  b.cameras[0].background = f.sequence(f.names[0]);
+  EXPECT_EQ(importFootage(b)["cameras"][0]["background_kind"], "sequence median");
+}
+
+TEST(ImportIntegration, BadSequencesAndMasksNameTheCameraFileAndFrame) {
+  const Footage& f = footage();
+  const std::string n1 = f.names[1];
+  {  // a sequence shorter than the others
+    ImportOptions o = f.options("seq_short");
+    const std::string dir = f.dir.str("short_seq");
+    fs::create_directories(dir);
+    for (uint32_t fr = 0; fr < 4; ++fr) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "/%06u.png", fr);
+      fs::copy_file(f.dir.str("png_" + n1) + buf, dir + buf);
+    }
+    o.cameras[1].video = dir + "/%06d.png";
+    expectError(o, n1, dir + "/000004.png", "has 4 frames");
+  }
+  {  // a mask missing for a frame
+    ImportOptions o = f.options("mask_missing");
+    const std::string masks = writeMasks(f, "missing", kFrames);
+    fs::remove(masks + "/" + n1 + "/000003.png");
+    o.cameras[1].mask = masks + "/" + n1 + "/%06d.png";
+    expectError(o, n1, masks + "/" + n1 + "/000003.png", "mask missing for frame 3");
+  }
+  {  // a mask of another size
+    ImportOptions o = f.options("mask_size");
+    const std::string masks = writeMasks(f, "small", kFrames, 320, 240);
+    o.cameras[1].mask = masks + "/" + n1 + "/%06d.png";
+    expectError(o, n1, masks + "/" + n1 + "/000000.png", "mask is 320x240");
+  }
+  {  // a pattern with nothing behind it
+    ImportOptions o = f.options("seq_none");
+    o.cameras[1].video = f.dir.str("nothing") + "/%06d.jpg";
+    expectError(o, n1, "nothing/%06d.jpg", "no image of the sequence exists");
+  }
+}
+
 // Writes the files' rig as a Middlebury `*_par.txt` (K [R t], t in millimetres); the last camera's
 // line is named "view_last.png" so that its spec has to name it with par=.
 std::string writePar(const Footage& f) {
@@ -284,6 +381,21 @@ TEST(ImportArgs, ParsesCameraSpecsAndRanges) {
   EXPECT_EQ(parseCameraSpec("cam1=a.mp4,par=dino0003.png").par_image, "dino0003.png");
   EXPECT_THROW(parseCameraSpec("a.mp4"), Error);
   EXPECT_THROW(parseCameraSpec("cam0=a.mp4,colour=x"), Error);
+  const ImportCameraSpec m = parseCameraSpec("3=images/3/%06d.jpg,mask=masks/3/%06d.png");
+  EXPECT_EQ(m.video, "images/3/%06d.jpg");
+  EXPECT_EQ(m.mask, "masks/3/%06d.png");
+  try {
+    parseCameraSpec("3=a.mp4,mask=");
+    ADD_FAILURE() << "an empty mask= was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'mask='"), std::string::npos) << e.what();
+  }
+  try {
+    parseCameraSpec("3=a.mp4,matte=m.png");
+    ADD_FAILURE() << "an unknown key was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("mask"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(parseFrameRange("3:9"), std::make_pair(3u, 9u));
   EXPECT_THROW(parseFrameRange("9:3"), Error);
   EXPECT_THROW(parseFrameRange("x:3"), Error);

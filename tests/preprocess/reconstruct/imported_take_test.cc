@@ -73,7 +73,7 @@ TEST(ImportIntegration, ImportedTakeReconstructsToTheSameHull) {
     std::string out;
     ASSERT_EQ(test::runCommand(cmd, &out), 0) << cmd << "\n" << out;
     exportOpenCvCamera(file_rig.cameras[c], dir.str(name + ".yml"), 0.001);
-    imp.cameras.push_back({name, video, dir.str(name + "_bg.png"), dir.str(name + ".yml"), ""});
+    imp.cameras.push_back({name, video, dir.str(name + "_bg.png"), dir.str(name + ".yml"), "", ""});
   }
   imp.metres_per_unit = 0.001;
   imp.world_up = "-z";

@@ -299,12 +299,11 @@ TEST(Pipeline, RigThatDoesNotMatchTheTakeNamesTheCamera) {
   err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("cam1"), std::string::npos) << err;
 
-  // No capture volume anywhere.
+  // No capture volume anywhere: one is derived from the cameras and the take (volume_test.cc).
   other = take.rig;
   other.capture_volume.reset();
   other.save(dir.str("take/rig.json"));
-  err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
-  EXPECT_NE(err.find("capture volume"), std::string::npos) << err;
+  EXPECT_EQ(reconstructTake(options(dir), testConfig())["capture_volume_source"], "derived");
 }
 
 TEST(Pipeline, CommandLineWritesClipReportAndExports) {
