@@ -34,7 +34,22 @@ void runOrExit(const std::function<int()>& body) {
 // Every frame's voxel grid is thinned by the skeleton stage as it is reconstructed.
 SkeletonHook skeletonHook() {
   return [](const std::vector<uint8_t>& volume, const std::string& where) {
-    return skeleton::skeletonFromVdbStream(volume, skeleton::SkeletonOptions{}, nullptr, where);
+    skeleton::SkeletonStats stats;
+    Skeleton s = skeleton::skeletonFromVdbStream(volume, skeleton::SkeletonOptions{}, &stats, where);
+    if (stats.bodies.size() > 1) {
+      std::string others;
+      for (size_t i = 1; i < stats.bodies.size(); ++i) {
+        const auto& b = stats.bodies[i];
+        others += fmt::format("{}{} voxels at ({:.2f}, {:.2f}, {:.2f})", i > 1 ? "; " : "",
+                              b.voxels, b.centre.x(), b.centre.y(), b.centre.z());
+      }
+      const auto& p = stats.bodies[0];
+      spdlog::info("{}: {} bodies; the skeleton is the largest's ({} voxels at ({:.2f}, {:.2f}, "
+                   "{:.2f})), the others: {}",
+                   where, stats.bodies.size(), p.voxels, p.centre.x(), p.centre.y(), p.centre.z(),
+                   others);
+    }
+    return s;
   };
 }
 

@@ -45,11 +45,12 @@ nlohmann::json exportSkeletons(const ExportSkeletonOptions& o) {
   Progress progress("skeletons", size_t(last - first + 1));
   for (int i = first; i <= last; ++i) {
     const std::string where = o.clip + " frame " + std::to_string(i);
+    SkeletonStats stats;
     ClipFrame frame = clip.read(uint32_t(i), o.recompute);
     if (o.recompute) {
       MUGEN_CHECK(!frame.volume.empty(), where,
                   "--recompute needs the frame's volume, and this clip stores none");
-      frame.skeleton = skeletonFromVdbStream(frame.volume, o.skeleton, nullptr, where);
+      frame.skeleton = skeletonFromVdbStream(frame.volume, o.skeleton, &stats, where);
     }
     char name[64];
     std::snprintf(name, sizeof name, "frame_%06d", i);
@@ -62,6 +63,7 @@ nlohmann::json exportSkeletons(const ExportSkeletonOptions& o) {
     nlohmann::json summary = j;
     summary.erase("skeleton");
     summary["valid"] = frame.skeleton.valid;
+    if (o.recompute) summary["bodies"] = toJson(stats)["bodies"];
     frames.push_back(summary);
     progress.tick();
   }

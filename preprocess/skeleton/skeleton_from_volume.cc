@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
@@ -12,7 +13,11 @@
 namespace mugen::skeleton {
 
 nlohmann::json toJson(const SkeletonStats& s) {
+  nlohmann::json bodies = nlohmann::json::array();
+  for (const Body& b : s.bodies)
+    bodies.push_back({{"voxels", b.voxels}, {"centre", {b.centre.x(), b.centre.y(), b.centre.z()}}});
   return {{"volume_voxels", s.volume_voxels},
+          {"bodies", bodies},
           {"dropped_voxels", s.dropped_voxels},
           {"opened_voxels", s.opened_voxels},
           {"restored_voxels", s.restored_voxels},
@@ -51,6 +56,35 @@ size_t dropSmallComponents(VoxelVolume& v, double fraction) {
   return dropped;
 }
 
+std::vector<Body> keepLargestBody(VoxelVolume& v) {
+  std::vector<int> labels;
+  const int n = countComponents26(v, &labels);
+  std::vector<Body> bodies(n);
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (labels[i] < 0) continue;
+    const auto c = v.coords(i);
+    Body& b = bodies[labels[i]];
+    ++b.voxels;
+    b.centre += Eigen::Vector3d(c[0], c[1], c[2]);
+  }
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return bodies[a].voxels > bodies[b].voxels; });
+  std::vector<Body> sorted;
+  for (int i : order) {
+    Body b = bodies[i];
+    const Eigen::Vector3d ijk = b.centre / double(std::max<size_t>(1, b.voxels));
+    b.centre = v.world_origin +
+               v.voxel_size * (Eigen::Vector3d(v.origin_ijk[0], v.origin_ijk[1], v.origin_ijk[2]) + ijk);
+    sorted.push_back(b);
+  }
+  if (n > 1)
+    for (size_t i = 0; i < v.size(); ++i)
+      if (labels[i] >= 0 && labels[i] != order[0]) v.inside[i] = 0;
+  return sorted;
+}
+
 namespace {
 
 ThinResult prepareAndThin(const VoxelVolume& volume, const SkeletonOptions& options,
@@ -65,9 +99,10 @@ ThinResult prepareAndThin(const VoxelVolume& volume, const SkeletonOptions& opti
     kept = downsampled(volume, factor);
     input = &kept;
   }
-  if (options.min_component_fraction > 0 || options.open_radius > 0) {
+  if (options.min_component_fraction > 0 || options.open_radius > 0 || options.performer_only) {
     if (input != &kept) kept = volume;
     stats.dropped_voxels = dropSmallComponents(kept, options.min_component_fraction);
+    if (options.performer_only) stats.bodies = keepLargestBody(kept);
     if (options.open_radius > 0) {
       // The opening can cut thin necks. What it cuts off small (a hand at a thin wrist) is
       // dropped like a ghost; if it splits the body into large pieces (a head at a thin neck),

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <nlohmann/json_fwd.hpp>
 
 #include "core/skeleton.h"
@@ -37,6 +38,11 @@ struct SkeletonOptions {
   // the hull was carved at; thinning 2.5 mm voxels costs 64 times as much.
   double working_voxel = 0.01;
 
+  // Only the largest body (26-component, by voxels, after the small ones are dropped) is the
+  // performer and is thinned; the others (a second person, a ball) stay in the clip's mesh and
+  // are listed in SkeletonStats::bodies.
+  bool performer_only = true;
+
   // No opening, loops kept, the volume's own voxels: the skeleton has exactly the volume's
   // components and loops.
   static SkeletonOptions faithful() {
@@ -48,12 +54,22 @@ struct SkeletonOptions {
     o.graph.sharpen_corners = false;
     o.graph.one_end_per_foot = false;
     o.graph.short_limb_ratio = 0;
+    o.performer_only = false;
     return o;
   }
 };
 
+// One body of a frame's volume: its voxels (at the working voxel size) and their centroid.
+struct Body {
+  size_t voxels = 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+};
+
 struct SkeletonStats {
   size_t volume_voxels = 0;     // inside voxels given
+  // With performer_only: every body that passed min_component_fraction, largest first; the
+  // first is the performer the skeleton belongs to.
+  std::vector<Body> bodies;
   size_t dropped_voxels = 0;    // in components below min_component_fraction
   size_t opened_voxels = 0;     // removed by the opening
   size_t restored_voxels = 0;   // put back: limbs the opening erased whole
@@ -82,5 +98,8 @@ ThinResult thinForSkeleton(const VoxelVolume& volume, const SkeletonOptions& opt
 
 // Drops 26-components smaller than `fraction` of the largest; returns the voxels dropped.
 size_t dropSmallComponents(VoxelVolume& v, double fraction);
+// Keeps only the largest 26-component; returns every component, largest first (ties: the one
+// with the lowest voxel index first, so the choice does not depend on anything but the volume).
+std::vector<Body> keepLargestBody(VoxelVolume& v);
 
 }  // namespace mugen::skeleton
