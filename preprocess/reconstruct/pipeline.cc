@@ -5,6 +5,7 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 
@@ -161,6 +162,19 @@ Eigen::AlignedBox3d takeCaptureVolume(const TakeReader& take, const Rig& rig,
   (*info)["derived"] = d.toJson();
   (*info)["derived"]["seconds"] = sw.seconds();
   return d.box;
+}
+
+// The size one pixel covers at the capture volume's centre, per camera (distance / focal
+// length); the median over the cameras is what the footage resolves.
+double pixelFootprint(const Rig& rig, const Eigen::AlignedBox3d& volume) {
+  std::vector<double> f;
+  for (const Camera& c : rig.cameras) {
+    const double z = (c.cam_from_world * volume.center()).z();
+    if (z > 0) f.push_back(z / std::max(c.fx, c.fy));
+  }
+  if (f.empty()) return 0;
+  std::nth_element(f.begin(), f.begin() + f.size() / 2, f.end());
+  return f[f.size() / 2];
 }
 
 }  // namespace
@@ -431,6 +445,17 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
       {"config", config.toJson()},
       {"frames", frames}};
   if (volume_json.contains("derived")) report["capture_volume_derived"] = volume_json["derived"];
+  const double footprint = pixelFootprint(rig, volume);
+  report["pixel_footprint_m"] = footprint;
+  if (footprint > config.carve.voxel_size) {
+    const std::string w = fmt::format(
+        "the voxel ({:.4f} m) is finer than the cameras' pixel footprint at the capture volume's "
+        "centre ({:.4f} m, median over the cameras): the footage supports voxels of about "
+        "{:.4f} m; finer ones carve the silhouettes' pixel staircase",
+        config.carve.voxel_size, footprint, footprint);
+    spdlog::warn("{}", w);
+    report["warnings"] = nlohmann::json::array({w});
+  }
   return report;
 }
 

@@ -151,6 +151,15 @@ TEST(CaptureVolume, ReconstructDerivesReportsAndStillTakesTheConfigsBox) {
   EXPECT_EQ(r["capture_volume_source"], "config");
   EXPECT_FALSE(r.contains("capture_volume_derived"));
   EXPECT_DOUBLE_EQ(r["capture_volume"]["min"][1].get<double>(), -0.4);
+  EXPECT_FALSE(r.contains("warnings")) << "2 cm voxels are coarser than the 1.5 cm pixels";
+
+  // 4 m away at f = 260 px a pixel covers 1.5 cm: 1 cm voxels are finer than the footage.
+  c.carve.voxel_size = 0.01;
+  o.out_path = dir.str("out3.clip");
+  r = reconstructTake(o, c);
+  EXPECT_NEAR(r["pixel_footprint_m"].get<double>(), 4.0 / 260, 0.002);
+  ASSERT_TRUE(r.contains("warnings"));
+  EXPECT_NE(r["warnings"][0].get<std::string>().find("pixel footprint"), std::string::npos);
 }
 
 }  // namespace
