@@ -408,3 +408,44 @@ TEST(ImportArgs, ParsesCameraSpecsAndRanges) {
 
 }  // namespace
 }  // namespace mugen::importer
+
+namespace mugen::importer {
+namespace {
+
+// Real footage (CMU Panoptic, ../shared/data): two frames of six cameras with their images and
+// masks come in as a take with the masks intact and the cameras above the floor.
+TEST(ImportPanoptic, ImageSequencesWithMasksFromRealCameras) {
+  MUGEN_REQUIRE_SHARED(data, "panoptic-basketball");
+  test::TempDir dir;
+  ImportOptions o;
+  for (const char* n : {"1", "5", "9", "14", "20", "25"}) {
+    ImportCameraSpec s;
+    s.name = n;
+    s.video = data + "/images/" + n + "/%06d.jpg";
+    s.mask = data + "/masks/" + n + "/%06d.png";
+    s.calibration = data + "/calibration/" + n + ".yml";
+    o.cameras.push_back(s);
+  }
+  o.world_up = "-y";
+  o.frames = std::make_pair(10u, 12u);
+  o.out_dir = dir.str("take");
+  o.progress = false;
+  importFootage(o);
+  const TakeReader take(o.out_dir);
+  ASSERT_EQ(take.frameCount(), 2u);
+  for (size_t c = 0; c < take.cameraCount(); ++c) {
+    const Camera& cam = take.rig().at(take.info().cameras[c].name);
+    EXPECT_GT(cam.center().z(), 0.5) << cam.name << ": the dome's cameras are above the floor";
+    const auto m = readTakeMask(take, c, 1);
+    ASSERT_TRUE(m.has_value());
+    const cv::Mat want = cv::imread(data + "/masks/" + cam.name + "/000011.png", cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(want.cols, m->width);
+    EXPECT_TRUE(std::equal(m->data.begin(), m->data.end(), want.data)) << cam.name;
+    size_t fg = 0;
+    for (uint8_t v : m->data) fg += v >= 128;
+    EXPECT_GT(fg, 500u) << cam.name << ": the people are in view";
+  }
+}
+
+}  // namespace
+}  // namespace mugen::importer
