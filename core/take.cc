@@ -266,6 +266,7 @@ json infoToJson(const TakeInfo& info) {
                     {"dropped", c.dropped},
                     {"incomplete", c.incomplete},
                     {"raw_fallback", c.raw_fallback}});
+    if (c.masks) cams.back()["masks"] = true;
   }
   j["cameras"] = cams;
   return j;
@@ -329,6 +330,7 @@ TakeInfo infoFromJson(const json& j, const std::string& path) {
     cam.dropped = c.value("dropped", uint64_t{0});
     cam.incomplete = c.value("incomplete", uint64_t{0});
     cam.raw_fallback = c.value("raw_fallback", uint64_t{0});
+    cam.masks = c.value("masks", false);
     info.cameras.push_back(cam);
   }
   MUGEN_CHECK(!info.cameras.empty(), path, "take lists no cameras");
