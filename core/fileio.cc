@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/utf8.h"
 
 namespace mugen {
 
@@ -50,7 +51,7 @@ void writeFileAtomic(const std::string& path, std::string_view bytes) {
 }
 
 void writeJsonAtomic(const std::string& path, const nlohmann::json& j) {
-  writeFileAtomic(path, j.dump(2) + "\n");
+  writeFileAtomic(path, dumpJson(j, 2) + "\n");
 }
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {

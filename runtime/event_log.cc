@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "core/utf8.h"
 
 namespace mugen::runtime {
 
@@ -23,7 +24,7 @@ void EventLog::write(double t, const std::string& type, nlohmann::json fields) {
   if (!fields.is_object()) fields = nlohmann::json::object();
   fields["t"] = t;
   fields["event"] = type;
-  const std::string line = fields.dump() + "\n";
+  const std::string line = dumpJson(fields) + "\n";  // clip names come from files
   std::fwrite(line.data(), 1, line.size(), f_);
   std::fflush(f_);
 }

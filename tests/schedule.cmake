@@ -25,6 +25,7 @@ set_tests_properties(
   AravisFake.StampedFramesCarryTheirExposureTime
   CaptureDaemon.ServesTakesAndSurvivesKill9WithRecover
   CaptureDaemon.WriteFailureEndsTheTakeAndStatusShowsTheError
+  CaptureDaemon.HostileClientsNeitherCrashItNorStopTheTake
   CaptureRecord.WriteFailureEndsTheTakeCleanly
   CaptureRecord.BadConfigAndMissingCameraGiveClearErrors
   CaptureGigEIntegration.EightCamerasSoftwareTriggerEverySetCompleteAndExact

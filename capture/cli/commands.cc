@@ -17,6 +17,7 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
+#include "core/utf8.h"
 
 using nlohmann::json;
 
@@ -37,7 +38,7 @@ int clientCall(const std::string& socket, const json& req, const std::string& re
   Stopwatch sw;
   const json resp = daemon::request(socket, req);
   if (!resp.value("ok", false)) throw Error(socket, resp.value("error", std::string("request failed")));
-  std::cout << resp.dump(2) << "\n";
+  std::cout << dumpJson(resp, 2) << "\n";
   json r = resp;
   r["seconds"] = sw.seconds();
   writeReport(report, r);
@@ -85,7 +86,7 @@ int runRecord(const std::string& config_path, uint32_t frames, const std::string
     cams.push_back({{"name", c.name}, {"frames", c.frames_recorded}, {"dropped", c.dropped}, {"incomplete", c.incomplete}});
   r["cameras"] = cams;
   writeReport(report, r);
-  std::cout << r.dump(2) << "\n";
+  std::cout << dumpJson(r, 2) << "\n";
   if (info->status != "complete") throw Error(out, "take " + info->status + ": " + info->error);
   if (info->frame_count < frames)
     throw Error(out, "only " + std::to_string(info->frame_count) + " of " + std::to_string(frames) +
@@ -201,7 +202,7 @@ void addCaptureCommands(CLI::App& app) {
                 {"incomplete_sets", reader.info().incomplete_sets.size()},
                 {"seconds", sw.seconds()}};
       writeReport(o->report, j);
-      std::cout << j.dump(2) << "\n";
+      std::cout << dumpJson(j, 2) << "\n";
       return 0;
     });
     if (rc) throw CLI::RuntimeError(rc);

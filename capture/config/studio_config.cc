@@ -44,6 +44,7 @@ StudioConfig StudioConfig::parse(const std::string& text, const std::string& pat
   c.rig = resolve(path, get<std::string>(j, "rig", "", path));
   c.takes_dir = resolve(path, get<std::string>(j, "takes_dir", "takes", path));
   c.socket = get<std::string>(j, "socket", c.socket, path);
+  c.socket_group = get<std::string>(j, "socket_group", "", path);
   c.fps = get<double>(j, "fps", 30, path);
   MUGEN_CHECK(c.fps > 0 && c.fps <= 1000, path + ": fps", "must be in (0, 1000], got " << c.fps);
   c.fsync_interval_s = get<double>(j, "fsync_interval_s", 0.5, path);

@@ -41,6 +41,9 @@ struct StudioConfig {
   std::string rig;        // rig.json; empty: an uncalibrated rig is written into takes
   std::string takes_dir;  // where `start --take NAME` puts takes
   std::string socket = "/run/mugen/capture.sock";
+  // Group the control socket is given (mode 0660): its members may start and stop takes.
+  // Empty: the daemon's own group.
+  std::string socket_group;
   double fps = 30;
   SyncMode sync = SyncMode::kSoftware;
   double tolerance_s = 0;  // software sync: 0 means 0.7 frame periods

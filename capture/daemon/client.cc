@@ -9,6 +9,7 @@
 #include "capture/camera/camera.h"
 #include "capture/daemon/protocol.h"
 #include "core/error.h"
+#include "core/utf8.h"
 
 namespace mugen::capture::daemon {
 
@@ -26,7 +27,7 @@ nlohmann::json request(const std::string& path, const nlohmann::json& req, doubl
   if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0)
     throw Error(path, std::string("cannot reach the daemon (is `mugen-capture serve` running?): ") +
                           std::strerror(errno));
-  const std::string line = req.dump() + "\n";
+  const std::string line = dumpJson(req) + "\n";
   size_t off = 0;
   while (off < line.size()) {
     const ssize_t w = ::send(fd, line.data() + off, line.size() - off, MSG_NOSIGNAL);
