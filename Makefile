@@ -3,6 +3,8 @@
 # builds and runs.
 BUILD ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
@@ -13,7 +15,7 @@ else
 XRUN =
 endif
 
-.PHONY: all deps configure build test demo sanitize bench clean
+.PHONY: all deps configure build test demo sanitize bench clean fuzz fuzz-build fuzz-corpus
 
 all: build
 
@@ -51,5 +53,19 @@ sanitize: deps
 bench: build
 	@for b in $(BUILD)/tests/bench/*_bench; do echo "== $$b"; $$b; done
 
+# libFuzzer harnesses (tests/fuzz, docs/reliability.md): clang-14 with ASan and UBSan, built
+# apart from the product from only the sources they reach. `make fuzz FUZZ_SECONDS=N` runs each
+# harness N seconds on its seed corpus; `make fuzz-corpus` writes the seeds again.
+fuzz-build: deps
+	@cmake -S tests/fuzz -B $(FUZZ_BUILD) -G Ninja -DCMAKE_CXX_COMPILER=clang++-14 >/dev/null
+	@cmake --build $(FUZZ_BUILD) -j $(JOBS)
+
+fuzz: fuzz-build
+	@tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
+fuzz-corpus: fuzz-build
+	rm -rf tests/fuzz/corpus
+	ASAN_OPTIONS=detect_leaks=0 $(FUZZ_BUILD)/make_corpus . tests/fuzz/corpus
+
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)

@@ -134,6 +134,9 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
     throwParseError(path, e);
+  } catch (const std::exception& e) {
+    // OpenCV's parser lets std::length_error and std::bad_alloc through on absurd sizes.
+    throw Error(path, std::string("malformed OpenCV FileStorage file (XML or YAML): ") + e.what());
   }
   MUGEN_CHECK(fs.isOpened(), path, "not a readable OpenCV FileStorage file (XML or YAML)");
 
@@ -163,8 +166,12 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
     t.convertTo(t_m, CV_64F, metres_per_unit);
     detail::CvFieldNames fields{"key " + k_key, "key " + d_key, "key " + r_key, "key " + t_key};
     return detail::cameraFromCvFields(name, size, k, d, r, t_m, path, fields);
+  } catch (const Error&) {
+    throw;
   } catch (const cv::Exception& e) {
     throw Error(path, "OpenCV could not read the calibration: " + e.err);
+  } catch (const std::exception& e) {
+    throw Error(path, std::string("OpenCV could not read the calibration: ") + e.what());
   }
 }
 

@@ -18,6 +18,8 @@ PACKAGES=(
   xvfb xauth
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev assimp-utils ffmpeg python3-skimage iproute2 util-linux
+  # fuzzing (make fuzz): libFuzzer with ASan and UBSan
+  clang-14 libfuzzer-14-dev
 )
 
 missing=()

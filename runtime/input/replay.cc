@@ -55,9 +55,10 @@ Recording readRecording(const std::string& path) {
     }
     MUGEN_CHECK(j.is_object(), where, "expected a JSON object");
     if (!header) {
-      MUGEN_CHECK(j.value("format", "") == "mugen-input", where,
+      // Compared as JSON values: a field of another type is a mismatch, not a type_error.
+      MUGEN_CHECK(j.contains("format") && j["format"] == "mugen-input", where,
                   "not a mugen input recording (the first line needs \"format\": \"mugen-input\")");
-      MUGEN_CHECK(j.value("version", 0) == 1, where, "unsupported recording version");
+      MUGEN_CHECK(j.contains("version") && j["version"] == 1, where, "unsupported recording version");
       MUGEN_CHECK(j.contains("device") && j["device"].is_string(), where, "the header names no device");
       rec.device = parseDeviceKind(j["device"].get<std::string>());
       header = true;
