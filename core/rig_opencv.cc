@@ -1,5 +1,6 @@
 // One camera from / to an OpenCV FileStorage calibration file (XML or YAML), see
 // docs/formats.md.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
@@ -129,6 +130,17 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
                 "truncated XML: the file does not end with " << kClose);
   }
 
+  if (text[first] != '<') {
+    // OpenCV 4.6's YAML parser loops forever on text after a document marker ("--- &a", "---x"):
+    // refused here. OpenCV itself writes the marker alone on its line.
+    for (size_t at = text.find("---"); at != std::string::npos; at = text.find("---", at + 3)) {
+      if (at != 0 && text[at - 1] != '\n') continue;
+      const size_t eol = std::min(text.find('\n', at), text.size());
+      const size_t rest = text.find_first_not_of(" \t\r-", at + 3);
+      MUGEN_CHECK(rest == std::string::npos || rest >= eol, atOffset(path, rest),
+                  "text after the YAML document marker \"---\" on its line");
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);

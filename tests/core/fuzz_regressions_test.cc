@@ -37,7 +37,8 @@ void expectRefused(const std::string& path, F read) {
 
 }  // namespace
 
-// OpenCV's YAML parser let std::length_error through on an absurd size.
+// OpenCV's YAML parser let std::length_error through on an absurd size, and looped forever on
+// text after the document marker "---".
 TEST(FuzzRegressions, OpenCvCalibrationsAreRefusedWithTheProjectError) {
   for (const auto& p : regressions("opencv_calibration"))
     expectRefused(p, [&] { importOpenCvCamera(p, "cam", 0.001, {}, 640, 480); });
