@@ -17,6 +17,7 @@ if [ ${#harnesses[@]} -eq 0 ]; then
   for f in "$here"/*_fuzz.cc; do harnesses+=("$(basename "$f" .cc)"); done
 fi
 failed=0
+failures=()
 printf '%-26s %10s %8s %8s %8s %s\n' harness execs exec/s cov ft result
 for h in "${harnesses[@]}"; do
   name=${h%_fuzz}
@@ -26,7 +27,7 @@ for h in "${harnesses[@]}"; do
   log="$build/logs/$name.log"
   seeds="$here/corpus/$name"
   [ -d "$seeds" ] || seeds=""
-  nice -n 10 "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+  nice -n 10 "$bin" -max_total_time="$seconds" -seed="${FUZZ_SEED:-0}" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -print_final_stats=1 -artifact_prefix="$build/artifacts/${name}-" "$scratch" $seeds >"$log" 2>&1
   rc=$?
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
@@ -37,11 +38,15 @@ for h in "${harnesses[@]}"; do
   if [ $rc -ne 0 ]; then
     result="FAILED (rc $rc, see $log)"
     failed=1
+    failures+=("$log")
   fi
   printf '%-26s %10s %8s %8s %8s %s\n' "$name" "${execs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$result"
 done
 if [ $failed -ne 0 ]; then
   echo "fuzz: failures; the inputs are in $build/artifacts/"
-  for f in "$build"/logs/*.log; do grep -l 'ERROR: \|==ABORTING\|deadly signal' "$f" >/dev/null && { echo "== $f"; grep -m1 -A12 'ERROR: \|uncaught\|deadly signal' "$f"; }; done
+  for f in "${failures[@]}"; do
+    echo "== $f"
+    grep -m1 -A12 'ERROR: \|terminate called' "$f"
+  done
 fi
 exit $failed
