@@ -1,5 +1,5 @@
 // Recovery after a crash: take.json is gone and a camera's frame records (frames/cam1.frames)
-// are the input; recoverTake rebuilds the index, and the result must then open and read.
+// are the input; recoverTake rebuilds the index, and what it made is opened and read.
 #include "tests/fuzz/take_fuzz_base.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
