@@ -1,5 +1,6 @@
 // One camera from / to an OpenCV FileStorage calibration file (XML or YAML), see
 // docs/formats.md.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
@@ -129,11 +130,25 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
                 "truncated XML: the file does not end with " << kClose);
   }
 
+  if (text[first] != '<') {
+    // OpenCV 4.6's YAML parser loops forever on text after a document marker ("--- &a", "---x"):
+    // refused here. OpenCV itself writes the marker alone on its line.
+    for (size_t at = text.find("---"); at != std::string::npos; at = text.find("---", at + 3)) {
+      if (at != 0 && text[at - 1] != '\n') continue;
+      const size_t eol = std::min(text.find('\n', at), text.size());
+      const size_t rest = text.find_first_not_of(" \t\r-", at + 3);
+      MUGEN_CHECK(rest == std::string::npos || rest >= eol, atOffset(path, rest),
+                  "text after the YAML document marker \"---\" on its line");
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
     throwParseError(path, e);
+  } catch (const std::exception& e) {
+    // OpenCV's parser lets std::length_error and std::bad_alloc through on absurd sizes.
+    throw Error(path, std::string("malformed OpenCV FileStorage file (XML or YAML): ") + e.what());
   }
   MUGEN_CHECK(fs.isOpened(), path, "not a readable OpenCV FileStorage file (XML or YAML)");
 
@@ -163,8 +178,12 @@ Camera importOpenCvCamera(const std::string& path, const std::string& name,
     t.convertTo(t_m, CV_64F, metres_per_unit);
     detail::CvFieldNames fields{"key " + k_key, "key " + d_key, "key " + r_key, "key " + t_key};
     return detail::cameraFromCvFields(name, size, k, d, r, t_m, path, fields);
+  } catch (const Error&) {
+    throw;
   } catch (const cv::Exception& e) {
     throw Error(path, "OpenCV could not read the calibration: " + e.err);
+  } catch (const std::exception& e) {
+    throw Error(path, std::string("OpenCV could not read the calibration: ") + e.what());
   }
 }
 

@@ -22,6 +22,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev assimp-utils ffmpeg python3-skimage iproute2 util-linux
   # preprocessing on Slurm (the tests run a one-node cluster)
   slurm-wlm munge
+  # fuzzing (make fuzz): libFuzzer with ASan and UBSan
+  clang-14 libfuzzer-14-dev
 )
 
 missing=()
