@@ -5,6 +5,9 @@
 #include <limits>
 #include <map>
 #include <queue>
+#include <set>
+#include <tuple>
+#include <cmath>
 
 #include "core/error.h"
 
@@ -37,9 +40,18 @@ void checkTransitions(const MotionGraph& g) {
 
 std::vector<TransitionCandidate> selectTransitions(const std::vector<TransitionCandidate>& candidates,
                                                    const TransitionSelection& sel) {
+  const std::vector<char> keep = selectTransitionMask(candidates, sel);
+  std::vector<TransitionCandidate> out;
+  for (size_t i = 0; i < candidates.size(); ++i)
+    if (keep[i]) out.push_back(candidates[i]);
+  return out;
+}
+
+std::vector<char> selectTransitionMask(const std::vector<TransitionCandidate>& candidates,
+                                       const TransitionSelection& sel) {
   MUGEN_CHECK(sel.per_pair >= 0 && sel.spacing >= 0, "transition selection",
               "per_pair (" << sel.per_pair << ") and spacing (" << sel.spacing << ") must not be negative");
-  if (sel.per_pair == 0) return candidates;
+  if (sel.per_pair == 0) return std::vector<char>(candidates.size(), 1);
   std::vector<size_t> order(candidates.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   // Cheapest first; equal costs in the candidates' order, so the result is deterministic.
@@ -58,10 +70,7 @@ std::vector<TransitionCandidate> selectTransitions(const std::vector<TransitionC
     frames.push_back(c.from_frame);
     keep[i] = 1;
   }
-  std::vector<TransitionCandidate> out;
-  for (size_t i = 0; i < candidates.size(); ++i)
-    if (keep[i]) out.push_back(candidates[i]);
-  return out;
+  return keep;
 }
 
 MotionGraph assembleGraph(const std::vector<GraphClip>& clips,
@@ -252,6 +261,124 @@ void findLoops(MotionGraph& g) {
     const Transition& tr = g.transitions[t];
     if (tr.from_clip == tr.to_clip && tr.to_frame <= tr.from_frame)
       g.loops.push_back(Loop{tr.from_clip, static_cast<int>(t)});
+  }
+}
+
+}  // namespace mugen::link
+
+namespace mugen::link {
+
+namespace {
+
+// The largest strongly connected component's frames of a (pruned) graph, per clip.
+std::vector<std::vector<char>> largestComponent(const MotionGraph& g) {
+  int count = 0;
+  const auto comp = frameComponents(g, &count);
+  std::vector<size_t> size(count, 0);
+  for (const auto& c : comp)
+    for (int id : c) ++size[id];
+  int best = 0;
+  for (int k = 1; k < count; ++k)
+    if (size[k] > size[best]) best = k;
+  std::vector<std::vector<char>> in(g.clips.size());
+  for (size_t c = 0; c < g.clips.size(); ++c)
+    for (int id : comp[c]) in[c].push_back(id == best && count > 0);
+  return in;
+}
+
+}  // namespace
+
+WaitSummary summariseWaits(const MotionGraph& g) {
+  WaitSummary s;
+  if (g.wait.empty()) return s;
+  const auto in = largestComponent(g);
+  std::vector<int> all;
+  for (size_t c = 0; c < g.clips.size(); ++c)
+    for (uint32_t f = 0; f < g.clips[c].frames; ++f) {
+      if (!in[c][f]) continue;
+      for (size_t d = 0; d < g.clips.size(); ++d)
+        if (d != c && g.wait[c][f][d] >= 0) all.push_back(g.wait[c][f][d]);
+    }
+  s.count = all.size();
+  if (all.empty()) return s;
+  std::sort(all.begin(), all.end());
+  s.worst_frames = all.back();
+  const size_t n = all.size();
+  s.median_frames = n % 2 ? all[n / 2] : 0.5 * (all[n / 2 - 1] + all[n / 2]);
+  return s;
+}
+
+ExitDensityResult densifyExits(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
+                               const std::vector<uint32_t>& lengths, double max_wait_s, std::vector<char>* keep) {
+  MUGEN_CHECK(lengths.size() == candidates.size() && keep->size() == candidates.size(), "exit density",
+              "internal: " << lengths.size() << " lengths and " << keep->size() << " marks for " << candidates.size()
+                           << " candidates");
+  MUGEN_CHECK(max_wait_s >= 0 && std::isfinite(max_wait_s), "link --max-wait",
+              "the longest wait must be a non-negative number of seconds, not " << max_wait_s);
+  ExitDensityResult r;
+  std::set<std::tuple<int, uint32_t, int>> hopeless;  // (clip, frame, clip wanted), original indices
+  for (;;) {
+    std::vector<TransitionCandidate> kept;
+    std::vector<uint32_t> kept_len;
+    for (size_t i = 0; i < candidates.size(); ++i)
+      if ((*keep)[i]) {
+        kept.push_back(candidates[i]);
+        kept_len.push_back(lengths[i]);
+      }
+    MotionGraph g = assembleGraph(clips, kept);
+    for (size_t t = 0; t < g.transitions.size(); ++t) g.transitions[t].length = kept_len[t];
+    pruneToLargestScc(g);
+    if (g.clips.empty()) return r;
+    computeWaits(g);
+    std::vector<int> original(g.clips.size()), pruned(clips.size(), -1);
+    for (size_t c = 0; c < g.clips.size(); ++c)
+      for (size_t o = 0; o < clips.size(); ++o)
+        if (clips[o].name == g.clips[c].name) original[c] = static_cast<int>(o), pruned[o] = static_cast<int>(c);
+    const auto in = largestComponent(g);
+    // The waits over the limit, longest first (ties in frame order).
+    struct Over {
+      int wait, c, d;
+      uint32_t f;
+    };
+    std::vector<Over> over;
+    for (size_t c = 0; c < g.clips.size(); ++c) {
+      const int limit = static_cast<int>(std::floor(max_wait_s * g.clips[c].fps + 1e-9));
+      for (uint32_t f = 0; f < g.clips[c].frames; ++f) {
+        if (!in[c][f]) continue;
+        for (size_t d = 0; d < g.clips.size(); ++d)
+          if (d != c && g.wait[c][f][d] > limit)
+            over.push_back({g.wait[c][f][d], static_cast<int>(c), static_cast<int>(d), f});
+      }
+    }
+    std::stable_sort(over.begin(), over.end(), [](const Over& x, const Over& y) { return x.wait > y.wait; });
+    const WaitSummary ws = summariseWaits(g);
+    r.worst_wait_frames = ws.worst_frames;
+    r.median_wait_frames = ws.median_frames;
+    r.waits_over = over.size();
+    int pick = -1;
+    for (const Over& o : over) {
+      if (hopeless.count({original[o.c], o.f, original[o.d]})) continue;
+      // The candidate leaving clip o.c at or after frame o.f that gets clip o.d playing soonest.
+      int64_t best = o.wait;
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        const TransitionCandidate& k = candidates[i];
+        if ((*keep)[i] || k.from_clip != original[o.c] || k.from_frame < o.f) continue;
+        const int to = pruned[k.to_clip];
+        if (to < 0 || !in[to][k.to_frame]) continue;
+        const int rest = g.wait[to][k.to_frame][o.d];
+        if (rest < 0) continue;
+        const int64_t w = static_cast<int64_t>(k.from_frame - o.f) + lengths[i] + 1 + rest;
+        if (w < best || (w == best && pick >= 0 && k.cost < candidates[pick].cost)) {
+          best = w;
+          pick = static_cast<int>(i);
+        }
+      }
+      if (pick >= 0) break;
+      hopeless.insert({original[o.c], o.f, original[o.d]});
+    }
+    if (pick < 0) return r;
+    (*keep)[pick] = 1;
+    ++r.added;
   }
 }
 

@@ -39,6 +39,32 @@ struct TransitionSelection {
 // The kept candidates, in their original order.
 std::vector<TransitionCandidate> selectTransitions(const std::vector<TransitionCandidate>& candidates,
                                                    const TransitionSelection& selection);
+// The same choice as a mask over the candidates (1: kept).
+std::vector<char> selectTransitionMask(const std::vector<TransitionCandidate>& candidates,
+                                       const TransitionSelection& selection);
+
+// Exits dense enough for a visitor: a request at any frame of the largest strongly connected
+// component should see the requested clip playing within max_wait_s. While some frame waits
+// longer for some clip (the longest wait first), the candidate that shortens that wait the most
+// is added (ties: the cheaper); a wait that no candidate shortens is left as it is. Waits count
+// each transition with its planned length (lengths[i] in-between frames of candidate i).
+struct ExitDensityResult {
+  size_t added = 0;
+  int worst_wait_frames = 0;   // after densifying, over the component's frames and every other clip
+  double median_wait_frames = 0;
+  size_t waits_over = 0;       // (frame, clip) pairs still over max_wait_s
+};
+ExitDensityResult densifyExits(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
+                               const std::vector<uint32_t>& lengths, double max_wait_s, std::vector<char>* keep);
+
+// Waits of the component's frames (every clip but the frame's own): median and worst, in frames.
+// `graph` must have its waits computed.
+struct WaitSummary {
+  double median_frames = 0;
+  int worst_frames = 0;
+  size_t count = 0;
+};
+WaitSummary summariseWaits(const MotionGraph& graph);
 
 // Clips and every candidate as a transition (cuts), in the candidates' order.
 MotionGraph assembleGraph(const std::vector<GraphClip>& clips,

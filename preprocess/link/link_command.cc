@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <numbers>
 #include <sstream>
 
 #include "core/cli.h"
@@ -33,6 +34,40 @@ std::string fileSafe(const std::string& s) {
 }
 
 double round3(double v) { return std::round(v * 1000) / 1000; }
+
+// Each candidate's in-between frames at its search alignment (the final alignment, once front
+// and back are settled, sets the length that is built).
+std::vector<uint32_t> plannedLengths(const std::vector<ClipSkeletons>& clips,
+                                     const std::vector<TransitionCandidate>& candidates, double speed,
+                                     const PacingOptions& pacing) {
+  std::vector<uint32_t> out(candidates.size());
+  tbb::parallel_for(size_t{0}, candidates.size(), [&](size_t i) {
+    const TransitionCandidate& c = candidates[i];
+    const Eigen::Vector3d tr(c.match.translation.x(), c.match.translation.y(), 0.0);
+    const double travel = poseTravel(clips[c.from_clip].frames[c.from_frame], clips[c.to_clip].frames[c.to_frame],
+                                     c.match.yaw, tr, pacing.sample_rate);
+    out[i] = static_cast<uint32_t>(transitionFrames(travel, speed, pacing));
+  });
+  return out;
+}
+
+// Summary of the front/back decisions: how many were decided by the surfaces, how many turned
+// the search's alignment half round, the smallest margin, the largest turn.
+nlohmann::json facingSummary(const nlohmann::json& facing, const MotionGraph& graph) {
+  size_t by_surface = 0;
+  double least_margin = 1e9, largest_turn = 0;
+  for (const auto& f : facing) {
+    if (!f.contains("yaw_deg")) continue;
+    by_surface += f["decided_by"] == "surfaces";
+    if (f.contains("margin_m")) least_margin = std::min(least_margin, f["margin_m"].get<double>());
+  }
+  for (const auto& t : graph.transitions)
+    largest_turn = std::max(largest_turn, std::abs(t.yaw) * 180 / std::numbers::pi);
+  return {{"decided_by_surfaces", by_surface},
+          {"least_margin_m", facing.empty() ? 0.0 : least_margin},
+          {"largest_turn_deg", round3(largest_turn)},
+          {"transitions", facing}};
+}
 
 }  // namespace
 
@@ -117,6 +152,7 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
     c.frames.resize(reader.frameCount());
     tbb::parallel_for(uint32_t{0}, reader.frameCount(), [&](uint32_t f) { c.frames[f] = reader.readSkeleton(f); });
     for (const auto& s : c.frames) invalid += s.valid ? 0 : 1;
+    c.fps = reader.info().fps;
     GraphClip g;
     g.name = c.name;
     g.frames = reader.frameCount();
@@ -142,15 +178,40 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   spdlog::info("link: {} frame pairs, {} matched exactly, {} transitions found", result.stats.frame_pairs,
                result.stats.exact_pairs, result.transitions.size());
 
-  // The graph.
-  const std::vector<TransitionCandidate> selected = selectTransitions(result.transitions, opt.selection);
-  spdlog::info("link: {} of the {} transitions kept (at most {} per clip pair, {} frames apart)", selected.size(),
-               result.transitions.size(), opt.selection.per_pair, opt.selection.spacing);
+  // The graph: the cheapest transitions of each clip pair, then exits where a visitor would wait
+  // too long; each transition paced by how far apart its poses are, and turned front to front.
+  Stopwatch sw_pace;
+  const double speed = clipPointSpeedQuantile(clips, 0.99, opt.pacing.sample_rate);
+  const std::vector<uint32_t> planned = plannedLengths(clips, result.transitions, speed, opt.pacing);
+  const double seconds_pace = sw_pace.seconds();
+  Stopwatch sw_density;
+  std::vector<char> keep = selectTransitionMask(result.transitions, opt.selection);
+  const size_t kept_cheapest = std::count(keep.begin(), keep.end(), 1);
+  ExitDensityResult density;
+  if (opt.max_wait_s > 0) density = densifyExits(graph_clips, result.transitions, planned, opt.max_wait_s, &keep);
+  std::vector<TransitionCandidate> selected;
+  for (size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) selected.push_back(result.transitions[i]);
+  const double seconds_density = sw_density.seconds();
+  spdlog::info("link: {} of the {} transitions kept ({} the cheapest per clip pair, {} more for waits under {} s)",
+               selected.size(), result.transitions.size(), kept_cheapest, density.added, opt.max_wait_s);
   MotionGraph graph = assembleGraph(graph_clips, selected);
   const SccSummary scc = pruneToLargestScc(graph);
   MUGEN_CHECK(!graph.clips.empty(), "link",
               "no transitions were found under the threshold of " << opt.search.threshold
                                                                   << " m, so there is no graph to play; try a larger --threshold");
+  Stopwatch sw_facing;
+  std::map<std::string, const ClipSkeletons*> by_name;
+  for (const auto& c : clips) by_name[c.name] = &c;
+  const nlohmann::json facing = resolveHalfTurns(graph, out.string(), by_name, opt.search.match, opt.facing);
+  const double seconds_facing = sw_facing.seconds();
+  for (Transition& t : graph.transitions) {
+    const Skeleton& a = by_name.at(graph.clips[t.from_clip].name)->frames[t.from_frame];
+    const Skeleton& b = by_name.at(graph.clips[t.to_clip].name)->frames[t.to_frame];
+    t.length = builder ? static_cast<uint32_t>(transitionFrames(
+                             poseTravel(a, b, t.yaw, t.translation, opt.pacing.sample_rate), speed, opt.pacing))
+                       : 0;
+  }
   if (builder && !graph.transitions.empty()) {
     Progress progress("link: building transition clips", graph.transitions.size());
     for (size_t t = 0; t < graph.transitions.size(); ++t) {
@@ -211,12 +272,32 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
                           {"sample_rate", opt.search.match.sample_rate}, {"coarse_steps", opt.search.match.coarse_steps},
                           {"prune", opt.search.prune},
                           {"transitions_per_pair", opt.selection.per_pair},
-                          {"transition_spacing", opt.selection.spacing}};
+                          {"transition_spacing", opt.selection.spacing},
+                          {"min_jump_s", opt.search.min_jump_s},
+                          {"max_wait_s", opt.max_wait_s},
+                          {"min_transition_frames", opt.pacing.min_frames},
+                          {"max_transition_frames", opt.pacing.max_frames}};
   const SearchStats& st = result.stats;
   report["search"] = {{"frames", st.frames}, {"frame_pairs", st.frame_pairs}, {"matchable_pairs", st.matchable_pairs},
                       {"exact_pairs", st.exact_pairs}, {"windows", st.windows}, {"windows_decided_by_bound", st.windows_by_bound},
                       {"transitions_found", result.transitions.size()},
-                      {"transitions_kept", selected.size()}};
+                      {"transitions_kept", selected.size()},
+                      {"transitions_kept_cheapest", kept_cheapest},
+                      {"transitions_added_for_waits", density.added}};
+  {
+    const WaitSummary ws = summariseWaits(graph);
+    const double fps = graph.clips.empty() ? 30.0 : graph.clips[0].fps;
+    std::map<uint32_t, int> lengths;
+    for (const auto& t : graph.transitions) ++lengths[t.length];
+    nlohmann::json hist = nlohmann::json::object();
+    for (const auto& [len, n] : lengths) hist[std::to_string(len)] = n;
+    report["waits"] = {{"median_frames", ws.median_frames}, {"worst_frames", ws.worst_frames},
+                       {"median_s", round3(ws.median_frames / fps)}, {"worst_s", round3(ws.worst_frames / fps)},
+                       {"frame_clip_pairs", ws.count}, {"planned_pairs_over_max_wait", density.waits_over}};
+    report["pacing"] = {{"clip_point_speed_p99_m_per_frame", round3(speed * 1000) / 1000},
+                        {"transition_frames", hist}};
+  }
+  report["facing"] = facingSummary(facing, graph);
   report["transitionable"] = table;
   nlohmann::json dropped = nlohmann::json::array();
   for (const auto& n : scc.dropped_clips) dropped.push_back(n);
@@ -226,7 +307,9 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
                      {"strongly_connected", strongly_connected}};
   report["outputs"] = written;
   report["timings_s"] = {{"read", seconds_read}, {"prepare", st.seconds_prepare}, {"bound", st.seconds_bound},
-                         {"exact", st.seconds_exact}, {"select", st.seconds_select}, {"total", total.seconds()}};
+                         {"exact", st.seconds_exact}, {"select", st.seconds_select},
+                         {"pacing", seconds_pace}, {"exits", seconds_density}, {"facing", seconds_facing},
+                         {"total", total.seconds()}};
   writeReport(opt.report, report);
   return report;
 }
@@ -256,20 +339,37 @@ void addLinkCommand(CLI::App& app) {
                   "N: transitions kept for one clip pair leave from source frames at least N apart")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--min-jump", opt->search.min_jump_s,
+                  "seconds: a transition from a clip to itself moves at least this far along it, forward or back")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--max-wait", opt->max_wait_s,
+                  "seconds: exits are added until every frame sees every clip playing within this (0: none added)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--facing-from-skeletons", [opt](int64_t) { opt->facing.use_surfaces = false; },
+                "choose front or back by the skeleton cost alone, not by comparing the surfaces");
   sub->add_flag("--exact", [opt](int64_t) { opt->search.prune = false; },
                 "match every frame pair exactly instead of pruning with the lower bound (slow; same result)");
   sub->add_flag("--no-heatmaps", [opt](int64_t) { opt->heatmaps = false; }, "do not write the heatmap PNGs");
   sub->add_option("--report", opt->report, "write a JSON summary of the run here");
   auto transitions = std::make_shared<transition::BuilderOptions>();
   auto no_transitions = std::make_shared<bool>(false);
-  sub->add_option("--transition-frames", transitions->interpolation.frames,
-                  "in-between frames of each transition clip")
+  sub->add_option("--min-transition-frames", opt->pacing.min_frames,
+                  "least in-between frames of a transition clip (near poses)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 240));
+  sub->add_option("--max-transition-frames", opt->pacing.max_frames,
+                  "most in-between frames of a transition clip (far poses)")
       ->capture_default_str()
       ->check(CLI::Range(1, 240));
   sub->add_flag("--no-transitions", *no_transitions,
                 "write no transition clips: every transition is a cut (aligned, but a visible jump)");
   sub->callback([opt, transitions, no_transitions] {
     const int rc = runMain("preprocess", [&] {
+      MUGEN_CHECK(opt->pacing.min_frames <= opt->pacing.max_frames, "link --min-transition-frames",
+                  "the least (" << opt->pacing.min_frames << ") is above the most (" << opt->pacing.max_frames << ")");
+      opt->pacing.sample_rate = opt->search.match.sample_rate;
       if (*no_transitions) {
         runLink(*opt);
         return 0;

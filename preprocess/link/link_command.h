@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "preprocess/link/facing.h"
 #include "preprocess/link/graph_build.h"
+#include "preprocess/link/pacing.h"
 #include "preprocess/link/search.h"
 
 namespace CLI {
@@ -22,6 +24,11 @@ struct LinkOptions {
   std::string out;
   SearchParams search;
   TransitionSelection selection;
+  // Exits added until every frame sees every clip playing within this many seconds
+  // (densifyExits; 0: none added).
+  double max_wait_s = 0.9;
+  PacingOptions pacing;  // each transition's length from its poses' distance
+  FacingOptions facing;  // front or back from the surfaces
   bool heatmaps = true;
   std::string report;  // --report FILE; empty: none
 };

@@ -568,6 +568,33 @@ SkeletonMatch matchSkeletonsBruteForce(const MatchSkeleton& source, const MatchS
   return finish(source, target, best_yaw, best);
 }
 
+HalfTurnBasins matchHalfTurnBasins(const MatchSkeleton& source, const MatchSkeleton& target,
+                                   double yaw, const MatchParams& params) {
+  HalfTurnBasins out;
+  if (!matchable(source, target)) return out;
+  const int K = std::max(4, params.coarse_steps);
+  const double step = kTwoPi / K;
+  const int half = K / 4;  // samples each side of the basin's centre: a quarter turn
+  for (int b = 0; b < 2; ++b) {
+    const double centre = yaw + b * std::numbers::pi;
+    double best = std::numeric_limits<double>::infinity(), best_yaw = centre;
+    for (int k = -half; k <= half; ++k) {
+      const double u = centre + k * step;
+      const double c = costAtYaw(source, target, u);
+      if (c < best) {
+        best = c;
+        best_yaw = u;
+      }
+    }
+    const auto F = [&](double u) { return costAtYaw(source, target, u); };
+    double fmin = best;
+    const double refined = brentMinimise(F, [](double) {}, best_yaw - step, best_yaw + step, best_yaw, best,
+                                         params.yaw_tolerance, &fmin);
+    (b == 0 ? out.near : out.opposite) = finish(source, target, refined, fmin);
+  }
+  return out;
+}
+
 // ---- CylinderBound ----------------------------------------------------------------------------
 
 void CylinderBound::build(const MatchSkeleton& target) {

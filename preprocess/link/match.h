@@ -88,6 +88,17 @@ SkeletonMatch matchSkeletons(const MatchSkeleton& source, const MatchSkeleton& t
 SkeletonMatch matchSkeletons(const Skeleton& source, const Skeleton& target,
                              const MatchParams& params);
 
+// A person is nearly symmetric under a half turn, so the similarity has two deep basins half a
+// turn apart and the skeletons alone cannot always tell front from back. This searches both
+// explicitly: `near` is the best alignment within a quarter turn of `yaw`, `opposite` the best
+// within a quarter turn of yaw + pi (each from a coarse pass over its half of the circle, every
+// `coarse_steps`-th of a turn, refined by Brent's method inside one coarse step).
+struct HalfTurnBasins {
+  SkeletonMatch near, opposite;
+};
+HalfTurnBasins matchHalfTurnBasins(const MatchSkeleton& source, const MatchSkeleton& target,
+                                   double yaw, const MatchParams& params);
+
 // The yaw that best turns the target onto the source when point i of one corresponds to point i
 // of the other (2D Procrustes, closed form); only meaningful when both have the same parts with
 // the same resampled counts, and only used to order the coarse pass (which does not change its

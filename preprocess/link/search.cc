@@ -24,6 +24,8 @@ Resolved resolve(const SearchParams& p) {
   MUGEN_CHECK(p.window >= 0, "link --window", "the window half-width must be >= 0, not " << p.window);
   MUGEN_CHECK(p.threshold > 0 && std::isfinite(p.threshold), "link --threshold",
               "the threshold must be a positive length in metres, not " << p.threshold);
+  MUGEN_CHECK(p.min_jump_s >= 0 && std::isfinite(p.min_jump_s), "link --min-jump",
+              "the shortest self-transition must be a non-negative number of seconds, not " << p.min_jump_s);
   Resolved r;
   r.window = p.window;
   r.min_pairs = p.min_pairs < 0 ? p.window + 1 : std::max(1, p.min_pairs);
@@ -53,6 +55,15 @@ float windowCost(const PairResult& p, const std::vector<uint8_t>& state, const i
   }
   if (count < r.min_pairs || n <= 0) return kNoMatch;
   return static_cast<float>(sum / n);
+}
+
+// Windows with |i - j| <= this are excluded from a clip joined to itself: the two windows would
+// overlap, or the jump would be shorter than min_jump_s.
+int selfJump(const Resolved& r, const SearchParams& p, const ClipSkeletons& clip) {
+  MUGEN_CHECK(clip.fps > 0 && std::isfinite(clip.fps), "clip '" + clip.name + "'",
+              "the frame rate must be positive, not " << clip.fps);
+  const int frames = static_cast<int>(std::ceil(p.min_jump_s * clip.fps - 1e-9));
+  return std::max(r.self_jump, frames - 1);
 }
 
 }  // namespace
@@ -107,7 +118,7 @@ SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const Se
       p.to_clip = b;
       p.rows = offset[a + 1] - offset[a];
       p.cols = offset[b + 1] - offset[b];
-      p.self_jump = a == b ? R.self_jump : -1;
+      p.self_jump = a == b ? selfJump(R, params, clips[a]) : -1;
       const size_t n = static_cast<size_t>(p.rows) * p.cols;
       p.pair_cost.assign(n, kNoMatch);
       p.window.assign(n, kNoMatch);

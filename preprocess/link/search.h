@@ -29,6 +29,7 @@ namespace mugen::link {
 struct ClipSkeletons {
   std::string name;
   std::vector<Skeleton> frames;
+  double fps = 30;  // frames per second (turns min_jump_s into frames)
 };
 
 struct SearchParams {
@@ -40,6 +41,10 @@ struct SearchParams {
   // A clip joined to itself must jump more than this many frames (-1: 2N, so that the two
   // windows do not overlap); nearer pairs are ordinary playback, not transitions.
   int min_self_jump = -1;
+  // ... and at least this many seconds along the clip, forward or backward (at the clip's fps,
+  // rounded up to whole frames): a shorter jump plays a transition to skip or repeat a moment,
+  // a slow-down or a stutter rather than a new motion (docs/linking.md).
+  double min_jump_s = 1.0;
   // Transitions are local minima of the window cost within this many frames in both clips
   // (-1: max(1, N)).
   int minimum_radius = -1;

@@ -64,7 +64,11 @@ void TransitionClipBuilder::build(const MotionGraph& graph, size_t index, Transi
   }
   orientTargetParts(&pairs);
   const Mesh target = alignMesh(b.mesh, t.yaw, t.translation);
-  const TransitionFrames frames = interpolateTransition(a.mesh, target, pairs, options_.interpolation);
+  // The link step plans each transition's length from how far apart its poses are
+  // (link/pacing.h); without a plan the options' fixed count.
+  TransitionOptions interpolation = options_.interpolation;
+  if (t.length > 0) interpolation.frames = static_cast<int>(t.length);
+  const TransitionFrames frames = interpolateTransition(a.mesh, target, pairs, interpolation);
 
   char name[64];
   std::snprintf(name, sizeof name, "transitions/t_%04zu", index);
@@ -86,6 +90,11 @@ void TransitionClipBuilder::build(const MotionGraph& graph, size_t index, Transi
   }
   t.clip_file = clip_rel;
   t.length = static_cast<uint32_t>(frames.meshes.size());
+  std::error_code ec;
+  const auto size = fs::file_size(fs::path(dir_) / clip_rel, ec);
+  bytes_ += ec ? 0 : size;
+  shortest_ = built_ ? std::min(shortest_, t.length) : t.length;
+  longest_ = std::max(longest_, t.length);
 
   if (options_.strips && !a.mesh.empty() && !target.empty()) {
     std::vector<const Mesh*> meshes = {&a.mesh};
@@ -111,7 +120,10 @@ void TransitionClipBuilder::build(const MotionGraph& graph, size_t index, Transi
 nlohmann::json TransitionClipBuilder::report() const {
   return {{"transition_clips", built_},
           {"frames", frames_},
-          {"frames_per_transition", options_.interpolation.frames},
+          {"frames_per_transition_least", shortest_},
+          {"frames_per_transition_most", longest_},
+          {"frames_per_transition_mean", built_ ? static_cast<double>(frames_) / built_ : 0.0},
+          {"clip_bytes", bytes_},
           {"vertices_without_facing_point", unfacing_},
           {"seconds", seconds_}};
 }

@@ -24,6 +24,8 @@ struct BuilderOptions {
 class TransitionClipBuilder final : public link::TransitionBuilder {
  public:
   TransitionClipBuilder(std::string graph_dir, BuilderOptions options);
+  // Builds t.length in-between frames when the link step planned a length (t.length > 0),
+  // options.interpolation.frames otherwise.
   void build(const MotionGraph& graph, size_t index, Transition& t) override;
   nlohmann::json report() const;
 
@@ -33,6 +35,8 @@ class TransitionClipBuilder final : public link::TransitionBuilder {
   BuilderOptions options_;
   std::map<int, std::unique_ptr<ClipReader>> readers_;
   size_t built_ = 0, frames_ = 0, unfacing_ = 0;
+  uint64_t bytes_ = 0;  // transition clip files written
+  uint32_t shortest_ = 0, longest_ = 0;
   double seconds_ = 0;
 };
 

@@ -146,3 +146,51 @@ TEST(LinkGraph, SelectionKeepsTheCheapestSpacedTransitionsPerClipPair) {
 
 }  // namespace
 }  // namespace mugen::link
+
+namespace mugen::link {
+namespace {
+
+// Two 60-frame clips joined once each way near their ends: a request early in a clip waits for
+// most of it. Exits are added until no frame of the loop waits longer than allowed for the other
+// clip, each the one that shortens the longest wait most (the cheaper of equals), and no more.
+TEST(LinkGraph, ExitsAreAddedUntilEveryWaitIsShortEnough) {
+  std::vector<GraphClip> clips;
+  for (const char* n : {"a", "b"}) clips.push_back(GraphClip{n, "", 60, 30});
+  std::vector<TransitionCandidate> cands = {candidate(0, 55, 1, 5, 0.01), candidate(1, 55, 0, 5, 0.01)};
+  for (uint32_t f = 8; f < 55; f += 4) {
+    cands.push_back(candidate(0, f, 1, f, 0.03));
+    cands.push_back(candidate(0, f, 1, f + 1, 0.02));  // cheaper: taken among equals
+    cands.push_back(candidate(1, f, 0, f, 0.025));
+  }
+  const std::vector<uint32_t> lengths(cands.size(), 5);
+  std::vector<char> keep(cands.size(), 0);
+  keep[0] = keep[1] = 1;
+  const ExitDensityResult r = densifyExits(clips, cands, lengths, 0.5, &keep);  // 15 frames
+  EXPECT_EQ(r.waits_over, 0u);
+  EXPECT_LE(r.worst_wait_frames, 15);
+  EXPECT_GT(r.added, 0u);
+  std::vector<TransitionCandidate> kept;
+  for (size_t i = 0; i < cands.size(); ++i)
+    if (keep[i]) kept.push_back(cands[i]);
+  EXPECT_LT(kept.size(), cands.size() * 2 / 3) << "added more than the waits need";
+  for (const auto& k : kept) EXPECT_NE(k.cost, 0.03) << k.from_clip << " " << k.from_frame << " -> " << k.to_frame;
+  MotionGraph g = assembleGraph(clips, kept);
+  for (auto& t : g.transitions) t.length = 5;
+  pruneToLargestScc(g);
+  computeWaits(g);
+  const WaitSummary ws = summariseWaits(g);
+  EXPECT_LE(ws.worst_frames, 15);
+  EXPECT_EQ(ws.worst_frames, r.worst_wait_frames);
+  // Off, nothing is added; a wait no candidate shortens is left as it is.
+  std::vector<char> base(cands.size(), 0);
+  base[0] = base[1] = 1;
+  const std::vector<TransitionCandidate> two = {cands[0], cands[1]};
+  std::vector<char> only(2, 1);
+  const ExitDensityResult none = densifyExits(clips, two, {5, 5}, 0.5, &only);
+  EXPECT_EQ(none.added, 0u);
+  EXPECT_GT(none.waits_over, 0u);
+  EXPECT_THROW(densifyExits(clips, cands, lengths, -1, &base), Error);
+}
+
+}  // namespace
+}  // namespace mugen::link

@@ -61,8 +61,10 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
     EXPECT_LE(t.cost, SearchParams{}.threshold);
     // Each edge has its transition clip (skeletons only here: these clips have no meshes).
     ASSERT_FALSE(t.clip_file.empty());
-    EXPECT_EQ(t.length, 10u);
-    EXPECT_EQ(ClipReader(dir.str("graph/" + t.clip_file)).frameCount(), 10u);
+    // Its length follows how far apart the poses are, within the default bounds.
+    EXPECT_GE(t.length, 4u);
+    EXPECT_LE(t.length, 16u);
+    EXPECT_EQ(ClipReader(dir.str("graph/" + t.clip_file)).frameCount(), t.length);
     // crouch was recorded turned by 1.2 rad: joining it to idle turns it back.
     if (t.from_clip == 0 && t.to_clip == 1) {  // different poses
       EXPECT_NEAR(std::remainder(t.yaw + 1.2, 2 * M_PI), 0, 0.1);
@@ -82,6 +84,36 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
   EXPECT_EQ(report["search"]["frame_pairs"], 4 * 900);
   EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
   EXPECT_TRUE(report["transitionable"].contains("mean_percent"));
+  EXPECT_GT(report["pacing"]["clip_point_speed_p99_m_per_frame"].get<double>(), 0);
+  EXPECT_EQ(report["facing"]["transitions"].size(), g.transitions.size());
+  EXPECT_EQ(report["waits"]["worst_frames"].get<int>() >= 0, true);
+}
+
+TEST_F(LinkCommand, TransitionLengthBoundsAndJumpAreOptions) {
+  std::string out;
+  const std::string cmd = program() + " link " + dir.str("idle.clip") + " " + dir.str("crouch.clip") + " --out " +
+                          dir.str("graph") + " --min-transition-frames 7 --max-transition-frames 7 --min-jump 0.5" +
+                          " --no-heatmaps --report " + dir.str("report.json");
+  ASSERT_EQ(test::runCommand(cmd, &out), 0) << out;
+  const MotionGraph g = MotionGraph::load(dir.str("graph/graph.json"));
+  ASSERT_FALSE(g.transitions.empty());
+  for (const Transition& t : g.transitions) {
+    EXPECT_EQ(t.length, 7u);
+    if (t.from_clip == t.to_clip) {
+      EXPECT_GE(std::abs(static_cast<int>(t.from_frame) - static_cast<int>(t.to_frame)), 15);
+    }
+  }
+  out.clear();
+  EXPECT_EQ(test::runCommand(program() + " link " + dir.str("idle.clip") + " --out " + dir.str("g") +
+                                 " --min-transition-frames 9 --max-transition-frames 5",
+                             &out),
+            1);
+  EXPECT_NE(out.find("--min-transition-frames"), std::string::npos) << out;
+  out.clear();
+  EXPECT_NE(test::runCommand(program() + " link " + dir.str("idle.clip") + " --out " + dir.str("g") + " --min-jump -1",
+                             &out),
+            0);
+  EXPECT_NE(out.find("--min-jump"), std::string::npos) << out;
 }
 
 TEST_F(LinkCommand, MissingFileIsAClearError) {

@@ -77,6 +77,36 @@ TEST(LinkMatch, RotationAboutVerticalIsRecovered) {
   }
 }
 
+// Both half-turn basins searched on purpose: started from the wrong one (half a turn off), the
+// near basin stays there and the opposite one finds the true turn, each the best of its half of
+// the circle (no worse than a 1-degree brute force over that half).
+TEST(LinkMatch, BothHalfTurnBasinsAreSearched) {
+  StickParams p;
+  p.motion = Motion::kIdle;
+  p.noise = 0.002;
+  const MatchParams mp;
+  const MatchSkeleton a = prepareForMatch(test::stickFigure(p, 0.7), mp);
+  for (const double theta_deg : {0.0, 90.0, 180.0, -63.0}) {
+    const MatchSkeleton b = prepareForMatch(test::turned(test::stickFigure(p, 0.7), theta_deg * kDeg), mp);
+    const double truth = -theta_deg * kDeg;
+    const HalfTurnBasins wrong = matchHalfTurnBasins(a, b, truth + std::numbers::pi + 0.2, mp);
+    ASSERT_TRUE(wrong.near.matched && wrong.opposite.matched);
+    EXPECT_NEAR(std::remainder(wrong.opposite.yaw - truth, 2 * std::numbers::pi), 0, 1 * kDeg) << theta_deg;
+    EXPECT_GT(std::abs(std::remainder(wrong.near.yaw - truth, 2 * std::numbers::pi)), 90 * kDeg) << theta_deg;
+    EXPECT_LT(wrong.opposite.cost, wrong.near.cost) << theta_deg;
+    // Each basin's value is the least of its half of the circle.
+    for (const auto* m : {&wrong.near, &wrong.opposite}) {
+      double least = 1e30;
+      for (int k = -90; k <= 90; ++k) least = std::min(least, costAtYaw(a, b, m->yaw + k * kDeg));
+      EXPECT_LE(m->cost, least * 1.0005 + 1e-6) << theta_deg;
+    }
+    const HalfTurnBasins right = matchHalfTurnBasins(a, b, truth, mp);
+    EXPECT_NEAR(std::remainder(right.near.yaw - truth, 2 * std::numbers::pi), 0, 1 * kDeg) << theta_deg;
+  }
+  const Skeleton bad;
+  EXPECT_FALSE(matchHalfTurnBasins(a, prepareForMatch(bad, mp), 0, mp).near.matched);
+}
+
 TEST(LinkMatch, RefinedSearchIsNoWorseThanBruteForce) {
   StickParams p;
   p.motion = Motion::kWalk;

@@ -115,6 +115,40 @@ TEST(LinkSearch, SelfLinksSkipTheDiagonal) {
   }
 }
 
+// No transition from a clip to itself moves less than min_jump_s along it, either way; with no
+// minimum, the walk's shorter jumps (a stride) are found.
+TEST(LinkSearch, SelfTransitionsJumpAtLeastTheMinimum) {
+  StickParams p;
+  p.motion = Motion::kWalk;
+  p.fps = 30;
+  const auto a = test::stickClip("a", p, 90);
+  SearchParams none;
+  none.min_jump_s = 0;
+  const SearchResult short_jumps = searchTransitions({a}, none);
+  int shortest = 1 << 30;
+  for (const auto& c : short_jumps.transitions)
+    shortest = std::min(shortest, std::abs(static_cast<int>(c.from_frame) - static_cast<int>(c.to_frame)));
+  ASSERT_LT(shortest, 30) << "the walk repeats within a second; the test needs that";
+  for (const double jump_s : {1.0, 1.5}) {
+    SearchParams sp;
+    sp.min_jump_s = jump_s;
+    const SearchResult r = searchTransitions({a}, sp);
+    ASSERT_FALSE(r.transitions.empty()) << jump_s << " s";
+    for (const auto& c : r.transitions)
+      EXPECT_GE(std::abs(static_cast<int>(c.from_frame) - static_cast<int>(c.to_frame)), jump_s * 30 - 1e-9)
+          << c.from_frame << " -> " << c.to_frame;
+  }
+  // The clip's own frame rate turns the seconds into frames.
+  auto slow = a;
+  slow.fps = 15;
+  SearchParams sp;
+  const SearchResult r = searchTransitions({slow}, sp);
+  for (const auto& c : r.transitions)
+    EXPECT_GE(std::abs(static_cast<int>(c.from_frame) - static_cast<int>(c.to_frame)), 15);
+  sp.min_jump_s = -1;
+  EXPECT_THROW(searchTransitions({a}, sp), Error);
+}
+
 // The pruning by lower bound changes costs only where they are above threshold, never the
 // transitionable frames or the transitions; the thread count changes nothing at all.
 TEST(LinkSearch, PruningAndThreadsDoNotChangeTheResult) {

@@ -213,6 +213,7 @@ inline link::ClipSkeletons stickClip(const std::string& name, const StickParams&
                                      int first_frame = 0) {
   link::ClipSkeletons c;
   c.name = name;
+  c.fps = p.fps;
   for (int f = first_frame; f < first_frame + frames; ++f)
     c.frames.push_back(stickFigure(p, f / p.fps, static_cast<unsigned>(f)));
   return c;
