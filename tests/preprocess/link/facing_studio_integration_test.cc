@@ -30,19 +30,19 @@ bool haveStudio() {
 }
 
 // Idle: the most nearly symmetric of the built-in motions, so the hardest to tell front from
-// back. Half resolution, no antialiasing, 12 frames: enough windows for several transitions each
-// way, quick to record and carve.
+// back. Half resolution, no antialiasing, 12 frames, the turned takes from a tenth of a second
+// later (so that no two frames are the same pose): quick to record and carve.
 constexpr int kFrames = 12;
 
-void recordAndReconstruct(const test::TempDir& dir, const std::string& name, double yaw_deg) {
+void recordAndReconstruct(const test::TempDir& dir, const std::string& name, double yaw_deg, double start_s) {
   const std::string take = dir.str("takes/" + name);
   std::string out;
-  char place[64];
-  std::snprintf(place, sizeof place, "0,0,%g", yaw_deg);
+  char placing[64];
+  std::snprintf(placing, sizeof placing, "0,0,%g --start %g", yaw_deg, start_s);
   ASSERT_EQ(test::runCommand(captureBin() + " record --backend sim --actor builtin --motion idle --frames " +
                                  std::to_string(kFrames) + " --rig " + test::sourceDir() +
                                  "/config/rig-studio8.json --image-scale 0.5 --samples 1 --no-masks --place " +
-                                 place + " --out " + take + " 2>&1",
+                                 placing + " --out " + take + " 2>&1",
                              &out),
             0)
       << out;
@@ -88,9 +88,11 @@ void expectTrueTurn(const test::TempDir& dir, const std::string& turned, double 
     const double truth = tr.from_clip == upright ? -turn_deg : turn_deg;
     const double yaw = tr.yaw * 180 / std::numbers::pi;
     const nlohmann::json& f = report["facing"]["transitions"][t];
-    std::printf("%s %u -> %s %u: yaw %.2f deg (truth %.0f), other basin %.2f deg; surfaces %.4f vs %.4f m\n",
+    std::printf("%s %u -> %s %u: yaw %.2f deg (truth %.0f), other basin %.2f deg; skeletons %.4f vs %.4f m, "
+                "surfaces %.4f vs %.4f m\n",
                 g.clips[tr.from_clip].name.c_str(), tr.from_frame, g.clips[tr.to_clip].name.c_str(), tr.to_frame,
-                yaw, truth, f.value("other_yaw_deg", 0.0), f.value("surface_m", 0.0), f.value("other_surface_m", 0.0));
+                yaw, truth, f.value("other_yaw_deg", 0.0), f.value("skeleton_cost_m", 0.0),
+                f.value("other_skeleton_cost_m", 0.0), f.value("surface_m", 0.0), f.value("other_surface_m", 0.0));
     EXPECT_EQ(f["decided_by"], "surfaces") << "transition " << t;
     EXPECT_LE(std::abs(wrapDeg(yaw - truth)), 5.0) << "transition " << t;
     EXPECT_GT(std::abs(wrapDeg(yaw - truth - 180)), 90.0) << "transition " << t;
@@ -101,9 +103,9 @@ void expectTrueTurn(const test::TempDir& dir, const std::string& turned, double 
 TEST(FacingStudioIntegration, TurnedTakesLinkAtTheTrueTurnNotHalfARoundFromIt) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder with --place in this build: " << captureBin();
   test::TempDir dir;
-  recordAndReconstruct(dir, "upright", 0);
-  recordAndReconstruct(dir, "quarter", 90);
-  recordAndReconstruct(dir, "half", 180);
+  recordAndReconstruct(dir, "upright", 0, 0);
+  recordAndReconstruct(dir, "quarter", 90, 0.1);
+  recordAndReconstruct(dir, "half", 180, 0.1);
   if (HasFatalFailure()) return;
   expectTrueTurn(dir, "quarter", 90);
   expectTrueTurn(dir, "half", 180);
