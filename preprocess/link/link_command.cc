@@ -208,10 +208,15 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   for (Transition& t : graph.transitions) {
     const Skeleton& a = by_name.at(graph.clips[t.from_clip].name)->frames[t.from_frame];
     const Skeleton& b = by_name.at(graph.clips[t.to_clip].name)->frames[t.to_frame];
-    t.length = builder ? static_cast<uint32_t>(transitionFrames(
-                             poseTravel(a, b, t.yaw, t.translation, opt.pacing.sample_rate), speed, opt.pacing))
-                       : 0;
+    t.length = static_cast<uint32_t>(
+        transitionFrames(poseTravel(a, b, t.yaw, t.translation, opt.pacing.sample_rate), speed, opt.pacing));
   }
+  // The waits a visitor meets with the transition clips as planned (also when they are not built).
+  MotionGraph planned_graph = graph;
+  computeWaits(planned_graph);
+  const WaitSummary waits = summariseWaits(planned_graph);
+  if (!builder)
+    for (Transition& t : graph.transitions) t.length = 0;  // cuts
   if (builder && !graph.transitions.empty()) {
     Progress progress("link: building transition clips", graph.transitions.size());
     for (size_t t = 0; t < graph.transitions.size(); ++t) {
@@ -285,10 +290,10 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
                       {"transitions_kept_cheapest", kept_cheapest},
                       {"transitions_added_for_waits", density.added}};
   {
-    const WaitSummary ws = summariseWaits(graph);
+    const WaitSummary& ws = waits;
     const double fps = graph.clips.empty() ? 30.0 : graph.clips[0].fps;
     std::map<uint32_t, int> lengths;
-    for (const auto& t : graph.transitions) ++lengths[t.length];
+    for (const auto& t : planned_graph.transitions) ++lengths[t.length];
     nlohmann::json hist = nlohmann::json::object();
     for (const auto& [len, n] : lengths) hist[std::to_string(len)] = n;
     report["waits"] = {{"median_frames", ws.median_frames}, {"worst_frames", ws.worst_frames},
