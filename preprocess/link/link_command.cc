@@ -11,6 +11,7 @@
 #include <map>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 #include "core/cli.h"
 #include "core/clip.h"
@@ -35,6 +36,25 @@ std::string fileSafe(const std::string& s) {
 
 double round3(double v) { return std::round(v * 1000) / 1000; }
 
+// A further exit is admitted only if its yaw agrees, within 20 degrees up to a half turn (front
+// and back are settled later), with how the two clips face each other by their transitions (the
+// axial mean of their yaws, B -> A counted as the turn back). A frame pair away from the local
+// minima can match best at an unrelated turn; the takes' facing does not change between frames.
+bool agreesWithPairFacing(const TransitionCandidate& c, const std::vector<TransitionCandidate>& transitions) {
+  const int lo = std::min(c.from_clip, c.to_clip), hi = std::max(c.from_clip, c.to_clip);
+  double cx = 0, cy = 0;
+  for (const auto& t : transitions) {
+    if (std::min(t.from_clip, t.to_clip) != lo || std::max(t.from_clip, t.to_clip) != hi) continue;
+    const double r = t.from_clip == lo ? t.match.yaw : -t.match.yaw;
+    cx += std::cos(2 * r);
+    cy += std::sin(2 * r);
+  }
+  if (std::hypot(cx, cy) <= 1e-9) return false;
+  const double facing = 0.5 * std::atan2(cy, cx);
+  const double r = c.from_clip == lo ? c.match.yaw : -c.match.yaw;
+  return std::abs(0.5 * std::remainder(2 * (r - facing), 2 * std::numbers::pi)) <= 20 * std::numbers::pi / 180;
+}
+
 // Each candidate's in-between frames at its search alignment (the final alignment, once front
 // and back are settled, sets the length that is built).
 std::vector<uint32_t> plannedLengths(const std::vector<ClipSkeletons>& clips,
@@ -54,16 +74,19 @@ std::vector<uint32_t> plannedLengths(const std::vector<ClipSkeletons>& clips,
 // Summary of the front/back decisions: how many were decided by the surfaces, how many turned
 // the search's alignment half round, the smallest margin, the largest turn.
 nlohmann::json facingSummary(const nlohmann::json& facing, const MotionGraph& graph) {
-  size_t by_surface = 0;
+  size_t by_surface = 0, by_pair = 0;
   double least_margin = 1e9, largest_turn = 0;
   for (const auto& f : facing) {
     if (!f.contains("yaw_deg")) continue;
     by_surface += f["decided_by"] == "surfaces";
-    if (f.contains("margin_m")) least_margin = std::min(least_margin, f["margin_m"].get<double>());
+    by_pair += f["decided_by"] == "clip pair";
+    if (f["decided_by"] != "clip pair" && f.contains("margin_m"))
+      least_margin = std::min(least_margin, f["margin_m"].get<double>());
   }
   for (const auto& t : graph.transitions)
     largest_turn = std::max(largest_turn, std::abs(t.yaw) * 180 / std::numbers::pi);
   return {{"decided_by_surfaces", by_surface},
+          {"overruled_by_clip_pair", by_pair},
           {"least_margin_m", facing.empty() ? 0.0 : least_margin},
           {"largest_turn_deg", round3(largest_turn)},
           {"transitions", facing}};
@@ -182,16 +205,28 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   // too long; each transition paced by how far apart its poses are, and turned front to front.
   Stopwatch sw_pace;
   const double speed = clipPointSpeedQuantile(clips, 0.99, opt.pacing.sample_rate);
-  const std::vector<uint32_t> planned = plannedLengths(clips, result.transitions, speed, opt.pacing);
+  // The candidates: the search's transitions (local minima), then, as further exits for the
+  // waits, each source frame's cheapest window toward each clip.
+  std::vector<TransitionCandidate> candidates = result.transitions;
+  if (opt.max_wait_s > 0)
+    for (auto& c : rowMinima(result, clips, opt.search))
+      if (agreesWithPairFacing(c, result.transitions)) candidates.push_back(std::move(c));
+  const std::vector<uint32_t> planned = plannedLengths(clips, candidates, speed, opt.pacing);
   const double seconds_pace = sw_pace.seconds();
   Stopwatch sw_density;
   std::vector<char> keep = selectTransitionMask(result.transitions, opt.selection);
   const size_t kept_cheapest = std::count(keep.begin(), keep.end(), 1);
+  keep.resize(candidates.size(), 0);
   ExitDensityResult density;
-  if (opt.max_wait_s > 0) density = densifyExits(graph_clips, result.transitions, planned, opt.max_wait_s, &keep);
+  if (opt.max_wait_s > 0) density = densifyExits(graph_clips, candidates, planned, opt.max_wait_s, &keep);
+  // In the order of (from clip, to clip, from frame, to frame), as the search lists transitions.
   std::vector<TransitionCandidate> selected;
   for (size_t i = 0; i < keep.size(); ++i)
-    if (keep[i]) selected.push_back(result.transitions[i]);
+    if (keep[i]) selected.push_back(candidates[i]);
+  std::stable_sort(selected.begin(), selected.end(), [](const TransitionCandidate& a, const TransitionCandidate& b) {
+    return std::tie(a.from_clip, a.to_clip, a.from_frame, a.to_frame) <
+           std::tie(b.from_clip, b.to_clip, b.from_frame, b.to_frame);
+  });
   const double seconds_density = sw_density.seconds();
   spdlog::info("link: {} of the {} transitions kept ({} the cheapest per clip pair, {} more for waits under {} s)",
                selected.size(), result.transitions.size(), kept_cheapest, density.added, opt.max_wait_s);
@@ -205,6 +240,18 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   for (const auto& c : clips) by_name[c.name] = &c;
   const nlohmann::json facing = resolveHalfTurns(graph, out.string(), by_name, opt.search.match, opt.facing);
   const double seconds_facing = sw_facing.seconds();
+  size_t dropped_facing = 0;
+  {
+    std::vector<Transition> kept;
+    for (size_t t = 0; t < graph.transitions.size(); ++t)
+      if (!facing[t].contains("dropped")) kept.push_back(graph.transitions[t]);
+    dropped_facing = graph.transitions.size() - kept.size();
+    if (dropped_facing) {
+      graph.transitions = std::move(kept);
+      pruneToLargestScc(graph);
+      MUGEN_CHECK(!graph.clips.empty(), "link", "no transitions are left once those facing the wrong way are dropped");
+    }
+  }
   for (Transition& t : graph.transitions) {
     const Skeleton& a = by_name.at(graph.clips[t.from_clip].name)->frames[t.from_frame];
     const Skeleton& b = by_name.at(graph.clips[t.to_clip].name)->frames[t.to_frame];
@@ -288,7 +335,8 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
                       {"transitions_found", result.transitions.size()},
                       {"transitions_kept", selected.size()},
                       {"transitions_kept_cheapest", kept_cheapest},
-                      {"transitions_added_for_waits", density.added}};
+                      {"transitions_added_for_waits", density.added},
+                      {"transitions_dropped_facing", dropped_facing}};
   {
     const WaitSummary& ws = waits;
     const double fps = graph.clips.empty() ? 30.0 : graph.clips[0].fps;
@@ -299,7 +347,7 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
     report["waits"] = {{"median_frames", ws.median_frames}, {"worst_frames", ws.worst_frames},
                        {"median_s", round3(ws.median_frames / fps)}, {"worst_s", round3(ws.worst_frames / fps)},
                        {"frame_clip_pairs", ws.count}, {"planned_pairs_over_max_wait", density.waits_over}};
-    report["pacing"] = {{"clip_point_speed_p99_m_per_frame", round3(speed * 1000) / 1000},
+    report["pacing"] = {{"clip_skeleton_speed_p99_m_per_frame", round3(speed * 1000) / 1000},
                         {"transition_frames", hist}};
   }
   report["facing"] = facingSummary(facing, graph);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 
@@ -19,32 +20,58 @@ double poseTravel(const Skeleton& source, const Skeleton& target, double yaw,
   m.translation = translation;
   const ResampledPair rp = resamplePair(source, target, m, sample_rate);
   if (rp.parts_source.empty()) return -1;
-  double most = 0;
+  double sum = 0;
+  size_t n = 0;
   for (size_t k = 0; k < rp.parts_source.size(); ++k)
-    for (size_t i = 0; i < rp.parts_source[k].size() && i < rp.parts_target[k].size(); ++i)
-      most = std::max(most, static_cast<double>((rp.parts_source[k][i] - rp.parts_target[k][i]).norm()));
-  return most;
+    for (size_t i = 0; i < rp.parts_source[k].size() && i < rp.parts_target[k].size(); ++i, ++n)
+      sum += (rp.parts_source[k][i] - rp.parts_target[k][i]).norm();
+  return n ? sum / n : -1;
 }
+
+namespace {
+
+std::vector<Eigen::Vector3f> sampledPoints(const Skeleton& s) {
+  constexpr size_t kMaxPoints = 256;
+  size_t n = 0;
+  for (const SkeletonPart& p : s.parts) n += p.points.size();
+  const size_t stride = std::max<size_t>(1, (n + kMaxPoints - 1) / kMaxPoints);
+  std::vector<Eigen::Vector3f> out;
+  size_t i = 0;
+  for (const SkeletonPart& p : s.parts)
+    for (const Eigen::Vector3f& q : p.points)
+      if (i++ % stride == 0) out.push_back(q);
+  return out;
+}
+
+double oneWay(const std::vector<Eigen::Vector3f>& from, const std::vector<Eigen::Vector3f>& to) {
+  double sum = 0;
+  for (const auto& p : from) {
+    float best = std::numeric_limits<float>::max();
+    for (const auto& q : to) best = std::min(best, (p - q).squaredNorm());
+    sum += std::sqrt(best);
+  }
+  return sum / static_cast<double>(from.size());
+}
+
+}  // namespace
 
 double clipPointSpeedQuantile(const std::vector<ClipSkeletons>& clips, double quantile, double sample_rate) {
   MUGEN_CHECK(quantile >= 0 && quantile <= 1, "clip point speed", "quantile " << quantile << " outside 0..1");
   std::vector<std::pair<size_t, size_t>> steps;  // (clip, frame): frame -> frame + 1
   for (size_t c = 0; c < clips.size(); ++c)
     for (size_t f = 0; f + 1 < clips[c].frames.size(); ++f) steps.push_back({c, f});
-  std::vector<std::vector<float>> speeds(steps.size());
+  std::vector<double> speeds(steps.size(), -1);
   tbb::parallel_for(size_t{0}, steps.size(), [&](size_t s) {
     const Skeleton& a = clips[steps[s].first].frames[steps[s].second];
     const Skeleton& b = clips[steps[s].first].frames[steps[s].second + 1];
-    if (!a.valid || !b.valid || a.parts.empty() || a.parts.size() != b.parts.size()) return;
-    SkeletonMatch m;
-    m.matched = true;  // the clip's own frames: no alignment
-    const ResampledPair rp = resamplePair(a, b, m, sample_rate);
-    for (size_t k = 0; k < rp.parts_source.size(); ++k)
-      for (size_t i = 0; i < rp.parts_source[k].size() && i < rp.parts_target[k].size(); ++i)
-        speeds[s].push_back((rp.parts_source[k][i] - rp.parts_target[k][i]).norm());
+    if (!a.valid || !b.valid) return;
+    const auto pa = sampledPoints(a), pb = sampledPoints(b);
+    if (pa.empty() || pb.empty()) return;
+    speeds[s] = 0.5 * (oneWay(pa, pb) + oneWay(pb, pa));
   });
-  std::vector<float> all;
-  for (const auto& v : speeds) all.insert(all.end(), v.begin(), v.end());
+  std::vector<double> all;
+  for (double v : speeds)
+    if (v >= 0) all.push_back(v);
   if (all.empty()) return 0;
   const size_t k = std::min(all.size() - 1, static_cast<size_t>(std::floor(quantile * (all.size() - 1))));
   std::nth_element(all.begin(), all.begin() + k, all.end());

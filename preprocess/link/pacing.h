@@ -1,9 +1,12 @@
 // How long a transition takes. A transition carries every skeleton point from the source pose to
 // the aligned target pose; played in f in-between frames with the smoothstep timing of the
-// transition clips (docs/transitions.md), its fastest step is 1.5 / (f + 1) of the way, so a
-// point that travels D moves at most 1.5 D / (f + 1) per frame. The length is the fewest frames
-// that keep that under `pop` times the clips' own fast speed (their 99th percentile of per-frame
-// point speed), between a least and a most: near poses join quickly, far ones take their time.
+// transition clips (docs/transitions.md), its fastest step is 1.5 / (f + 1) of the way, so the
+// skeleton, whose points travel D on average, moves about 1.5 D / (f + 1) in that frame. The
+// length is the fewest frames that keep that under `pop` times the clips' own fast speed (the
+// 99th percentile over their frames of the skeleton's per-frame speed), between a least and a
+// most: near poses join quickly, far ones take their time. A frame's speed is measured as
+// playback measures it: the mean distance from each point of one frame's skeleton to the nearest
+// point of the next's, both ways.
 #pragma once
 
 #include <vector>
@@ -22,14 +25,15 @@ struct PacingOptions {
   double sample_rate = 4;  // Eq. 6's R for the point correspondence, as in linking
 };
 
-// Per-frame speed (metres per frame) of the skeleton points of each clip between consecutive
-// frames with equal part counts (points paired by the part correspondence, as a transition pairs
-// them), all clips together: its `quantile` (0..1). 0 when no consecutive frames pair up.
+// The skeleton's per-frame speed (metres per frame: the mean nearest-point distance between
+// consecutive frames' skeletons, both ways, at most 256 points each, evenly over the parts' points)
+// over every step of every clip: its `quantile` (0..1). 0 when no clip has two valid frames.
 double clipPointSpeedQuantile(const std::vector<ClipSkeletons>& clips, double quantile, double sample_rate);
 
-// The farthest any skeleton point travels from the source pose to the target pose aligned by
-// (yaw, translation): p_source = R_z(yaw) p_target + translation. Negative when the skeletons
-// cannot be paired (invalid or different part counts).
+// How far the skeleton points travel on average from the source pose to the target pose aligned
+// by (yaw, translation), p_source = R_z(yaw) p_target + translation, points paired as the
+// transition pairs them. Negative when the skeletons cannot be paired (invalid or different part
+// counts).
 double poseTravel(const Skeleton& source, const Skeleton& target, double yaw,
                   const Eigen::Vector3d& translation, double sample_rate);
 

@@ -281,6 +281,39 @@ SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const Se
   return res;
 }
 
+std::vector<TransitionCandidate> rowMinima(const SearchResult& res, const std::vector<ClipSkeletons>& clips,
+                                           const SearchParams& params) {
+  const float T = static_cast<float>(params.threshold);
+  std::vector<TransitionCandidate> out;
+  for (const PairResult& p : res.pairs) {
+    std::vector<uint8_t> is_transition(static_cast<size_t>(p.rows) * p.cols, 0);
+    for (int t : p.transitions)
+      is_transition[static_cast<size_t>(res.transitions[t].from_frame) * p.cols + res.transitions[t].to_frame] = 1;
+    for (int i = 0; i < p.rows; ++i) {
+      int best = -1;
+      for (int j = 0; j < p.cols; ++j) {
+        const float w = p.windowAt(i, j);
+        if (p.excluded(i, j) || !(w <= T)) continue;
+        if (best < 0 || w < p.windowAt(i, best)) best = j;
+      }
+      if (best < 0 || is_transition[static_cast<size_t>(i) * p.cols + best]) continue;
+      TransitionCandidate c;
+      c.from_clip = p.from_clip;
+      c.from_frame = static_cast<uint32_t>(i);
+      c.to_clip = p.to_clip;
+      c.to_frame = static_cast<uint32_t>(best);
+      c.cost = p.windowAt(i, best);
+      out.push_back(c);
+    }
+  }
+  tbb::parallel_for(size_t{0}, out.size(), [&](size_t k) {
+    TransitionCandidate& c = out[k];
+    c.match = matchSkeletons(prepareForMatch(clips[c.from_clip].frames[c.from_frame], params.match),
+                             prepareForMatch(clips[c.to_clip].frames[c.to_frame], params.match), params.match);
+  });
+  return out;
+}
+
 double bruteForceWindowCost(const ClipSkeletons& a, const ClipSkeletons& b, int i, int j,
                             const SearchParams& params, double step) {
   const Resolved R = resolve(params);

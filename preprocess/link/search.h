@@ -105,6 +105,12 @@ size_t searchWorkUnits(const std::vector<ClipSkeletons>& clips);
 SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const SearchParams& params,
                                const ProgressFn& progress = {});
 
+// Further exits for a visitor (densifyExits): per ordered clip pair and source frame, the target
+// frame of the cheapest window under the threshold, where that pair is not already one of the
+// transitions (local minima). Sorted like the transitions; the centre pair matched as theirs.
+std::vector<TransitionCandidate> rowMinima(const SearchResult& result, const std::vector<ClipSkeletons>& clips,
+                                           const SearchParams& params);
+
 // The brute-force baseline for one window (benchmarks, tests): every pair matched anew with
 // yaw steps of `step` radians and no refinement; returns the window cost in metres per point, or
 // kNoMatch.

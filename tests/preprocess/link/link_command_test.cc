@@ -84,7 +84,7 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
   EXPECT_EQ(report["search"]["frame_pairs"], 4 * 900);
   EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
   EXPECT_TRUE(report["transitionable"].contains("mean_percent"));
-  EXPECT_GT(report["pacing"]["clip_point_speed_p99_m_per_frame"].get<double>(), 0);
+  EXPECT_GT(report["pacing"]["clip_skeleton_speed_p99_m_per_frame"].get<double>(), 0);
   EXPECT_EQ(report["facing"]["transitions"].size(), g.transitions.size());
   EXPECT_EQ(report["waits"]["worst_frames"].get<int>() >= 0, true);
 }

@@ -40,7 +40,7 @@ TEST(LinkPacing, TravelAndClipSpeedAreMeasuredOnTheSkeletons) {
   const Skeleton b = test::turned(a, 0.5);
   EXPECT_LT(poseTravel(a, b, -0.5, Eigen::Vector3d::Zero(), 4), 1e-4);
   // Unaligned, the points away from the vertical through the origin move.
-  EXPECT_GT(poseTravel(a, b, 0, Eigen::Vector3d::Zero(), 4), 0.05);
+  EXPECT_GT(poseTravel(a, b, 0, Eigen::Vector3d::Zero(), 4), 0.03);
   Skeleton other = a;
   other.parts.pop_back();
   EXPECT_LT(poseTravel(a, other, 0, Eigen::Vector3d::Zero(), 4), 0);
