@@ -58,7 +58,10 @@ std::string shellQuote(const std::string& s) {
 
 std::string shellLine(const std::vector<std::string>& argv) {
   std::string o;
-  for (const auto& a : argv) o += (o.empty() ? "" : " ") + shellQuote(a);
+  for (const auto& a : argv) {
+    if (!o.empty()) o += ' ';
+    o += shellQuote(a);
+  }
   return o;
 }
 
