@@ -41,7 +41,15 @@ Playback::Playback(const PlaybackOptions& options) : options_(options) {
   }
   po.weights = options.config.weights;
   po.seed = options.config.seed;
-  player_ = std::make_unique<Player>(graph_, po);
+  po.min_segment_s = options.config.min_segment_s;
+  try {
+    player_ = std::make_unique<Player>(graph_, po);
+  } catch (const Error& e) {
+    // Name the config file with the field it rejects (player.weights.NAME, ...).
+    if (options.config.source.empty() || e.where().rfind("player.", 0) != 0) throw;
+    throw Error(options.config.source + ": " + e.where(), e.why());
+  }
+  experience_ = std::make_unique<Experience>(graph_);
   clock_ = std::make_unique<ContentClock>(fps_, options.config.display_hz);
   log_ = options.event_log_path.empty() ? std::make_unique<EventLog>()
                                         : std::make_unique<EventLog>(options.event_log_path);
@@ -55,12 +63,14 @@ Playback::Playback(const PlaybackOptions& options) : options_(options) {
     rs.screen = options.config.screen;
     rs.near_m = options.config.near_m;
     rs.far_m = options.config.far_m;
+    rs.relight = options.config.relight;
     renderer_ = std::make_unique<Renderer>(rs);
   }
   a_ = player_->current();
   b_ = player_->advance();
   frame_a_ = fetch(a_);
   frame_b_ = fetch(b_);
+  experience_->add(a_, &frame_a_->skeleton);
   startup_s_ = sw.seconds();
   log_->write(0, "start", {{"graph", options.graph_dir},
                            {"mode", playModeName(po.mode)},
@@ -104,6 +114,7 @@ int32_t Playback::requestMotion(const std::string& clip, const std::string& why)
 void Playback::advanceContent() {
   a_ = b_;
   frame_a_ = frame_b_;
+  experience_->add(a_, &frame_a_->skeleton);
   b_ = player_->advance();
   for (const PlayerEvent& e : player_->takeEvents()) {
     const double t = display_.content_time_s;
@@ -189,7 +200,8 @@ nlohmann::json Playback::report() const {
                      {"bytes", cache_->bytesCached()},
                      {"hits", cache_->hits()},
                      {"misses", cache_->misses()}}},
-          {"resident_bytes", residentBytes()}};
+          {"resident_bytes", residentBytes()},
+          {"experience", experience_->report()}};
 }
 
 }  // namespace mugen::runtime

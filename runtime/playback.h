@@ -13,6 +13,7 @@
 #include "core/image.h"
 #include "runtime/event_log.h"
 #include "runtime/player/content_clock.h"
+#include "runtime/player/experience.h"
 #include "runtime/player/player.h"
 #include "runtime/render/renderer.h"
 #include "runtime/runtime_config.h"
@@ -78,6 +79,7 @@ class Playback {
   size_t script_next_ = 0;
   double startup_s_ = 0;
   double fps_ = 30;
+  std::unique_ptr<Experience> experience_;
   // Statistics for the report.
   std::vector<uint64_t> clip_frames_shown_;
   uint64_t transitions_taken_ = 0, clips_removed_ = 0, requests_ = 0;

@@ -17,7 +17,9 @@
 #include "runtime/input/hid_source.h"
 #include "runtime/input/record_command.h"
 #include "runtime/input/replay.h"
+#include "runtime/player/wait_survey.h"
 #include "runtime/touch/interaction.h"
+#include "runtime/touch/touch_script.h"
 
 namespace mugen::runtime {
 
@@ -88,8 +90,9 @@ int play(const Args& a) {
   po.config = a.config.empty() ? RuntimeConfig::defaults() : RuntimeConfig::load(a.config);
   po.stereo = parseStereoMode(a.stereo);
   po.mode = a.mode;
-  MUGEN_CHECK(a.display == "headless" || a.display == "window", "--display",
-              "unknown display '" << a.display << "' (window, headless)");
+  MUGEN_CHECK(a.display == "headless" || a.display == "window" || a.display == "none", "--display",
+              "unknown display '" << a.display << "' (window, headless, none)");
+  po.render = a.display != "none";
   // Touch input: the config's "input" and "touch" sections (docs/input.md).
   std::unique_ptr<touch::Interaction> interaction;
   if (a.input != "none") {
@@ -121,7 +124,9 @@ int play(const Args& a) {
 
   std::unique_ptr<gl::Context> ctx;
   gl::WindowContext* window = nullptr;
-  if (a.display == "headless") {
+  if (a.display == "none") {
+    // Player and streaming only: for long surveys of what would be shown.
+  } else if (a.display == "headless") {
     ctx = std::make_unique<gl::EglOffscreenContext>();
   } else {
     gl::WindowOptions wo;
@@ -132,13 +137,13 @@ int play(const Args& a) {
     window = w.get();
     ctx = std::move(w);
   }
-  ctx->makeCurrent();
+  if (ctx) ctx->makeCurrent();
 
   Playback playback(po);
   const uint64_t frames =
-      a.frames ? a.frames : (a.display == "headless" ? static_cast<uint64_t>(po.config.display_hz * 10) : 0);
+      a.frames ? a.frames : (a.display != "window" ? static_cast<uint64_t>(po.config.display_hz * 10) : 0);
   std::unique_ptr<VideoWriter> video;
-  if (!a.out.empty() && !a.no_video && haveFfmpeg())
+  if (!a.out.empty() && po.render && !a.no_video && haveFfmpeg())
     video = std::make_unique<VideoWriter>((std::filesystem::path(a.out) / "performance.mp4").string(),
                                           playback.renderer()->outputWidth(),
                                           playback.renderer()->outputHeight(), po.config.display_hz);
@@ -163,7 +168,7 @@ int play(const Args& a) {
       window->pollEvents();
       if (window->shouldClose()) break;
     }
-    if (!a.out.empty()) {
+    if (!a.out.empty() && po.render) {
       const Image img = playback.readImage();
       if (video) video->write(img);
       if (a.png_every > 0 && d.index % static_cast<uint64_t>(a.png_every) == 0) {
@@ -180,12 +185,97 @@ int play(const Args& a) {
   report["display"] = a.display;
   report["stereo"] = a.stereo;
   if (interaction) report["input"] = interaction->report();
-  report["output_size"] = {playback.renderer()->outputWidth(), playback.renderer()->outputHeight()};
+  if (po.render)
+    report["output_size"] = {playback.renderer()->outputWidth(), playback.renderer()->outputHeight()};
   writeReport(a.report, report);
   spdlog::info("played {} display frames, {} transitions, mean frame {:.1f} ms",
                report["display_frames"].get<uint64_t>(), report["transitions_taken"].get<uint64_t>(),
                report["frame_ms_mean"].get<double>());
   return 0;
+}
+
+// `wait-survey`: requests at random moments, timed until the requested motion plays.
+void addWaitSurveyCommand(CLI::App& app) {
+  struct SurveyArgs {
+    std::string graph_dir, config, mode = "interactive", report;
+    WaitSurveyOptions survey;
+  };
+  auto a = std::make_shared<SurveyArgs>();
+  CLI::App* c = app.add_subcommand(
+      "wait-survey", "request other motions at seeded random moments and time each until it plays");
+  c->add_option("graph_dir", a->graph_dir, "motion graph folder")->required();
+  c->add_option("--config", a->config, "runtime config (its player section)");
+  c->add_option("--mode", a->mode, "loop, random or interactive")->capture_default_str();
+  c->add_option("--requests", a->survey.requests, "how many requests")->capture_default_str();
+  c->add_option("--seed", a->survey.seed, "seed of the moments and targets")->capture_default_str();
+  c->add_option("--max-gap", a->survey.max_gap_s, "seconds of playback between requests, at most")
+      ->capture_default_str();
+  c->add_option("--report", a->report, "write a JSON summary here");
+  c->callback([a] {
+    const int rc = runMain("runtime", [a] {
+      const RuntimeConfig cfg = a->config.empty() ? RuntimeConfig::defaults() : RuntimeConfig::load(a->config);
+      const MotionGraph g = MotionGraph::load((std::filesystem::path(a->graph_dir) / "graph.json").string());
+      PlayerOptions po;
+      po.mode = parsePlayMode(a->mode);
+      po.start_clip = g.clipIndex(cfg.start_clip) >= 0 ? cfg.start_clip : "";
+      po.weights = cfg.weights;
+      po.seed = cfg.seed;
+      po.min_segment_s = cfg.min_segment_s;
+      const WaitSurvey s = surveyRequestWaits(g, po, a->survey);
+      std::printf("%zu requests served (%zu unreachable): wait median %.3f s, mean %.3f s, worst %.3f s; "
+                  "%zu differ from the graph's prediction\n",
+                  s.waits_s.size(), s.unreachable, s.median_s, s.mean_s, s.worst_s, s.mismatches);
+      nlohmann::json r = s.json();
+      r["graph"] = a->graph_dir;
+      r["mode"] = a->mode;
+      writeReport(a->report, r);
+      return s.mismatches == 0 ? 0 : 1;
+    });
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+// `touch-script`: a Hydra recording whose tip touches the named parts at the given times.
+void addTouchScriptCommand(CLI::App& app) {
+  struct ScriptArgs {
+    std::string graph_dir, config, out, report;
+    std::vector<std::string> touches;
+  };
+  auto a = std::make_shared<ScriptArgs>();
+  CLI::App* c = app.add_subcommand(
+      "touch-script", "write a stylus recording that touches the performer's parts at given times");
+  c->add_option("graph_dir", a->graph_dir, "motion graph folder")->required();
+  c->add_option("--config", a->config, "runtime config with player, input and touch sections")->required();
+  c->add_option("--touch", a->touches, "PART@SECONDS, e.g. right_arm@5 (repeat, in order)")->required();
+  c->add_option("--out", a->out, "recording to write (docs/input.md)")->required();
+  c->add_option("--report", a->report, "write a JSON summary here");
+  c->callback([a] {
+    const int rc = runMain("runtime", [a] {
+      std::vector<touch::TouchTarget> targets;
+      for (const std::string& t : a->touches) {
+        const size_t at = t.find('@');
+        MUGEN_CHECK(at != std::string::npos && at > 0, "--touch " + t, "expected PART@SECONDS");
+        try {
+          targets.push_back({t.substr(0, at), std::stod(t.substr(at + 1))});
+        } catch (const std::exception&) {
+          throw Error("--touch " + t, "the time after '@' is not a number of seconds");
+        }
+      }
+      PlaybackOptions po;
+      po.graph_dir = a->graph_dir;
+      po.config = RuntimeConfig::load(a->config);
+      const touch::TouchScript s = touch::scriptTouches(po, input::loadInteractionConfig(a->config), targets);
+      input::writeRecording(a->out, s.recording);
+      nlohmann::json touched = nlohmann::json::array();
+      for (const touch::TouchRecord& r : s.touches) {
+        touched.push_back({{"t_s", r.t_s}, {"part", r.part}, {"clip", r.clip}});
+        spdlog::info("the path touches {} at {:.2f} s{}", r.part, r.t_s, r.clip.empty() ? "" : " -> " + r.clip);
+      }
+      writeReport(a->report, {{"out", a->out}, {"reports", s.recording.reports.size()}, {"touches", touched}});
+      return 0;
+    });
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
 }
 
 }  // namespace
@@ -197,8 +287,8 @@ int programMain(int argc, char** argv) {
   Args a;
   app.add_option("graph_dir", a.graph_dir, "motion graph folder (graph.json + clips)");
   app.add_option("--config", a.config, "runtime config (JSON: display, screen, head, player)");
-  app.add_option("--display", a.display, "window or headless (EGL, no X server)")
-      ->check(CLI::IsMember({"window", "headless"}));
+  app.add_option("--display", a.display, "window, headless (EGL, no X server) or none (no rendering)")
+      ->check(CLI::IsMember({"window", "headless", "none"}));
   app.add_option("--stereo", a.stereo, "mono, side-by-side, top-bottom, anaglyph, quad-buffer");
   app.add_option("--mode", a.mode, "loop, random or interactive (default: the config's)");
   app.add_option("--frames", a.frames, "display frames to play (0: until closed; headless: 10 s)");
@@ -208,6 +298,8 @@ int programMain(int argc, char** argv) {
   app.add_option("--input", a.input, "none, hid or replay:FILE");
   app.add_option("--report", a.report, "write a JSON summary here");
   input::addRecordInputCommand(app);
+  addWaitSurveyCommand(app);
+  addTouchScriptCommand(app);
   CLI11_PARSE(app, argc, argv);
   if (app.get_subcommands().size() > 0) return 0;  // a subcommand ran in its callback
   return runMain("runtime", [&] {

@@ -71,8 +71,26 @@ RuntimeConfig RuntimeConfig::load(const std::string& path) {
       c.mode = p.value("mode", c.mode);
       c.start_clip = p.value("start_clip", c.start_clip);
       c.seed = p.value("seed", c.seed);
-      if (p.contains("weights"))
-        for (auto& [k, v] : p["weights"].items()) c.weights[k] = v.get<double>();
+      if (p.contains("min_segment_s")) {
+        MUGEN_CHECK(p["min_segment_s"].is_number(), field("player.min_segment_s"), "must be a number of seconds");
+        c.min_segment_s = p["min_segment_s"].get<double>();
+        MUGEN_CHECK(c.min_segment_s >= 0 && c.min_segment_s < 3600, field("player.min_segment_s"),
+                    c.min_segment_s << " s is out of range [0, 3600)");
+      }
+      if (p.contains("weights")) {
+        MUGEN_CHECK(p["weights"].is_object(), field("player.weights"), "must be an object {clip: weight}");
+        for (auto& [k, v] : p["weights"].items()) {
+          MUGEN_CHECK(v.is_number() && v.get<double>() >= 0, field("player.weights." + k),
+                      "a weight must be a number >= 0");
+          c.weights[k] = v.get<double>();
+        }
+      }
+    }
+    if (j.contains("render")) {
+      const std::string lighting = j["render"].value("lighting", std::string("captured"));
+      MUGEN_CHECK(lighting == "captured" || lighting == "relit", field("render.lighting"),
+                  "unknown lighting '" << lighting << "' (captured, relit)");
+      c.relight = lighting == "relit";
     }
     c.cache_frames = j.value("cache_frames", c.cache_frames);
     if (j.contains("script"))
@@ -81,6 +99,7 @@ RuntimeConfig RuntimeConfig::load(const std::string& path) {
     throw Error(path, std::string("bad runtime config: ") + e.what());
   }
   c.screen.validate(field("screen"));
+  c.source = path;
   return c;
 }
 

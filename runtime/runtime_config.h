@@ -31,9 +31,12 @@ struct RuntimeConfig {
   std::string start_clip;
   std::map<std::string, double> weights;
   uint64_t seed = 1;
+  double min_segment_s = 1.5;  // random mode: shortest stay in a clip
+  bool relight = false;        // render.lighting "relit": shade the captured colours again
 
   size_t cache_frames = 96;  // decoded frames kept in memory
   std::vector<ScriptedRequest> script;
+  std::string source;  // the file it was loaded from (for errors naming its fields); empty: defaults
 
   // Default values with the screen fitted to a life-size performer 3 m in front of the viewer.
   static RuntimeConfig defaults();

@@ -1,6 +1,7 @@
 #include "runtime/player/player.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "core/error.h"
@@ -38,6 +39,12 @@ Eigen::Isometry3d sourceFromTarget(const Transition& t) {
 Player::Player(const MotionGraph& graph, PlayerOptions options)
     : graph_(graph), options_(std::move(options)), rng_(options_.seed) {
   MUGEN_CHECK(!graph_.clips.empty(), "graph", "the motion graph has no clips");
+  MUGEN_CHECK(options_.min_segment_s >= 0 && std::isfinite(options_.min_segment_s), "player.min_segment_s",
+              "must be a finite number of seconds >= 0, not " << options_.min_segment_s);
+  for (const auto& [name, w] : options_.weights) {
+    MUGEN_CHECK(graph_.clipIndex(name) >= 0, "player.weights." + name, "the graph has no clip '" << name << "'");
+    MUGEN_CHECK(w >= 0 && std::isfinite(w), "player.weights." + name, "weight " << w << " must be >= 0");
+  }
   removed_.assign(graph_.clips.size(), false);
   out_ = transitionsByFrame(graph_);
   recompute();
@@ -60,12 +67,22 @@ Player::Player(const MotionGraph& graph, PlayerOptions options)
     MUGEN_CHECK(has_loop, "clip " + graph_.clips[home_clip_].name,
                 "loop mode needs a loop transition from this clip to itself; the graph has none");
   }
+  frame_shown_.resize(graph_.clips.size());
+  for (size_t c = 0; c < graph_.clips.size(); ++c) frame_shown_[c].assign(graph_.clips[c].frames, 0);
+  clip_shown_.assign(graph_.clips.size(), 0);
+  transition_taken_.assign(graph_.transitions.size(), 0);
   current_.clip = home_clip_;
   current_.frame = static_cast<uint32_t>(it - alive.begin());
+  markShown();
 }
 
 void Player::recompute() {
   paths_ = computeGraphPaths(graph_, removed_);
+  // Fresh again once every playable frame could have been shown since.
+  fresh_horizon_ = 1;
+  for (const auto& a : paths_.alive)
+    for (uint8_t x : a) fresh_horizon_ += x;
+  plan_ = -1;
 }
 
 bool Player::canContinue() const {
@@ -154,54 +171,119 @@ int Player::chooseTransition() {
       }
       return fastestTo(h);
     }
-    case PlayMode::kRandom: {
-      // Draw the next motion among the clips reachable from here (and the current one, when
-      // playback can go on in it), by weight.
-      std::vector<int> motions;
-      for (int t : options) {
-        const int d = graph_.transitions[t].to_clip;
-        if (std::find(motions.begin(), motions.end(), d) == motions.end()) motions.push_back(d);
-      }
-      if (cont && std::find(motions.begin(), motions.end(), c) == motions.end()) motions.push_back(c);
-      std::vector<double> w;
-      for (int d : motions) {
-        const auto it = options_.weights.find(graph_.clips[d].name);
-        w.push_back(it == options_.weights.end() ? 1.0 : std::max(0.0, it->second));
-      }
-      double total = 0;
-      for (double x : w) total += x;
-      int pick = motions.front();
-      if (total > 0) {
-        std::uniform_real_distribution<double> u(0.0, total);
-        double r = u(rng_);
-        for (size_t i = 0; i < motions.size(); ++i) {
-          if (r < w[i]) {
-            pick = motions[i];
-            break;
-          }
-          r -= w[i];
-        }
-      }
-      if (pick == c && cont) return -1;
-      // Cheapest (lowest cost) transition to the drawn motion.
-      int best = -1;
-      double best_cost = std::numeric_limits<double>::max();
-      for (int t : options) {
-        const Transition& tr = graph_.transitions[t];
-        if (tr.to_clip == pick && tr.cost < best_cost) {
-          best_cost = tr.cost;
-          best = t;
-        }
-      }
-      return best >= 0 ? best : options.front();
-    }
+    case PlayMode::kRandom: return chooseRandom(options, cont);
   }
   return -1;
+}
+
+bool Player::usable(int t) const {
+  const Transition& tr = graph_.transitions[t];
+  return !removed_[tr.from_clip] && !removed_[tr.to_clip] && paths_.alive[tr.to_clip][tr.to_frame];
+}
+
+bool Player::planValid(int t) const {
+  if (t < 0 || !usable(t)) return false;
+  const Transition& tr = graph_.transitions[t];
+  return tr.from_clip == current_.clip && tr.from_frame >= current_.frame;
+}
+
+int Player::chooseRandom(const std::vector<int>& options, bool cont) {
+  if (!planValid(plan_)) plan_ = planExit();
+  if (plan_ >= 0 && graph_.transitions[plan_].from_frame == current_.frame) return plan_;
+  if (cont || options.empty()) return -1;
+  return options.front();  // not reached: a valid plan lies ahead whenever the frame is alive
+}
+
+// Fresh frames the candidate shows (the rest of this segment and the start of the target's),
+// the time since its clip and the transition were last seen, its weight, and the share of
+// captured frames it keeps: all favour it. A self-transition counts its clip as just seen.
+double Player::planScore(int t, uint32_t segment_frames) const {
+  const Transition& tr = graph_.transitions[t];
+  const int c = current_.clip;
+  const int d = tr.to_clip;
+  auto fresh = [&](int clip, uint32_t g) {
+    const uint64_t s = frame_shown_[clip][g];
+    return s == 0 || step_ + 1 - s > fresh_horizon_;
+  };
+  double fresh_frames = 0;
+  for (uint32_t g = current_.frame + 1; g <= tr.from_frame; ++g) fresh_frames += fresh(c, g);
+  const auto& alive = paths_.alive[d];
+  for (uint32_t g = tr.to_frame; g < tr.to_frame + segment_frames && g < alive.size() && alive[g]; ++g)
+    fresh_frames += fresh(d, g);
+  const double fps = graph_.clips[c].fps;
+  auto recency = [&](uint64_t shown, double tau_s) {
+    if (shown == 0) return 1.0;
+    const double age = static_cast<double>(step_ + 1 - shown) / fps;
+    return 0.05 + 0.95 * (1.0 - std::exp(-age / tau_s));
+  };
+  const double clip_factor = d == c ? 0.05 : recency(clip_shown_[d], 5.0);
+  const double transition_factor = recency(transition_taken_[t], 30.0);
+  const auto w = options_.weights.find(graph_.clips[d].name);
+  const double weight = w == options_.weights.end() ? 1.0 : std::max(0.0, w->second);
+  const double captured = static_cast<double>(segment_frames) / (segment_frames + tr.length);
+  return weight * clip_factor * transition_factor * (1.0 + fresh_frames) * captured;
+}
+
+int Player::planExit() {
+  const int c = current_.clip;
+  const uint32_t f = current_.frame;
+  if (c < 0) return -1;
+  const double fps = graph_.clips[c].fps;
+  const auto min_frames = static_cast<uint32_t>(std::max(1.0, std::round(options_.min_segment_s * fps)));
+  // The segment ends once min_frames of it have played, or at the last way out.
+  std::vector<int> exits;
+  uint32_t last_exit = 0;
+  for (uint32_t g = f; g < graph_.clips[c].frames; ++g)
+    for (int t : out_[c][g])
+      if (usable(t)) {
+        exits.push_back(t);
+        last_exit = g;
+      }
+  if (exits.empty()) return -1;
+  const uint64_t to_play = segment_played_ >= min_frames ? 0 : min_frames - segment_played_;
+  const auto earliest = static_cast<uint32_t>(std::min<uint64_t>(f + to_play, last_exit));
+  auto weightOf = [&](int t) {
+    const auto w = options_.weights.find(graph_.clips[graph_.transitions[t].to_clip].name);
+    return w == options_.weights.end() ? 1.0 : w->second;
+  };
+  // Candidates: the exits past the earliest frame; never the transition just taken, nor one
+  // into a clip of weight 0, while another exists.
+  std::vector<int> candidates;
+  for (int pass = 0; pass < 3 && candidates.empty(); ++pass)
+    for (int t : exits) {
+      if (graph_.transitions[t].from_frame < earliest) continue;
+      if (pass < 2 && t == last_transition_) continue;
+      if (pass < 1 && weightOf(t) <= 0) continue;
+      candidates.push_back(t);
+    }
+  std::vector<double> scores;
+  double total = 0;
+  for (int t : candidates) {
+    const double s = std::pow(planScore(t, min_frames), 2.0);
+    scores.push_back(s);
+    total += s;
+  }
+  if (!(total > 0)) return candidates.front();
+  double r = std::uniform_real_distribution<double>(0.0, total)(rng_);
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    if (r < scores[i]) return candidates[i];
+    r -= scores[i];
+  }
+  return candidates.back();
+}
+
+void Player::markShown() {
+  if (current_.clip < 0) return;
+  frame_shown_[current_.clip][current_.frame] = step_ + 1;
+  ++segment_played_;
+  clip_shown_[current_.clip] = step_ + 1;
 }
 
 void Player::enterTransition(int t) {
   const Transition& tr = graph_.transitions[t];
   events_.push_back({PlayerEvent::Kind::kTransition, step_, tr.to_clip, t, -1});
+  transition_taken_[t] = step_ + 1;
+  last_transition_ = t;
   if (tr.length == 0) {
     current_.world_from_content = current_.world_from_content * sourceFromTarget(tr);
     enterClip(tr.to_clip, tr.to_frame);
@@ -213,9 +295,17 @@ void Player::enterTransition(int t) {
 }
 
 void Player::enterClip(int clip, uint32_t frame) {
+  // A self-transition keeps the segment going (the motion goes on); any other move starts one.
+  const bool step_on = current_.transition < 0 && clip == current_.clip &&
+                       (frame == current_.frame + 1 || frame == current_.frame);
+  const int from = current_.transition >= 0 ? graph_.transitions[current_.transition].from_clip : current_.clip;
+  if (!step_on) plan_ = -1;
+  if (from != clip) segment_played_ = 0;
+  const bool shown_again = step_on && frame == current_.frame;
   current_.clip = clip;
   current_.transition = -1;
   current_.frame = frame;
+  if (!shown_again) markShown();
   if (request_ && *request_ == clip) {
     events_.push_back({PlayerEvent::Kind::kRequestServed, step_, clip, -1,
                        static_cast<int32_t>(step_ - request_step_)});

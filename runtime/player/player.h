@@ -1,7 +1,8 @@
 // The player walks a motion graph one content frame at a time: clip frames, then a transition's
 // in-between frames, then the target clip from its entry frame. Three modes:
 //   loop        — one clip, closed by its loop transition;
-//   random      — at each opportunity the next motion is drawn by weight;
+//   random      — a director: each clip plays at least a minimum segment, then leaves by a way
+//                 out drawn by weight, favouring frames, clips and transitions not seen lately;
 //   interactive — plays the current motion; a request to switch takes the earliest path.
 // It only ever chooses moves that keep an endless path ahead (core/graph_paths.h), so playback
 // never dead-ends. It knows nothing of rendering or files: the renderer asks it what to show.
@@ -29,6 +30,8 @@ struct PlayerOptions {
   std::string start_clip;                 // empty: the first clip
   std::map<std::string, double> weights;  // random mode; missing clips weigh 1
   uint64_t seed = 1;
+  // Random mode: once in a clip, play at least this long (or up to its last way out).
+  double min_segment_s = 1.5;
 };
 
 // What to display for one content frame.
@@ -72,6 +75,12 @@ class Player {
 
  private:
   int chooseTransition();  // -1: continue in the clip
+  int chooseRandom(const std::vector<int>& options, bool cont);
+  int planExit();          // random mode: the transition that ends this clip's segment
+  bool planValid(int t) const;
+  bool usable(int t) const;  // neither end removed, target alive
+  double planScore(int t, uint32_t segment_frames) const;
+  void markShown();
   bool canContinue() const;
   void enterTransition(int t);
   void enterClip(int clip, uint32_t frame);
@@ -89,6 +98,13 @@ class Player {
   uint64_t request_step_ = 0;
   uint64_t step_ = 0;
   std::vector<PlayerEvent> events_;
+  // The random-mode director's memory: when each frame, clip and transition was last shown or
+  // taken (step + 1; 0: never), the planned exit of the current segment and where it began.
+  std::vector<std::vector<uint64_t>> frame_shown_;
+  std::vector<uint64_t> clip_shown_, transition_taken_;
+  int plan_ = -1, last_transition_ = -1;
+  uint64_t segment_played_ = 0;  // frames of this clip shown since it was entered from another
+  uint64_t fresh_horizon_ = 1;  // a frame not shown for this many steps counts as fresh
 };
 
 }  // namespace mugen::runtime

@@ -37,6 +37,7 @@ in vec3 v_color;
 in vec3 v_world;
 uniform int u_kind;        // 0 avatar, 1 floor, 2 shadow
 uniform vec3 u_light_dir;  // toward the light
+uniform int u_relight;     // 0: captured colour as is
 out vec4 o_color;
 void main() {
   if (u_kind == 2) { o_color = vec4(0.0, 0.0, 0.0, 0.45); return; }
@@ -47,6 +48,7 @@ void main() {
     o_color = vec4(vec3(0.22 + 0.06 * c) * (0.4 + 0.6 * fade), 1.0);
     return;
   }
+  if (u_relight == 0) { o_color = vec4(v_color, 1.0); return; }
   vec3 n = normalize(v_normal);
   float diffuse = max(dot(n, u_light_dir), 0.0);
   float fill = 0.5 + 0.5 * n.z;  // sky-ish hemisphere fill
@@ -137,6 +139,7 @@ struct Renderer::Impl {
     scene.set("u_world_from_model", model);
     scene.set("u_shadow", Eigen::Matrix4f(Eigen::Matrix4f::Identity()));
     scene.set("u_kind", 0);
+    scene.set("u_relight", settings.relight ? 1 : 0);
     mesh.draw();
     gl::checkError("runtime scene");
   }

@@ -1,5 +1,5 @@
-// The runtime's renderer: the avatar's reconstructed mesh with its vertex colours and simple
-// lighting, life-size (metres to metres), on a floor with the avatar's shadow, seen through an
+// The runtime's renderer: the avatar's reconstructed mesh with its vertex colours as the cameras
+// captured them (optionally relit by a key light and a sky fill), life-size (metres to metres), on a floor with the avatar's shadow, seen through an
 // off-axis stereo view per eye, composed into mono / side-by-side / top-bottom / anaglyph.
 // Between two content frames it cross-dissolves (the meshes of consecutive frames do not share
 // connectivity), so 30 fps content plays smoothly at 90 Hz. Needs a current GL 4.1+ context.
@@ -26,6 +26,9 @@ struct RenderSettings {
   double near_m = 0.05, far_m = 50;
   Eigen::Vector3f background = {0.08f, 0.08f, 0.1f};
   bool floor = true;
+  // false: vertex colours shown as captured (they already hold the studio's light and shade);
+  // true: multiplied by a key light, a sky fill and ambient, for colours captured flat.
+  bool relight = false;
 };
 
 class Renderer {

@@ -227,6 +227,47 @@ TEST(Playback, BadGraphsAreClearErrors) {
   }
 }
 
+TEST(Playback, BadDirectorConfigNamesTheFileAndField) {
+  test::TempDir dir;
+  const std::string cfg = dir.str("runtime.json");
+  std::ofstream(cfg) << R"({"player": {"mode": "random", "min_segment_s": -0.5}})";
+  try {
+    RuntimeConfig::load(cfg);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where(), cfg + ": player.min_segment_s");
+  }
+  std::ofstream(cfg) << R"({"player": {"weights": {"motion0": 1, "dance": 3}}, "render": {"lighting": "relit"}})";
+  PlaybackOptions po;
+  po.render = false;
+  po.config = RuntimeConfig::load(cfg);
+  EXPECT_TRUE(po.config.relight);
+  po.graph_dir = writeGraph(dir, 2, 20);
+  try {
+    Playback p(po);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where(), cfg + ": player.weights.dance");
+  }
+  std::ofstream(cfg) << R"({"render": {"lighting": "dramatic"}})";
+  EXPECT_THROW(RuntimeConfig::load(cfg), Error);
+}
+
+// The experience report comes with every run's report, from what was displayed.
+TEST(Playback, ReportHasTheExperienceOfWhatWasShown) {
+  test::TempDir dir;
+  PlaybackOptions po;
+  po.render = false;
+  po.graph_dir = writeGraph(dir, 2, 40);
+  Playback p(po);
+  for (int i = 0; i < 900; ++i) p.step();  // 90 Hz display, 30 fps content: 300 content frames
+  const nlohmann::json x = p.report()["experience"];
+  EXPECT_EQ(x["content_frames"], 300);
+  EXPECT_GT(x["captured_share"].get<double>(), 0.5);
+  EXPECT_GT(x["transitions"].get<int>(), 0);
+  EXPECT_NEAR(x["largest_turn_deg"].get<double>(), 0.0, 1e-9);
+}
+
 TEST(RuntimeProgram, UnsupportedAndUnavailableStereoModesFailCleanly) {
   test::TempDir dir;
   writeGraph(dir, 1, 20);

@@ -6,6 +6,8 @@
 
 #include "core/error.h"
 #include "runtime/player/content_clock.h"
+#include "runtime/player/experience.h"
+#include "runtime/player/wait_survey.h"
 
 namespace mugen::runtime {
 namespace {
@@ -192,6 +194,166 @@ TEST(Player, AlignmentAccumulatesOverTransitions) {
   EXPECT_NEAR(p.current().world_from_content.translation().x(), 0.0, 1e-12);
   while (p.current().transition >= 0) p.advance();
   EXPECT_NEAR(p.current().world_from_content.translation().x(), 0.1, 1e-12);
+}
+
+// Three 120-frame clips with a way out to each other clip every 10 frames, a self loop near each
+// end, and 8-frame transitions: a graph that gives the director a choice at almost every frame.
+MotionGraph denseClips() {
+  MotionGraph g;
+  for (const char* n : {"idle", "walk", "wave"}) g.clips.push_back({n, std::string(n) + ".clip", 120, 30});
+  for (int c = 0; c < 3; ++c) {
+    g.transitions.push_back(edge(c, 110, c, 4, 8));
+    g.loops.push_back({c, static_cast<int>(g.transitions.size() - 1)});
+    for (int d = 0; d < 3; ++d)
+      if (d != c)
+        for (uint32_t f = 5 + 3 * d; f < 115; f += 10) g.transitions.push_back(edge(c, f, d, (f * 7 + 13 * c) % 100, 8));
+  }
+  return g;
+}
+
+// Segments of clip frames between transitions: (clip, entry frame, frames played, exit frame).
+struct Segment {
+  int clip;
+  uint32_t entry, frames, exit;
+};
+
+TEST(Player, RandomModePlaysAtLeastTheMinimumSegment) {
+  for (const MotionGraph& g : {threeClips(), denseClips()}) {
+    PlayerOptions opt;
+    opt.seed = 9;
+    opt.min_segment_s = 1.5;  // 45 frames
+    Player p(g, opt);
+    const auto out = transitionsByFrame(g);
+    std::vector<Segment> segments{{p.current().clip, p.current().frame, 1, p.current().frame}};
+    int last_transition = -1;
+    for (int i = 0; i < 20000; ++i) {
+      p.advance();
+      ASSERT_TRUE(isPlayable(p));
+      for (const PlayerEvent& e : p.takeEvents())
+        if (e.kind == PlayerEvent::Kind::kTransition) {
+          ASSERT_NE(e.transition, last_transition) << "the same transition twice in a row at step " << e.step;
+          last_transition = e.transition;
+          // A self-transition goes on with the same motion: the segment continues.
+          if (g.transitions[e.transition].from_clip != g.transitions[e.transition].to_clip)
+            segments.push_back({g.transitions[e.transition].to_clip, g.transitions[e.transition].to_frame, 0, 0});
+        }
+      if (p.current().clip >= 0) {
+        ++segments.back().frames;
+        segments.back().exit = p.current().frame;
+      }
+    }
+    segments.pop_back();  // still playing
+    ASSERT_GT(segments.size(), 20u);
+    for (const Segment& s : segments) {
+      // Shorter only when the clip's last way out came first.
+      uint32_t last_exit = 0;
+      for (uint32_t f = s.entry; f < g.clips[s.clip].frames; ++f)
+        if (!out[s.clip][f].empty()) last_exit = f;
+      if (s.frames < 45) {
+        EXPECT_EQ(s.exit, last_exit) << g.clips[s.clip].name << " entered at " << s.entry;
+      }
+    }
+  }
+}
+
+TEST(Player, RandomModeShowsEveryClipNearlyWholeAndMostlyCaptured) {
+  PlayerOptions opt;
+  opt.seed = 4;
+  const MotionGraph g = denseClips();
+  Player p(g, opt);
+  Experience x(g);
+  x.add(p.current(), nullptr);
+  for (int i = 0; i < 30 * 600; ++i) x.add(p.advance(), nullptr);  // 10 minutes
+  const nlohmann::json r = x.report();
+  EXPECT_GE(r["captured_share"].get<double>(), 0.8);
+  EXPECT_GE(r["captured_stretches"]["mean_s"].get<double>(), 1.5);
+  // Frames before a clip's first entry and after its last way out can never be shown.
+  for (const auto& [clip, share] : r["clip_frames_shown_share"].items()) EXPECT_GE(share.get<double>(), 0.85) << clip;
+}
+
+TEST(Player, BadDirectorSettingsNameTheField) {
+  PlayerOptions opt;
+  opt.min_segment_s = -1;
+  try {
+    Player p(threeClips(), opt);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where(), "player.min_segment_s");
+  }
+  opt.min_segment_s = 1.5;
+  opt.weights = {{"idle", 1.0}, {"dance", 2.0}};
+  try {
+    Player p(threeClips(), opt);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where(), "player.weights.dance");
+    EXPECT_NE(e.why().find("dance"), std::string::npos);
+  }
+}
+
+TEST(Experience, CountsCapturedFramesStretchesAndTurns) {
+  MotionGraph g = threeClips();
+  g.transitions[3].yaw = M_PI / 2;  // idle 20 -> walk 10 turns a quarter
+  PlayerOptions opt;
+  opt.mode = PlayMode::kInteractive;
+  opt.start_clip = "idle";
+  Player p(g, opt);
+  Experience x(g);
+  x.add(p.current(), nullptr);
+  ASSERT_EQ(p.current().frame, 0u);
+  p.request(1);  // idle 0..20, 8 in-betweens, then walk from 10
+  for (int i = 0; i < 40; ++i) x.add(p.advance(), nullptr);
+  const nlohmann::json r = x.report();
+  EXPECT_EQ(r["content_frames"], 41);
+  EXPECT_EQ(r["transitions"], 1);
+  EXPECT_NEAR(r["captured_share"].get<double>(), 33.0 / 41, 1e-9);  // 21 idle + 12 walk frames
+  EXPECT_EQ(r["captured_stretches"]["completed"], 1);
+  EXPECT_NEAR(r["captured_stretches"]["shortest_s"].get<double>(), 21 / 30.0, 1e-9);
+  EXPECT_NEAR(r["largest_turn_deg"].get<double>(), 90.0, 1e-6);
+  EXPECT_NEAR(r["clip_frames_shown_share"]["walk"].get<double>(), 12 / 50.0, 1e-9);
+}
+
+TEST(Experience, PopComparesTransitionSpeedWithTheClips) {
+  // Points moving 1 cm a frame in clips and 3 cm a frame into the transition: pop figure 3.
+  MotionGraph g = threeClips();
+  Experience x(g);
+  auto skeleton = [](float x0) {
+    Skeleton s;
+    s.parts.push_back({{Eigen::Vector3f(x0, 0, 1), Eigen::Vector3f(x0, 0, 1.5f)}, -1, -1, ""});
+    return s;
+  };
+  float pos = 0;
+  ContentFrame f;
+  f.clip = 0;
+  for (uint32_t k = 0; k < 10; ++k, pos += 0.01f) {
+    f.frame = k;
+    const Skeleton s = skeleton(pos);
+    x.add(f, &s);
+  }
+  f.clip = -1;
+  f.transition = 3;
+  f.frame = 0;
+  pos += 0.02f;
+  const Skeleton s = skeleton(pos);
+  x.add(f, &s);
+  const nlohmann::json r = x.report();
+  EXPECT_NEAR(r["pop"]["clip_speed_p99_mps"].get<double>(), 0.3, 1e-4);
+  EXPECT_NEAR(r["pop"]["figure"].get<double>(), 3.0, 1e-3);
+}
+
+TEST(WaitSurvey, MeasuredWaitsEqualThePredictionsAtRandomMoments) {
+  PlayerOptions opt;
+  opt.mode = PlayMode::kInteractive;
+  WaitSurveyOptions so;
+  so.requests = 100;
+  so.seed = 3;
+  const MotionGraph g = denseClips();
+  const WaitSurvey s = surveyRequestWaits(g, opt, so);
+  EXPECT_EQ(s.waits_s.size(), 100u);
+  EXPECT_EQ(s.mismatches, 0u);
+  // Ways out to each clip every 10 frames and 8 in-betweens: well under a second.
+  EXPECT_LE(s.worst_s, 1.0);
+  EXPECT_GT(s.median_s, 0);
 }
 
 TEST(ContentClock, ThirtyOnNinetyHasNoDrift) {
