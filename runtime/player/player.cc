@@ -230,30 +230,37 @@ int Player::planExit() {
   if (c < 0) return -1;
   const double fps = graph_.clips[c].fps;
   const auto min_frames = static_cast<uint32_t>(std::max(1.0, std::round(options_.min_segment_s * fps)));
-  // The segment ends once min_frames of it have played, or at the last way out.
+  // The segment ends once min_frames of it have played, or at the clip's last way out (to
+  // another clip: a self-transition goes on with the motion) when that comes sooner.
   std::vector<int> exits;
-  uint32_t last_exit = 0;
+  uint32_t last_other = 0, last_any = 0;
+  bool any_other = false;
   for (uint32_t g = f; g < graph_.clips[c].frames; ++g)
     for (int t : out_[c][g])
       if (usable(t)) {
         exits.push_back(t);
-        last_exit = g;
+        last_any = g;
+        if (graph_.transitions[t].to_clip != c) {
+          last_other = g;
+          any_other = true;
+        }
       }
   if (exits.empty()) return -1;
+  const uint32_t last_exit = any_other ? last_other : last_any;
   const uint64_t to_play = segment_played_ >= min_frames ? 0 : min_frames - segment_played_;
   const auto earliest = static_cast<uint32_t>(std::min<uint64_t>(f + to_play, last_exit));
   auto weightOf = [&](int t) {
     const auto w = options_.weights.find(graph_.clips[graph_.transitions[t].to_clip].name);
     return w == options_.weights.end() ? 1.0 : w->second;
   };
-  // Candidates: the exits past the earliest frame; never the transition just taken, nor one
-  // into a clip of weight 0, while another exists.
+  // Candidates: the exits past the earliest frame; never one into a clip of weight 0, nor the
+  // transition just taken, while another exists.
   std::vector<int> candidates;
   for (int pass = 0; pass < 3 && candidates.empty(); ++pass)
     for (int t : exits) {
       if (graph_.transitions[t].from_frame < earliest) continue;
-      if (pass < 2 && t == last_transition_) continue;
-      if (pass < 1 && weightOf(t) <= 0) continue;
+      if (pass < 1 && t == last_transition_) continue;
+      if (pass < 2 && weightOf(t) <= 0) continue;
       candidates.push_back(t);
     }
   std::vector<double> scores;

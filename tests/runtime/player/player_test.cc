@@ -245,12 +245,13 @@ TEST(Player, RandomModePlaysAtLeastTheMinimumSegment) {
     segments.pop_back();  // still playing
     ASSERT_GT(segments.size(), 20u);
     for (const Segment& s : segments) {
-      // Shorter only when the clip's last way out came first.
+      // Shorter only when it left by the clip's last way out to another clip.
       uint32_t last_exit = 0;
-      for (uint32_t f = s.entry; f < g.clips[s.clip].frames; ++f)
-        if (!out[s.clip][f].empty()) last_exit = f;
+      for (const Transition& t : g.transitions)
+        if (t.from_clip == s.clip && t.to_clip != s.clip) last_exit = std::max(last_exit, t.from_frame);
       if (s.frames < 45) {
-        EXPECT_EQ(s.exit, last_exit) << g.clips[s.clip].name << " entered at " << s.entry;
+        EXPECT_EQ(s.exit, last_exit) << g.clips[s.clip].name << " entered at " << s.entry << ", " << s.frames
+                                     << " frames";
       }
     }
   }
