@@ -83,6 +83,18 @@ void Player::recompute() {
   for (const auto& a : paths_.alive)
     for (uint8_t x : a) fresh_horizon_ += x;
   plan_ = -1;
+  // Per frame, the last frame at or after it with a usable way out to another clip (-1: none).
+  last_other_exit_.assign(graph_.clips.size(), {});
+  for (size_t c = 0; c < graph_.clips.size(); ++c) {
+    auto& last = last_other_exit_[c];
+    last.assign(graph_.clips[c].frames, -1);
+    int64_t next = -1;
+    for (int64_t g = static_cast<int64_t>(graph_.clips[c].frames) - 1; g >= 0; --g) {
+      for (int t : out_[c][g])
+        if (next < 0 && graph_.transitions[t].to_clip != static_cast<int>(c) && usable(t)) next = g;
+      last[g] = next;
+    }
+  }
 }
 
 bool Player::canContinue() const {
@@ -220,8 +232,15 @@ double Player::planScore(int t, uint32_t segment_frames) const {
   const double transition_factor = recency(transition_taken_[t], 30.0);
   const auto w = options_.weights.find(graph_.clips[d].name);
   const double weight = w == options_.weights.end() ? 1.0 : std::max(0.0, w->second);
-  const double captured = static_cast<double>(segment_frames) / (segment_frames + tr.length);
-  return weight * clip_factor * transition_factor * (1.0 + fresh_frames) * captured;
+  // The stay the target allows before its last way out (a target entered near its end plays
+  // only a glimpse), and the captured share of this stay, the in-betweens and that one.
+  const int64_t last = last_other_exit_[d][tr.to_frame];
+  const double stay = last < 0 || d == c ? segment_frames
+                                         : std::min<double>(segment_frames, last - tr.to_frame + 1.0);
+  const double reach = stay / segment_frames;
+  const double here = static_cast<double>(segment_played_ + (tr.from_frame - current_.frame));
+  const double captured = (here + stay) / (here + stay + tr.length);
+  return weight * clip_factor * transition_factor * (1.0 + fresh_frames) * captured * reach * reach;
 }
 
 int Player::planExit() {

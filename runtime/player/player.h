@@ -104,7 +104,8 @@ class Player {
   std::vector<uint64_t> clip_shown_, transition_taken_;
   int plan_ = -1, last_transition_ = -1;
   uint64_t segment_played_ = 0;  // frames of this clip shown since it was entered from another
-  uint64_t fresh_horizon_ = 1;  // a frame not shown for this many steps counts as fresh
+  uint64_t fresh_horizon_ = 1;
+  std::vector<std::vector<int64_t>> last_other_exit_;  // a frame not shown for this many steps counts as fresh
 };
 
 }  // namespace mugen::runtime

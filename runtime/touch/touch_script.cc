@@ -97,8 +97,14 @@ TouchScript scriptTouches(const PlaybackOptions& po, const input::InteractionCon
         break;
       }
     }
-    MUGEN_CHECK(chosen != nullptr, "touch " + target.part,
-                "no skeleton displayed between " << at << " and " << at + kSearchS << " s shows a part of that name");
+    if (!chosen) {
+      std::string seen;
+      if (!s.samples.empty())
+        for (const std::string& n : bodyPartNames(s.samples.front().skeleton, ic.touch.facing)) seen += " " + n;
+      throw Error("touch " + target.part, "no skeleton displayed between " + std::to_string(at) + " and " +
+                                              std::to_string(at + kSearchS) + " s shows a part of that name (at " +
+                                              std::to_string(at) + " s the parts are:" + seen + ")");
+    }
     const Skeleton& sk = chosen->skeleton;
     const Eigen::Isometry3d& wfc = chosen->world_from_content;
     at = chosen->t_s;
