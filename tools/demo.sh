@@ -77,13 +77,19 @@ if [ "$TOUCH_FRAMES" -gt 0 ]; then
   mkdir -p "$OUT/touch"
   touch_args=()
   for t in $TOUCHES; do touch_args+=(--touch "$t"); done
-  "$RT" touch-script "$OUT/graph" --config "$TOUCH_CONFIG" "${touch_args[@]}" \
-    --out "$OUT/touch/stylus.jsonl" --report "$OUT/reports/touch-script.json"
-  stage "playing with the stylus ($TOUCH_FRAMES frames, interactive mode)"
-  "$RT" "$OUT/graph" --display headless --stereo side-by-side --config "$TOUCH_CONFIG" \
-    --input "replay:$OUT/touch/stylus.jsonl" --frames "$TOUCH_FRAMES" --png-every 30 \
-    --out "$OUT/touch" --report "$OUT/reports/runtime-touch.json"
-  grep -E '"event":"(touch|request_served)"' "$OUT/touch/events.jsonl" | sed 's/^/  /' || true
+  # A graph whose skeletons never show a part asked for cannot be touched there: say so and go
+  # on (the rest of the demo stands).
+  if "$RT" touch-script "$OUT/graph" --config "$TOUCH_CONFIG" "${touch_args[@]}" \
+      --out "$OUT/touch/stylus.jsonl" --report "$OUT/reports/touch-script.json"; then
+    stage "playing with the stylus ($TOUCH_FRAMES frames, interactive mode)"
+    "$RT" "$OUT/graph" --display headless --stereo side-by-side --config "$TOUCH_CONFIG" \
+      --input "replay:$OUT/touch/stylus.jsonl" --frames "$TOUCH_FRAMES" --png-every 30 \
+      --out "$OUT/touch" --report "$OUT/reports/runtime-touch.json"
+  else
+    echo "demo: no stylus path could touch $TOUCHES on this graph; the visitor's stretch is left out"
+  fi
+  [ -f "$OUT/touch/events.jsonl" ] && grep -E '"event":"(touch|request_served)"' "$OUT/touch/events.jsonl" | sed 's/^/  /'
+  true
 fi
 
 stage "done: $OUT"
