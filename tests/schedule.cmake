@@ -12,7 +12,6 @@ set_tests_properties(
   PipelineIntegration.EveryTransitionClipIsClosedWholeAndJoinsItsEnds
   PipelineIntegration.HeadlessPlaybackShowsTheAvatar
   PipelineIntegration.InteractiveWaitsMatchTheGraphOnTheRealGraph
-  PipelineIntegration.ScriptedStylusTouchesTheRightArmThenTheHeadAndSwitches
   PROPERTIES FIXTURES_REQUIRED mugen_pipeline)
 
 # The tests that run Aravis fake cameras give the fakes' threads and the recorder's grab threads
