@@ -44,7 +44,7 @@ class PipelineIntegration : public ::testing::Test {
       const auto t = fs::last_write_time(fs::path(test::binDir()) / prog, ec);
       key += std::to_string(t.time_since_epoch().count()) + " ";
     }
-    key += "studio8@0.5/1spp ";  // the settings below: outputs of other settings are not reused
+    key += "studio8@0.5/1spp/50f ";  // the settings below: outputs of other settings are not reused
     const fs::path marker = root / "done";
     std::string done;
     if (fs::exists(marker)) done = readFileText(marker.string());
@@ -61,8 +61,13 @@ class PipelineIntegration : public ::testing::Test {
       // hulls thin to consistent skeletons, which the 4-camera studio's did not, and it records
       // in about half the time the 4-camera studio at full resolution with 4x MSAA took (that
       // pays for the transition clips of a graph that now links every clip). One transition per
-      // clip pair keeps those clips (the bulk of linking) few.
-      const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_RIG=config/rig-studio8.json " +
+      // clip pair keeps those clips (the bulk of linking) few. 50 frames per take (the demo
+      // records each motion whole) keep the run at about 3 minutes.
+      // No visitor's stretch: on these short half-resolution takes the hull fuses the arms with
+      // the body in every pose, so no skeleton shows a right arm to touch (tests/runtime/touch
+      // scripts touches on a synthetic performer).
+      const std::string cmd = "cd " + test::sourceDir() + " && MUGEN_DEMO_FRAMES=50 MUGEN_DEMO_RIG=config/rig-studio8.json " +
+                              "MUGEN_DEMO_TOUCH_FRAMES=0 " +
                               "MUGEN_DEMO_IMAGE_SCALE=0.5 MUGEN_DEMO_RECORD_ARGS='--samples 1' " +
                               "MUGEN_DEMO_LINK_ARGS='--transitions-per-pair 1' " +
                               "MUGEN_DEMO_PLAY_FRAMES=300 MUGEN_DEMO_RUNTIME_CONFIG=" + cfg + " " +
