@@ -16,7 +16,7 @@
 namespace mugen::link {
 
 struct PacingOptions {
-  int min_frames = 5;
+  int min_frames = 8;
   int max_frames = 16;
   // The designed ratio of a transition's fastest point speed to the clips' 99th-percentile speed
   // (below the 1.5 that playback tolerates: the skeleton interpolation turns segments rather than
