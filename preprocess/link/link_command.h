@@ -34,7 +34,7 @@ struct LinkOptions {
 };
 
 // Runs the whole link step; returns the report (also written to options.report). `builder`,
-// when given, makes each transition's clip (issue 9); without it transitions are cuts.
+// when given, makes each transition's clip (docs/transitions.md); without it transitions are cuts.
 nlohmann::json runLink(const LinkOptions& options, TransitionBuilder* builder = nullptr);
 
 // The transitionable-frame table (the reference's Table 1) as JSON and as Markdown.

@@ -151,7 +151,7 @@ class CylinderBound {
   std::vector<float> squared_;  // build's working memory: the smallest squared distance per cell
 };
 
-// Part correspondence for interpolation (issue 9): for skeletons with equal part counts, after the
+// Part correspondence for interpolation (transitions morph part to part): for skeletons with equal part counts, after the
 // target is aligned by `m`, the assignment of target parts to source parts that minimises the
 // summed mean distance between corresponding parts (both resampled to the same count, compared
 // start to start). correspondence[k] is the target part matched to source part k; empty when the

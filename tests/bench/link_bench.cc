@@ -1,7 +1,7 @@
 // Linking at scale: all ordered pairs of 20 clips x 300 frames (skeletons of about 100 resampled
 // points), and the brute-force baseline (1-degree yaw steps, every window's pairs matched anew)
-// on a subset of the same windows, in the same run. Bar (issue 8): the full search <= 10 s on
-// 2 cores. Not met: 151 s (session 12; 28 M exact matches of 36 M pairs). 16 M windows are
+// on a subset of the same windows, in the same run. Bar: the full search <= 10 s on
+// 2 cores. Not met: 151 s (28 M exact matches of 36 M pairs). 16 M windows are
 // under the threshold and each needs its centre pair's exact similarity. One banded evaluation
 // costs 0.66 us, so even one evaluation in each of the two basins the best yaw jumps between is
 // 13.3 s on 2 cores with the bound and the selection (docs/linking.md, section 6).

@@ -93,10 +93,8 @@ std::string PipelineIntegration::root_;
 int PipelineIntegration::rc_ = -1;
 std::string PipelineIntegration::log_;
 
-// Issue 8's pipeline bar. Measured in session 3 (8-camera studio at half resolution without
-// MSAA, 1 cm voxels, default 7 cm threshold): 51.0 % transitionable, all five clips strongly
-// connected (120 of 250 frames, 22 transitions). On the 4-camera studio it was 3.6 % and pruned to
-// 'walk': those hulls thinned to 6-36 parts per frame.
+// The pipeline bar: on the 8-camera studio the linked graph keeps all five clips strongly
+// connected with enough transitionable frames (docs/linking.md has the measured figures).
 TEST_F(PipelineIntegration, GraphIsStronglyConnectedWithEnoughTransitionableFrames) {
   const auto report = readJsonFile(out("reports/link.json"));
   EXPECT_TRUE(report["graph"]["strongly_connected"].get<bool>());
@@ -133,7 +131,7 @@ Mesh aligned(const Mesh& m, const Transition& t) {
   return o;
 }
 
-// The transition bars of issue 9 on the demo's graph (tests/preprocess/transition measures the
+// The transition bars on the demo's graph (tests/preprocess/transition measures the
 // same on a smaller studio graph of its own; docs/transitions.md).
 struct TransitionFigures {
   size_t transitions = 0, open_frames = 0, split_frames = 0;
@@ -194,9 +192,7 @@ TEST_F(PipelineIntegration, EveryTransitionClipIsClosedWholeAndJoinsItsEnds) {
   EXPECT_LE(f.worst_last, 0.005);
   EXPECT_LE(f.worst_volume, 0.10);
   // No tearing: the mean edge length changes from frame to frame by at most 3x what the clips'
-  // does. History (docs/transitions.md): 178x (session 1), 21x, 38x (all five clips), 5.5x
-  // (session 4), 4.3x with the switch refined to meet; the even schedule of refinement and the
-  // chosen switch (session 5) brought it under the bar.
+  // does; the even schedule of refinement and the chosen switch keep it there (docs/transitions.md).
   EXPECT_LE(f.worst_edge_ratio, 3.0);
 }
 

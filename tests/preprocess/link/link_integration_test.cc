@@ -124,7 +124,7 @@ TEST(LinkMatchActor, FastEvaluationEqualsTheReference) {
 // Disabled to save test time (about 30 s of CPU) now that the bar is checked on the whole camera
 // pipeline (PipelineIntegration.GraphIsStronglyConnectedWithEnoughTransitionableFrames, 52.1 %).
 // This proxy needs no cameras; it chose the default threshold (docs/linking.md, section 5) and
-// measured 51.9 % in session 2. Run it with --gtest_also_run_disabled_tests.
+// measured 51.9 %. Run it with --gtest_also_run_disabled_tests.
 TEST(LinkIntegration, DISABLED_BuiltinActorVoxelisedAndThinned) {
   test::TempDir dir;
   const auto actor = studio::makeBuiltinActor(studio::ActorPlacement{});

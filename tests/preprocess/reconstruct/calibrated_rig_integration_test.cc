@@ -1,4 +1,4 @@
-// Issue #5's reconstruction bar: a take carved with the rig that calibration recovered (from the
+// The calibrated-rig bar: a take carved with the rig that calibration recovered (from the
 // virtual studio's calibration recordings) gives the same visual hull as with the true rig.
 // Silhouettes are the studio's ground-truth masks, so that only the rig differs.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Issue 12's last bar: footage that left mugen and came back through `import` reconstructs to
+// Footage that left mugen and came back through `import` reconstructs to
 // the same visual hull. A virtual-studio take is exported the way other systems hand footage
 // over - one lossy H.264 video per camera (yuv420p, so colour is subsampled and quantised) and
 // one OpenCV FileStorage calibration per camera in millimetres with world z pointing down -

@@ -1,4 +1,4 @@
-// The transition bars of issue 9 on real virtual-studio data: the built-in actor's walk and idle
+// The transition bars on real virtual-studio data: the built-in actor's walk and idle
 // motions recorded through the 8-camera studio at half resolution (as the end-to-end test records
 // the demo), reconstructed as carved hulls (1 cm voxels) and linked; every transition clip in the
 // graph is measured. MUGEN_TRANSITION_GRAPH=<graph folder> measures an existing graph
@@ -248,9 +248,8 @@ Measured TransitionIntegration::measure(const fs::path& graph_dir) {
 
 // The suite's graph measures transitions between different poses only while both of its clips
 // stay in it: pruned to its largest strongly connected component it can shrink to one clip
-// joined to itself (session 7: with the built-in actor's trousers dark navy instead of dark
-// denim it kept one idle -> idle transition of 22 found), and every bar above then holds on
-// almost nothing.
+// joined to itself (with the built-in actor's trousers dark navy instead of dark denim it kept
+// one idle -> idle transition of 22 found), and every bar above then holds on almost nothing.
 TEST_F(TransitionIntegration, TheSuitesGraphKeepsBothClipsJoinedToEachOther) {
   if (std::getenv("MUGEN_TRANSITION_GRAPH")) GTEST_SKIP() << "a graph from MUGEN_TRANSITION_GRAPH";
   EXPECT_EQ(m_.clips, 2u) << "walk or idle was pruned from the graph";
@@ -279,11 +278,8 @@ TEST_F(TransitionIntegration, SkeletonsStartAtTheSourceAndEndAtTheTarget) {
   EXPECT_LE(m_.worst_skeleton_last, 0.03);
 }
 
-// Measured (walk and idle, 20 frames each, 8-camera studio at half resolution, 1 cm voxels;
-// 2026-12-15, session 4): the worst step of the mean edge length is 2.1x the clips'
-// frame-to-frame change (0.018 mm), the mean step 0.95x (0.0, 1.75, 1.7, 2.1x per transition).
-// Before the target's parts were oriented and the parts' chains rooted at both ends: 7.6x; in
-// session 3 (walk alone, 4-camera studio) 13.6x. docs/transitions.md has the figures.
+// No tearing: the worst step of the mean edge length is at most 3x the clips' frame-to-frame
+// change (docs/transitions.md has the measured figures).
 TEST_F(TransitionIntegration, MeanEdgeLengthChangesAtMost3xTheClipsPerStep) { EXPECT_LE(m_.worst_step, 3.0); }
 
 }  // namespace
