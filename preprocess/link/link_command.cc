@@ -152,17 +152,18 @@ std::string transitionTableMarkdown(const nlohmann::json& t) {
   return o.str();
 }
 
-nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
-  Stopwatch total;
-  MUGEN_CHECK(!opt.clips.empty(), "link", "no clip files given");
-  MUGEN_CHECK(!opt.out.empty(), "link --out", "no graph folder given");
+namespace {
 
-  // Read every clip's skeletons.
-  Stopwatch sw_read;
+// Step 1: every clip's skeletons, and the graph's view of the clips.
+struct LinkInput {
   std::vector<ClipSkeletons> clips;
   std::vector<GraphClip> graph_clips;
+  size_t invalid = 0;  // skeletons that failed in reconstruction
+};
+
+LinkInput readClips(const LinkOptions& opt) {
+  LinkInput in;
   std::map<std::string, std::string> seen;
-  size_t invalid = 0;
   for (const std::string& path : opt.clips) {
     MUGEN_CHECK(fs::is_regular_file(path), path, "no such clip file");
     const ClipReader reader(path);
@@ -174,89 +175,190 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
     MUGEN_CHECK(reader.frameCount() > 0, path, "the clip has no frames");
     c.frames.resize(reader.frameCount());
     tbb::parallel_for(uint32_t{0}, reader.frameCount(), [&](uint32_t f) { c.frames[f] = reader.readSkeleton(f); });
-    for (const auto& s : c.frames) invalid += s.valid ? 0 : 1;
+    for (const auto& s : c.frames) in.invalid += s.valid ? 0 : 1;
     c.fps = reader.info().fps;
     GraphClip g;
     g.name = c.name;
     g.frames = reader.frameCount();
     g.fps = reader.info().fps;
-    graph_clips.push_back(g);
-    clips.push_back(std::move(c));
+    in.graph_clips.push_back(g);
+    in.clips.push_back(std::move(c));
   }
-  const double seconds_read = sw_read.seconds();
+  return in;
+}
 
+// Step 3: the cheapest transitions of each clip pair, then exits where a visitor would wait too
+// long (each source frame's cheapest window toward each clip), in the search's order.
+struct Selection {
+  std::vector<TransitionCandidate> selected;
+  double speed = 0;  // the clips' 99th-percentile skeleton-point speed (pacing's yardstick)
+  size_t kept_cheapest = 0;
+  ExitDensityResult density;
+  double seconds_pace = 0, seconds_density = 0;
+};
+
+Selection selectTransitions(const LinkOptions& opt, const SearchResult& result, const LinkInput& in) {
+  Selection s;
+  Stopwatch sw_pace;
+  s.speed = clipPointSpeedQuantile(in.clips, 0.99, opt.pacing.sample_rate);
+  std::vector<TransitionCandidate> candidates = result.transitions;
+  if (opt.max_wait_s > 0)
+    for (auto& c : rowMinima(result, in.clips, opt.search))
+      if (agreesWithPairFacing(c, result.transitions)) candidates.push_back(std::move(c));
+  const std::vector<uint32_t> planned = plannedLengths(in.clips, candidates, s.speed, opt.pacing);
+  s.seconds_pace = sw_pace.seconds();
+  Stopwatch sw_density;
+  std::vector<char> keep = selectTransitionMask(result.transitions, opt.selection);
+  s.kept_cheapest = std::count(keep.begin(), keep.end(), 1);
+  keep.resize(candidates.size(), 0);
+  if (opt.max_wait_s > 0) s.density = densifyExits(in.graph_clips, candidates, planned, opt.max_wait_s, &keep);
+  for (size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) s.selected.push_back(candidates[i]);
+  std::stable_sort(s.selected.begin(), s.selected.end(), [](const TransitionCandidate& a, const TransitionCandidate& b) {
+    return std::tie(a.from_clip, a.to_clip, a.from_frame, a.to_frame) <
+           std::tie(b.from_clip, b.to_clip, b.from_frame, b.to_frame);
+  });
+  s.seconds_density = sw_density.seconds();
+  spdlog::info("link: {} of the {} transitions kept ({} the cheapest per clip pair, {} more for waits under {} s)",
+               s.selected.size(), result.transitions.size(), s.kept_cheapest, s.density.added, opt.max_wait_s);
+  return s;
+}
+
+// Step 4: the transitions the facing check dropped leave the graph; returns how many.
+size_t dropWrongFacing(MotionGraph& graph, const nlohmann::json& facing) {
+  std::vector<Transition> kept;
+  for (size_t t = 0; t < graph.transitions.size(); ++t)
+    if (!facing[t].contains("dropped")) kept.push_back(graph.transitions[t]);
+  const size_t dropped = graph.transitions.size() - kept.size();
+  if (dropped) {
+    graph.transitions = std::move(kept);
+    pruneToLargestScc(graph);
+    MUGEN_CHECK(!graph.clips.empty(), "link", "no transitions are left once those facing the wrong way are dropped");
+  }
+  return dropped;
+}
+
+// Step 6: the transitionable-frame table and the cost heatmaps; returns the files written.
+std::vector<std::string> writeTables(const LinkOptions& opt, const fs::path& out, const SearchResult& result,
+                                     const std::vector<std::string>& names, const nlohmann::json& table) {
+  writeJsonAtomic((out / "transitionable.json").string(), table);
+  writeFileAtomic((out / "transitionable.md").string(), transitionTableMarkdown(table));
+  std::vector<std::string> written = {"graph.json", "transitionable.json", "transitionable.md"};
+  if (!opt.heatmaps) return written;
+  std::error_code ec;
+  fs::create_directories(out / "heatmaps", ec);
+  MUGEN_CHECK(fs::is_directory(out / "heatmaps"), (out / "heatmaps").string(), "cannot create the folder");
+  for (int a = 0; a < result.clip_count; ++a)
+    for (int b = 0; b < result.clip_count; ++b) {
+      char prefix[32];
+      std::snprintf(prefix, sizeof prefix, "%02d_", a);
+      std::string name = "heatmaps/" + std::string(prefix) + fileSafe(names[a]) + "__";
+      std::snprintf(prefix, sizeof prefix, "%02d_", b);
+      name += std::string(prefix) + fileSafe(names[b]) + ".png";
+      const auto png = renderHeatmapPng(result.pair(a, b), result.transitions, opt.search.threshold);
+      writeFileAtomic((out / name).string(), std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+      written.push_back(name);
+    }
+  return written;
+}
+
+// Every pair of distinct kept clips reachable both ways (the graph after pruning).
+bool stronglyConnected(const MotionGraph& graph) {
+  bool all = true;
+  for (size_t c = 0; c < graph.clips.size(); ++c)
+    for (size_t d = 0; d < graph.clips.size(); ++d) {
+      bool reach = false;
+      for (const auto& row : graph.wait[c]) reach = reach || row[d] >= 0;
+      all = all && reach;
+    }
+  return all;
+}
+
+nlohmann::json clipsReport(const LinkOptions& opt, const LinkInput& in) {
+  nlohmann::json jclips = nlohmann::json::array();
+  for (size_t c = 0; c < in.clips.size(); ++c) {
+    // Frames per part count: only equal counts can match, so this explains empty rows.
+    std::map<std::string, int> parts;
+    for (const auto& s : in.clips[c].frames) ++parts[s.valid ? std::to_string(s.parts.size()) : "invalid"];
+    jclips.push_back({{"name", in.clips[c].name}, {"file", opt.clips[c]}, {"frames", in.clips[c].frames.size()},
+                      {"frames_by_part_count", parts}});
+  }
+  return jclips;
+}
+
+nlohmann::json parametersReport(const LinkOptions& opt) {
+  return {{"window", opt.search.window}, {"threshold_m", opt.search.threshold},
+          {"sample_rate", opt.search.match.sample_rate}, {"coarse_steps", opt.search.match.coarse_steps},
+          {"prune", opt.search.prune},
+          {"transitions_per_pair", opt.selection.per_pair},
+          {"transition_spacing", opt.selection.spacing},
+          {"min_jump_s", opt.search.min_jump_s},
+          {"max_wait_s", opt.max_wait_s},
+          {"min_transition_frames", opt.pacing.min_frames},
+          {"max_transition_frames", opt.pacing.max_frames}};
+}
+
+// The waits a visitor meets with the transition clips as planned, and the lengths planned.
+void waitsReport(const MotionGraph& planned_graph, const WaitSummary& ws, const Selection& sel, nlohmann::json& report) {
+  const double fps = planned_graph.clips.empty() ? 30.0 : planned_graph.clips[0].fps;
+  std::map<uint32_t, int> lengths;
+  for (const auto& t : planned_graph.transitions) ++lengths[t.length];
+  nlohmann::json hist = nlohmann::json::object();
+  for (const auto& [len, n] : lengths) hist[std::to_string(len)] = n;
+  report["waits"] = {{"median_frames", ws.median_frames}, {"worst_frames", ws.worst_frames},
+                     {"median_s", round3(ws.median_frames / fps)}, {"worst_s", round3(ws.worst_frames / fps)},
+                     {"frame_clip_pairs", ws.count}, {"planned_pairs_over_max_wait", sel.density.waits_over}};
+  report["pacing"] = {{"clip_skeleton_speed_p99_m_per_frame", round3(sel.speed * 1000) / 1000},
+                      {"transition_frames", hist}};
+}
+
+}  // namespace
+
+nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
+  Stopwatch total;
+  MUGEN_CHECK(!opt.clips.empty(), "link", "no clip files given");
+  MUGEN_CHECK(!opt.out.empty(), "link --out", "no graph folder given");
+
+  // 1. Read every clip's skeletons.
+  Stopwatch sw_read;
+  LinkInput in = readClips(opt);
+  const double seconds_read = sw_read.seconds();
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   MUGEN_CHECK(fs::is_directory(opt.out), opt.out, "cannot create the graph folder" << (ec ? ": " + ec.message() : ""));
   const fs::path out = fs::absolute(opt.out);
-  for (size_t c = 0; c < clips.size(); ++c)
-    graph_clips[c].file = fs::relative(fs::absolute(opt.clips[c]), out).generic_string();
+  for (size_t c = 0; c < in.clips.size(); ++c)
+    in.graph_clips[c].file = fs::relative(fs::absolute(opt.clips[c]), out).generic_string();
 
-  // Search.
+  // 2. Search.
   SearchResult result;
   {
-    Progress progress("link: matching skeletons", searchWorkUnits(clips));
-    result = searchTransitions(clips, opt.search, [&](size_t n) { progress.tick(n); });
+    Progress progress("link: matching skeletons", searchWorkUnits(in.clips));
+    result = searchTransitions(in.clips, opt.search, [&](size_t n) { progress.tick(n); });
   }
   spdlog::info("link: {} frame pairs, {} matched exactly, {} transitions found", result.stats.frame_pairs,
                result.stats.exact_pairs, result.transitions.size());
 
-  // The graph: the cheapest transitions of each clip pair, then exits where a visitor would wait
-  // too long; each transition paced by how far apart its poses are, and turned front to front.
-  Stopwatch sw_pace;
-  const double speed = clipPointSpeedQuantile(clips, 0.99, opt.pacing.sample_rate);
-  // The candidates: the search's transitions (local minima), then, as further exits for the
-  // waits, each source frame's cheapest window toward each clip.
-  std::vector<TransitionCandidate> candidates = result.transitions;
-  if (opt.max_wait_s > 0)
-    for (auto& c : rowMinima(result, clips, opt.search))
-      if (agreesWithPairFacing(c, result.transitions)) candidates.push_back(std::move(c));
-  const std::vector<uint32_t> planned = plannedLengths(clips, candidates, speed, opt.pacing);
-  const double seconds_pace = sw_pace.seconds();
-  Stopwatch sw_density;
-  std::vector<char> keep = selectTransitionMask(result.transitions, opt.selection);
-  const size_t kept_cheapest = std::count(keep.begin(), keep.end(), 1);
-  keep.resize(candidates.size(), 0);
-  ExitDensityResult density;
-  if (opt.max_wait_s > 0) density = densifyExits(graph_clips, candidates, planned, opt.max_wait_s, &keep);
-  // In the order of (from clip, to clip, from frame, to frame), as the search lists transitions.
-  std::vector<TransitionCandidate> selected;
-  for (size_t i = 0; i < keep.size(); ++i)
-    if (keep[i]) selected.push_back(candidates[i]);
-  std::stable_sort(selected.begin(), selected.end(), [](const TransitionCandidate& a, const TransitionCandidate& b) {
-    return std::tie(a.from_clip, a.to_clip, a.from_frame, a.to_frame) <
-           std::tie(b.from_clip, b.to_clip, b.from_frame, b.to_frame);
-  });
-  const double seconds_density = sw_density.seconds();
-  spdlog::info("link: {} of the {} transitions kept ({} the cheapest per clip pair, {} more for waits under {} s)",
-               selected.size(), result.transitions.size(), kept_cheapest, density.added, opt.max_wait_s);
-  MotionGraph graph = assembleGraph(graph_clips, selected);
+  // 3. The graph: the cheapest transitions of each clip pair, then exits for the waits.
+  const Selection sel = selectTransitions(opt, result, in);
+  MotionGraph graph = assembleGraph(in.graph_clips, sel.selected);
   const SccSummary scc = pruneToLargestScc(graph);
   MUGEN_CHECK(!graph.clips.empty(), "link",
               "no transitions were found under the threshold of " << opt.search.threshold
                                                                   << " m, so there is no graph to play; try a larger --threshold");
+
+  // 4. Front to front, then 5. each transition paced by how far apart its poses are.
   Stopwatch sw_facing;
   std::map<std::string, const ClipSkeletons*> by_name;
-  for (const auto& c : clips) by_name[c.name] = &c;
+  for (const auto& c : in.clips) by_name[c.name] = &c;
   const nlohmann::json facing = resolveHalfTurns(graph, out.string(), by_name, opt.search.match, opt.facing);
   const double seconds_facing = sw_facing.seconds();
-  size_t dropped_facing = 0;
-  {
-    std::vector<Transition> kept;
-    for (size_t t = 0; t < graph.transitions.size(); ++t)
-      if (!facing[t].contains("dropped")) kept.push_back(graph.transitions[t]);
-    dropped_facing = graph.transitions.size() - kept.size();
-    if (dropped_facing) {
-      graph.transitions = std::move(kept);
-      pruneToLargestScc(graph);
-      MUGEN_CHECK(!graph.clips.empty(), "link", "no transitions are left once those facing the wrong way are dropped");
-    }
-  }
+  const size_t dropped_facing = dropWrongFacing(graph, facing);
   for (Transition& t : graph.transitions) {
     const Skeleton& a = by_name.at(graph.clips[t.from_clip].name)->frames[t.from_frame];
     const Skeleton& b = by_name.at(graph.clips[t.to_clip].name)->frames[t.to_frame];
     t.length = static_cast<uint32_t>(
-        transitionFrames(poseTravel(a, b, t.yaw, t.translation, opt.pacing.sample_rate), speed, opt.pacing));
+        transitionFrames(poseTravel(a, b, t.yaw, t.translation, opt.pacing.sample_rate), sel.speed, opt.pacing));
   }
   // The waits a visitor meets with the transition clips as planned (also when they are not built).
   MotionGraph planned_graph = graph;
@@ -275,81 +377,28 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   computeWaits(graph);
   graph.save((out / "graph.json").string());
 
-  // The table and the heatmaps.
+  // 6. The table and the heatmaps.
   std::vector<std::string> names;
-  for (const auto& c : clips) names.push_back(c.name);
+  for (const auto& c : in.clips) names.push_back(c.name);
   const nlohmann::json table = transitionTable(result, names);
-  writeJsonAtomic((out / "transitionable.json").string(), table);
-  writeFileAtomic((out / "transitionable.md").string(), transitionTableMarkdown(table));
-  std::vector<std::string> written = {"graph.json", "transitionable.json", "transitionable.md"};
-  if (opt.heatmaps) {
-    fs::create_directories(out / "heatmaps", ec);
-    MUGEN_CHECK(fs::is_directory(out / "heatmaps"), (out / "heatmaps").string(), "cannot create the folder");
-    for (int a = 0; a < result.clip_count; ++a)
-      for (int b = 0; b < result.clip_count; ++b) {
-        char prefix[32];
-        std::snprintf(prefix, sizeof prefix, "%02d_", a);
-        std::string name = "heatmaps/" + std::string(prefix) + fileSafe(names[a]) + "__";
-        std::snprintf(prefix, sizeof prefix, "%02d_", b);
-        name += std::string(prefix) + fileSafe(names[b]) + ".png";
-        const auto png = renderHeatmapPng(result.pair(a, b), result.transitions, opt.search.threshold);
-        writeFileAtomic((out / name).string(), std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-        written.push_back(name);
-      }
-  }
+  const std::vector<std::string> written = writeTables(opt, out, result, names, table);
 
-  // Every pair of distinct kept clips reachable both ways (the graph after pruning).
-  bool strongly_connected = true;
-  for (size_t c = 0; c < graph.clips.size(); ++c)
-    for (size_t d = 0; d < graph.clips.size(); ++d) {
-      bool reach = false;
-      for (const auto& row : graph.wait[c]) reach = reach || row[d] >= 0;
-      strongly_connected = strongly_connected && reach;
-    }
-
+  // 7. The report.
   nlohmann::json report;
   report["command"] = "link";
   report["graph_dir"] = out.string();
-  nlohmann::json jclips = nlohmann::json::array();
-  for (size_t c = 0; c < clips.size(); ++c) {
-    // Frames per part count: only equal counts can match, so this explains empty rows.
-    std::map<std::string, int> parts;
-    for (const auto& s : clips[c].frames) ++parts[s.valid ? std::to_string(s.parts.size()) : "invalid"];
-    jclips.push_back({{"name", names[c]}, {"file", opt.clips[c]}, {"frames", clips[c].frames.size()},
-                      {"frames_by_part_count", parts}});
-  }
-  report["clips"] = jclips;
-  report["invalid_skeletons"] = invalid;
-  report["parameters"] = {{"window", opt.search.window}, {"threshold_m", opt.search.threshold},
-                          {"sample_rate", opt.search.match.sample_rate}, {"coarse_steps", opt.search.match.coarse_steps},
-                          {"prune", opt.search.prune},
-                          {"transitions_per_pair", opt.selection.per_pair},
-                          {"transition_spacing", opt.selection.spacing},
-                          {"min_jump_s", opt.search.min_jump_s},
-                          {"max_wait_s", opt.max_wait_s},
-                          {"min_transition_frames", opt.pacing.min_frames},
-                          {"max_transition_frames", opt.pacing.max_frames}};
+  report["clips"] = clipsReport(opt, in);
+  report["invalid_skeletons"] = in.invalid;
+  report["parameters"] = parametersReport(opt);
   const SearchStats& st = result.stats;
   report["search"] = {{"frames", st.frames}, {"frame_pairs", st.frame_pairs}, {"matchable_pairs", st.matchable_pairs},
                       {"exact_pairs", st.exact_pairs}, {"windows", st.windows}, {"windows_decided_by_bound", st.windows_by_bound},
                       {"transitions_found", result.transitions.size()},
-                      {"transitions_kept", selected.size()},
-                      {"transitions_kept_cheapest", kept_cheapest},
-                      {"transitions_added_for_waits", density.added},
+                      {"transitions_kept", sel.selected.size()},
+                      {"transitions_kept_cheapest", sel.kept_cheapest},
+                      {"transitions_added_for_waits", sel.density.added},
                       {"transitions_dropped_facing", dropped_facing}};
-  {
-    const WaitSummary& ws = waits;
-    const double fps = graph.clips.empty() ? 30.0 : graph.clips[0].fps;
-    std::map<uint32_t, int> lengths;
-    for (const auto& t : planned_graph.transitions) ++lengths[t.length];
-    nlohmann::json hist = nlohmann::json::object();
-    for (const auto& [len, n] : lengths) hist[std::to_string(len)] = n;
-    report["waits"] = {{"median_frames", ws.median_frames}, {"worst_frames", ws.worst_frames},
-                       {"median_s", round3(ws.median_frames / fps)}, {"worst_s", round3(ws.worst_frames / fps)},
-                       {"frame_clip_pairs", ws.count}, {"planned_pairs_over_max_wait", density.waits_over}};
-    report["pacing"] = {{"clip_skeleton_speed_p99_m_per_frame", round3(speed * 1000) / 1000},
-                        {"transition_frames", hist}};
-  }
+  waitsReport(planned_graph, waits, sel, report);
   report["facing"] = facingSummary(facing, graph);
   report["transitionable"] = table;
   nlohmann::json dropped = nlohmann::json::array();
@@ -357,11 +406,11 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   report["graph"] = {{"clips", graph.clips.size()}, {"transitions", graph.transitions.size()}, {"loops", graph.loops.size()},
                      {"frames", scc.frames_total}, {"frames_in_largest_scc", scc.frames_kept},
                      {"dropped_clips", dropped}, {"transitions_dropped", scc.transitions_dropped},
-                     {"strongly_connected", strongly_connected}};
+                     {"strongly_connected", stronglyConnected(graph)}};
   report["outputs"] = written;
   report["timings_s"] = {{"read", seconds_read}, {"prepare", st.seconds_prepare}, {"bound", st.seconds_bound},
                          {"exact", st.seconds_exact}, {"select", st.seconds_select},
-                         {"pacing", seconds_pace}, {"exits", seconds_density}, {"facing", seconds_facing},
+                         {"pacing", sel.seconds_pace}, {"exits", sel.seconds_density}, {"facing", seconds_facing},
                          {"total", total.seconds()}};
   writeReport(opt.report, report);
   return report;
