@@ -95,6 +95,72 @@ int runRecord(const std::string& config_path, uint32_t frames, const std::string
   return 0;
 }
 
+// What the subcommands' options write into (one set: a command line runs one subcommand).
+struct CommandOptions {
+  std::string config, socket = daemon::kDefaultSocket, report, take, out, dir, backend;
+  std::string codec = frameEncodingName(defaultFrameEncoding());
+  uint32_t frames = 0;
+  int bg_frames = 30;
+};
+
+void addRecoverCommand(CLI::App& app, const std::shared_ptr<CommandOptions>& o) {
+  auto* recover = app.add_subcommand("recover", "make a take readable after a crash: rebuild its index and take.json");
+  recover->add_option("TAKE_DIR", o->dir, "the take folder")->required()->check(CLI::ExistingDirectory);
+  recover->add_option("--report", o->report, "write a JSON summary here");
+  recover->callback([o] {
+    const int rc = runMain("capture", [&] {
+      Stopwatch sw;
+      const RecoverResult r = recoverTake(o->dir);
+      const TakeReader reader(o->dir);  // proves the result reads
+      json j = {{"take", o->dir},
+                {"frame_sets", r.frame_sets},
+                {"frames", r.frames},
+                {"discarded_bytes", r.discarded_bytes},
+                {"incomplete_sets", reader.info().incomplete_sets.size()},
+                {"seconds", sw.seconds()}};
+      writeReport(o->report, j);
+      std::cout << dumpJson(j, 2) << "\n";
+      return 0;
+    });
+    if (rc) throw CLI::RuntimeError(rc);
+  });
+}
+
+void addRecompressCommand(CLI::App& app, const std::shared_ptr<CommandOptions>& o) {
+  auto* recompress = app.add_subcommand(
+      "recompress", "rewrite a take's frames with another codec; every frame is checked before the swap");
+  recompress->add_option("TAKE_DIR", o->dir, "the take folder")->required()->check(CLI::ExistingDirectory);
+  recompress->add_option("--codec", o->codec, "raw, zstd, zstd+left, zstd+up, lz4, lz4+left, ... (\":LEVEL\" optional)")
+      ->capture_default_str();
+  recompress->add_option("--report", o->report, "write a JSON summary here");
+  recompress->callback([o] {
+    const int rc = runMain("capture", [&] {
+      FrameEncoding enc;
+      MUGEN_CHECK(parseFrameEncoding(o->codec, &enc), "recompress --codec", "unknown frame codec \"" << o->codec << "\"");
+      std::unique_ptr<Progress> progress;
+      const RecompressResult r = recompressTake(o->dir, enc, [&](size_t done, size_t total) {
+        if (!progress) progress = std::make_unique<Progress>("recompress " + o->dir, total);
+        progress->tick();
+        (void)done;
+      });
+      if (progress) progress->finish();
+      json j = {{"take", o->dir},
+                {"codec", frameEncodingName(enc)},
+                {"frame_sets", r.frame_sets},
+                {"frames", r.frames},
+                {"bytes_before", r.bytes_before},
+                {"bytes_after", r.bytes_after},
+                {"raw_payload_bytes", r.raw_payload_bytes},
+                {"ratio", r.raw_payload_bytes ? static_cast<double>(r.bytes_after) / r.raw_payload_bytes : 1.0},
+                {"seconds", r.seconds}};
+      writeReport(o->report, j);
+      std::cout << dumpJson(j, 2) << "\n";
+      return 0;
+    });
+    if (rc) throw CLI::RuntimeError(rc);
+  });
+}
+
 }  // namespace
 
 void registerRecordBackend(RecordBackend backend) { backends().push_back(std::move(backend)); }
@@ -103,13 +169,7 @@ void addCaptureCommands(CLI::App& app) {
   auto socket_opt = [](CLI::App* c, std::string* s) {
     c->add_option("--socket", *s, "the daemon's control socket")->capture_default_str();
   };
-  struct Opts {
-    std::string config, socket = daemon::kDefaultSocket, report, take, out, dir, backend;
-    std::string codec = frameEncodingName(defaultFrameEncoding());
-    uint32_t frames = 0;
-    int bg_frames = 30;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<CommandOptions>();
 
   auto* serve = app.add_subcommand("serve", "the capture daemon: owns the cameras, records takes on request");
   serve->add_option("--config", o->config, "studio config (JSON)")->required()->check(CLI::ExistingFile);
@@ -189,59 +249,8 @@ void addCaptureCommands(CLI::App& app) {
     if (rc) throw CLI::RuntimeError(rc);
   });
 
-  auto* recover = app.add_subcommand("recover", "make a take readable after a crash: rebuild its index and take.json");
-  recover->add_option("TAKE_DIR", o->dir, "the take folder")->required()->check(CLI::ExistingDirectory);
-  recover->add_option("--report", o->report, "write a JSON summary here");
-  recover->callback([o] {
-    const int rc = runMain("capture", [&] {
-      Stopwatch sw;
-      const RecoverResult r = recoverTake(o->dir);
-      const TakeReader reader(o->dir);  // proves the result reads
-      json j = {{"take", o->dir},
-                {"frame_sets", r.frame_sets},
-                {"frames", r.frames},
-                {"discarded_bytes", r.discarded_bytes},
-                {"incomplete_sets", reader.info().incomplete_sets.size()},
-                {"seconds", sw.seconds()}};
-      writeReport(o->report, j);
-      std::cout << dumpJson(j, 2) << "\n";
-      return 0;
-    });
-    if (rc) throw CLI::RuntimeError(rc);
-  });
-
-  auto* recompress = app.add_subcommand(
-      "recompress", "rewrite a take's frames with another codec; every frame is checked before the swap");
-  recompress->add_option("TAKE_DIR", o->dir, "the take folder")->required()->check(CLI::ExistingDirectory);
-  recompress->add_option("--codec", o->codec, "raw, zstd, zstd+left, zstd+up, lz4, lz4+left, ... (\":LEVEL\" optional)")
-      ->capture_default_str();
-  recompress->add_option("--report", o->report, "write a JSON summary here");
-  recompress->callback([o] {
-    const int rc = runMain("capture", [&] {
-      FrameEncoding enc;
-      MUGEN_CHECK(parseFrameEncoding(o->codec, &enc), "recompress --codec", "unknown frame codec \"" << o->codec << "\"");
-      std::unique_ptr<Progress> progress;
-      const RecompressResult r = recompressTake(o->dir, enc, [&](size_t done, size_t total) {
-        if (!progress) progress = std::make_unique<Progress>("recompress " + o->dir, total);
-        progress->tick();
-        (void)done;
-      });
-      if (progress) progress->finish();
-      json j = {{"take", o->dir},
-                {"codec", frameEncodingName(enc)},
-                {"frame_sets", r.frame_sets},
-                {"frames", r.frames},
-                {"bytes_before", r.bytes_before},
-                {"bytes_after", r.bytes_after},
-                {"raw_payload_bytes", r.raw_payload_bytes},
-                {"ratio", r.raw_payload_bytes ? static_cast<double>(r.bytes_after) / r.raw_payload_bytes : 1.0},
-                {"seconds", r.seconds}};
-      writeReport(o->report, j);
-      std::cout << j.dump(2) << "\n";
-      return 0;
-    });
-    if (rc) throw CLI::RuntimeError(rc);
-  });
+  addRecoverCommand(app, o);
+  addRecompressCommand(app, o);
 }
 
 }  // namespace mugen::capture
