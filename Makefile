@@ -61,9 +61,10 @@ fuzz-build: deps
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS)
 
 fuzz: fuzz-build
-	@tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+	@FUZZ_JOBS=$(JOBS) tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
 
 fuzz-corpus: fuzz-build
+	@cmake --build $(FUZZ_BUILD) -j $(JOBS) --target make_corpus
 	# corpus/take_record/ holds records written by the take writer's codecs and is kept.
 	find tests/fuzz/corpus -mindepth 1 -maxdepth 1 ! -name take_record -exec rm -rf {} +
 	ASAN_OPTIONS=detect_leaks=0 $(FUZZ_BUILD)/make_corpus . tests/fuzz/corpus

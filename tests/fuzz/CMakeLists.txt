@@ -76,6 +76,7 @@ foreach(src IN LISTS HARNESSES)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
 
-# Writes the seed corpora (corpus/<name>/) with the project's writers.
-add_executable(make_corpus make_corpus.cc)
+# Writes the seed corpora (corpus/<name>/) with the project's writers; built only when asked for
+# (`make fuzz-corpus`), so that CI's fuzz build is the harnesses alone.
+add_executable(make_corpus EXCLUDE_FROM_ALL make_corpus.cc)
 target_link_libraries(make_corpus PRIVATE fuzz_gltf fuzz_readers)
