@@ -130,18 +130,11 @@ void smoothOverMesh(const std::vector<std::vector<uint32_t>>& adj, int passes, s
   smoothValues(adj, passes, values);
 }
 
-OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& path, const MorphOptions& options)
-    : start_(from.positions), path_(path), options_(options) {
-  MUGEN_CHECK(path.steps() >= 2 && path.points() > 0, "transition", "the skeleton path is empty");
-  MUGEN_CHECK(!from.positions.empty() && !to.positions.empty(), "transition", "a mesh is empty");
-  MUGEN_CHECK(to.normals.size() == to.positions.size(), "transition", "the target mesh needs vertex normals");
+// Which skeleton points are trusted, and each point's place and turn at every step.
+void OneWayMorph::trustPathPoints() {
+  const SkeletonPath& path = path_;
+  const MorphOptions& options = options_;
   const size_t last = path.steps() - 1, npts = path.points();
-  adjacency_ = vertexAdjacency(from);
-  for (const Triangle& t : from.triangles)
-    for (int e = 0; e < 3; ++e) edge_ += (from.positions[t[e]] - from.positions[t[(e + 1) % 3]]).norm();
-  edge_ /= std::max<size_t>(1, 3 * from.triangles.size());
-  const int field_passes = smoothingPasses(options.field_reach, edge_);
-
   // Why transported frames and not Eq. 16's motion direction: on carved hulls many skeleton
   // points hardly move (the trunk in a wave) or reverse (a swinging limb), and the direction of
   // motion then swings about the segment by up to half a turn between the first and last steps;
@@ -189,9 +182,12 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
     }
   }
 
-  follow_ = followPoints(from, path.pos[0], &unfacing_);
-  const PointGrid all(to.positions, options.grid_cell);
+}
 
+// The landing of from's vertices on `to`: options.rounds of partner search and smoothing.
+std::vector<Vec3> OneWayMorph::landOn(const Mesh& from, const Mesh& to, const PointGrid& all, int field_passes) const {
+  const MorphOptions& options = options_;
+  const size_t last = path_.steps() - 1;
   // Partners, both ways, as in non-rigid ICP: each vertex is drawn to the nearest target vertex
   // facing its way, and each target vertex draws the vertex nearest to it, so that every part of
   // the target gets covered (one-way nearest partners bunch up on the near side of a limb and
@@ -251,6 +247,24 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
       guess_normal = landed.normals;
     }
   }
+  return guess;
+}
+
+OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& path, const MorphOptions& options)
+    : start_(from.positions), path_(path), options_(options) {
+  MUGEN_CHECK(path.steps() >= 2 && path.points() > 0, "transition", "the skeleton path is empty");
+  MUGEN_CHECK(!from.positions.empty() && !to.positions.empty(), "transition", "a mesh is empty");
+  MUGEN_CHECK(to.normals.size() == to.positions.size(), "transition", "the target mesh needs vertex normals");
+  const size_t last = path.steps() - 1, n = from.positions.size();
+  adjacency_ = vertexAdjacency(from);
+  for (const Triangle& t : from.triangles)
+    for (int e = 0; e < 3; ++e) edge_ += (from.positions[t[e]] - from.positions[t[(e + 1) % 3]]).norm();
+  edge_ /= std::max<size_t>(1, 3 * from.triangles.size());
+  const int field_passes = smoothingPasses(options.field_reach, edge_);
+
+  trustPathPoints();
+  follow_ = followPoints(from, path.pos[0], &unfacing_);
+  const PointGrid all(to.positions, options.grid_cell);
   // The smoothed field is the landing; it is not put back onto the target surface. Projected
   // (each vertex onto the tangent plane of its nearest target vertex) and relaxed there, landings
   // crumpled wherever part of the mesh had landed in the wrong place (an arm pressed onto the
@@ -258,7 +272,7 @@ OneWayMorph::OneWayMorph(const Mesh& from, const Mesh& to, const SkeletonPath& p
   // swelled half way (docs/transitions.md). Unprojected they lie 5-8 mm off the surface on
   // average, with areas within -8 to +5 % of its; the other half of the transition starts from
   // the target's own vertices anyway.
-  landing_ = guess;
+  landing_ = landOn(from, to, all, field_passes);
   if (options.blend_transforms) {
     landing_gap_ = blendedCarry(last);
     for (size_t i = 0; i < n; ++i) landing_gap_[i] = landing_[i] - landing_gap_[i];

@@ -22,6 +22,8 @@
 
 namespace mugen::transition {
 
+class PointGrid;
+
 // Every skeleton point's position and unit tangent at every step j = 0 .. f + 1 of a transition.
 struct SkeletonPath {
   std::vector<std::vector<Eigen::Vector3f>> pos;      // [step][point]
@@ -95,6 +97,9 @@ class OneWayMorph {
   size_t unfacing_ = 0;
   // blend_transforms: every vertex's position at step j before the landing gap is added.
   std::vector<Eigen::Vector3f> blendedCarry(size_t j) const;
+  void trustPathPoints();  // fills trusted_, origin_ and turn_
+  std::vector<Eigen::Vector3f> landOn(const Mesh& from, const Mesh& to, const PointGrid& to_grid,
+                                      int field_passes) const;
 };
 
 // Eq. 11-12 for every vertex: the index of the nearest point it faces, or of the nearest point
