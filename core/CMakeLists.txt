@@ -4,7 +4,7 @@ add_library(mugen_core STATIC ${CORE_SRCS})
 target_include_directories(mugen_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mugen_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb Threads::Threads
-  PRIVATE ${OpenCV_LIBS} PkgConfig::ZSTD PkgConfig::LZ4)
+  PRIVATE ${OpenCV_LIBS} PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB)
 target_include_directories(mugen_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # libmugen_gl: EGL offscreen and GLFW windowed contexts, shaders, mesh upload.

@@ -1,7 +1,7 @@
-// Little-endian byte packing for mugen's binary formats (clip files, binary PLY). The reader
-// checks every access against the end of its buffer and throws mugen::Error naming the file, the
-// absolute byte offset and the field being read, so a truncated or corrupted file never reads
-// past its end.
+// Little-endian byte packing for mugen's binary formats (clip files, binary PLY, takes, HID
+// reports). The Reader checks every access against the end of its buffer and throws mugen::Error
+// naming the file, the absolute byte offset and the field being read, so a truncated or corrupted
+// file never reads past its end. load/store serve fixed layouts whose length the caller checked.
 #pragma once
 
 #include <bit>
@@ -18,6 +18,38 @@ namespace mugen::bytes {
 
 static_assert(std::endian::native == std::endian::little,
               "mugen's binary formats are little-endian and are read with memcpy");
+
+// A field of a fixed layout at p (the caller checked that sizeof(T) bytes are there).
+template <typename T>
+inline T load(const uint8_t* p) {
+  static_assert(std::is_arithmetic_v<T>);
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
+template <typename T>
+inline void store(uint8_t* p, T v) {
+  static_assert(std::is_arithmetic_v<T>);
+  std::memcpy(p, &v, sizeof(T));
+}
+
+// A field at byte `at` of a buffer; outside it, load reads 0 and store throws, so a wrong
+// offset (a device report shorter than its profile says) never touches memory out of bounds.
+template <typename T>
+inline T load(const uint8_t* p, size_t size, size_t at) {
+  return at <= size && sizeof(T) <= size - at ? load<T>(p + at) : T{0};
+}
+template <typename T>
+inline T load(const std::vector<uint8_t>& b, size_t at) {
+  return load<T>(b.data(), b.size(), at);
+}
+template <typename T>
+inline void store(std::vector<uint8_t>& b, size_t at, T v) {
+  if (at > b.size() || sizeof(T) > b.size() - at)
+    throw Error("byte buffer of " + std::to_string(b.size()) + " bytes",
+                "a " + std::to_string(sizeof(T)) + "-byte field at " + std::to_string(at) + " does not fit");
+  store<T>(b.data() + at, v);
+}
 
 class Writer {
  public:

@@ -13,31 +13,31 @@ namespace mugen::take_detail {
 
 void encodeRecordHeader(const RecordHeader& h, uint8_t* b) {
   std::memset(b, 0, kRecordHeaderSize);
-  put32(b + 0, kRecordMagic);
-  put32(b + 4, h.set_index);
-  putF64(b + 8, h.timestamp);
-  put32(b + 16, h.width);
-  put32(b + 20, h.height);
-  put32(b + 24, h.format);
+  bytes::store<uint32_t>(b + 0, kRecordMagic);
+  bytes::store<uint32_t>(b + 4, h.set_index);
+  bytes::store<double>(b + 8, h.timestamp);
+  bytes::store<uint32_t>(b + 16, h.width);
+  bytes::store<uint32_t>(b + 20, h.height);
+  bytes::store<uint32_t>(b + 24, h.format);
   b[28] = static_cast<uint8_t>(h.codec);
   b[29] = static_cast<uint8_t>(h.filter);
   b[30] = h.flags;
   b[31] = 0;
-  put64(b + 32, h.payload_size);
-  put32(b + 40, h.payload_crc);
-  put32(b + 44, crc32(b, 44));
+  bytes::store<uint64_t>(b + 32, h.payload_size);
+  bytes::store<uint32_t>(b + 40, h.payload_crc);
+  bytes::store<uint32_t>(b + 44, crc32(b, 44));
 }
 
 std::string decodeRecordHeader(const uint8_t* b, RecordHeader* h) {
-  if (get32(b) != kRecordMagic) return "bad record magic";
-  if (get32(b + 44) != crc32(b, 44)) return "record header checksum mismatch";
-  h->set_index = get32(b + 4);
-  h->timestamp = getF64(b + 8);
-  h->width = get32(b + 16);
-  h->height = get32(b + 20);
-  h->format = get32(b + 24);
-  h->payload_size = get64(b + 32);
-  h->payload_crc = get32(b + 40);
+  if (bytes::load<uint32_t>(b) != kRecordMagic) return "bad record magic";
+  if (bytes::load<uint32_t>(b + 44) != crc32(b, 44)) return "record header checksum mismatch";
+  h->set_index = bytes::load<uint32_t>(b + 4);
+  h->timestamp = bytes::load<double>(b + 8);
+  h->width = bytes::load<uint32_t>(b + 16);
+  h->height = bytes::load<uint32_t>(b + 20);
+  h->format = bytes::load<uint32_t>(b + 24);
+  h->payload_size = bytes::load<uint64_t>(b + 32);
+  h->payload_crc = bytes::load<uint32_t>(b + 40);
   h->codec = static_cast<FrameCodec>(b[28]);
   h->filter = static_cast<FrameFilter>(b[29]);
   h->flags = b[30];
@@ -64,23 +64,23 @@ std::string decodeRecordHeader(const uint8_t* b, RecordHeader* h) {
 void encodeFileHeader(const FileHeader& h, uint8_t* b) {
   std::memset(b, 0, kFileHeaderSize);
   std::memcpy(b, kFileMagic, 8);
-  put32(b + 8, kFrameFileVersion);
-  put32(b + 12, h.camera_index);
-  put32(b + 16, h.camera_count);
+  bytes::store<uint32_t>(b + 8, kFrameFileVersion);
+  bytes::store<uint32_t>(b + 12, h.camera_index);
+  bytes::store<uint32_t>(b + 16, h.camera_count);
   std::memcpy(b + 24, h.name.data(), std::min(h.name.size(), kNameBytes - 1));
-  put32(b + 92, crc32(b, 92));
+  bytes::store<uint32_t>(b + 92, crc32(b, 92));
 }
 
 std::string decodeFileHeader(const uint8_t* b, FileHeader* h) {
   if (std::memcmp(b, kFileMagic, 8) != 0) return "not a mugen frame file (bad magic)";
-  const uint32_t version = get32(b + 8);
+  const uint32_t version = bytes::load<uint32_t>(b + 8);
   if (version > kFrameFileVersion)
     return "format version " + std::to_string(version) + " is newer than this reader (" +
            std::to_string(kFrameFileVersion) + ")";
   if (version == 0) return "format version 0 is invalid";
-  if (get32(b + 92) != crc32(b, 92)) return "file header checksum mismatch";
-  h->camera_index = get32(b + 12);
-  h->camera_count = get32(b + 16);
+  if (bytes::load<uint32_t>(b + 92) != crc32(b, 92)) return "file header checksum mismatch";
+  h->camera_index = bytes::load<uint32_t>(b + 12);
+  h->camera_count = bytes::load<uint32_t>(b + 16);
   const char* name = reinterpret_cast<const char*>(b + 24);
   h->name.assign(name, strnlen(name, kNameBytes));
   return "";
@@ -90,18 +90,18 @@ void encodeWalEntry(const WalEntry& e, std::vector<uint8_t>* out) {
   const size_t base = out->size();
   out->resize(base + walEntrySize(e.offsets.size()));
   uint8_t* b = out->data() + base;
-  put32(b, kEntryMagic);
-  put32(b + 4, e.set_index);
-  putF64(b + 8, e.timestamp);
-  for (size_t i = 0; i < e.offsets.size(); ++i) put64(b + 16 + 8 * i, e.offsets[i]);
+  bytes::store<uint32_t>(b, kEntryMagic);
+  bytes::store<uint32_t>(b + 4, e.set_index);
+  bytes::store<double>(b + 8, e.timestamp);
+  for (size_t i = 0; i < e.offsets.size(); ++i) bytes::store<uint64_t>(b + 16 + 8 * i, e.offsets[i]);
   const size_t body = 16 + 8 * e.offsets.size();
-  put32(b + body, crc32(b, body));
+  bytes::store<uint32_t>(b + body, crc32(b, body));
 }
 
 void encodeWalHeader(uint32_t cameras, uint8_t* b) {
   std::memcpy(b, kWalMagic, 8);
-  put32(b + 8, kFormatVersion);
-  put32(b + 12, cameras);
+  bytes::store<uint32_t>(b + 8, kFormatVersion);
+  bytes::store<uint32_t>(b + 12, cameras);
 }
 
 std::vector<WalEntry> readWal(const std::string& path, size_t cameras, bool strict,
@@ -112,10 +112,10 @@ std::vector<WalEntry> readWal(const std::string& path, size_t cameras, bool stri
                                      << kWalHeaderSize);
   MUGEN_CHECK(std::memcmp(bytes.data(), kWalMagic, 8) == 0, atOffset(path, 0),
               "not a mugen frame index (bad magic)");
-  const uint32_t version = get32(bytes.data() + 8);
+  const uint32_t version = bytes::load<uint32_t>(bytes.data() + 8);
   MUGEN_CHECK(version >= 1 && version <= kFormatVersion, atOffset(path, 8),
               "index version " << version << " is not supported");
-  const uint32_t n_cams = get32(bytes.data() + 12);
+  const uint32_t n_cams = bytes::load<uint32_t>(bytes.data() + 12);
   MUGEN_CHECK(n_cams == cameras, atOffset(path, 12),
               "index has " << n_cams << " cameras, take.json lists " << cameras);
   std::vector<WalEntry> entries;
@@ -127,19 +127,19 @@ std::vector<WalEntry> readWal(const std::string& path, size_t cameras, bool stri
     if (bytes.size() - off < esize)
       why = "truncated index entry (" + std::to_string(bytes.size() - off) + " of " +
             std::to_string(esize) + " bytes)";
-    else if (get32(b) != kEntryMagic)
+    else if (bytes::load<uint32_t>(b) != kEntryMagic)
       why = "bad index entry magic";
-    else if (get32(b + esize - 4) != crc32(b, esize - 4))
+    else if (bytes::load<uint32_t>(b + esize - 4) != crc32(b, esize - 4))
       why = "index entry checksum mismatch";
     if (!why.empty()) {
       if (strict) throw Error(atOffset(path, off), why + " (entry " + std::to_string(entries.size()) + ")");
       break;
     }
     WalEntry e;
-    e.set_index = get32(b + 4);
-    e.timestamp = getF64(b + 8);
+    e.set_index = bytes::load<uint32_t>(b + 4);
+    e.timestamp = bytes::load<double>(b + 8);
     e.offsets.resize(cameras);
-    for (size_t i = 0; i < cameras; ++i) e.offsets[i] = get64(b + 16 + 8 * i);
+    for (size_t i = 0; i < cameras; ++i) e.offsets[i] = bytes::load<uint64_t>(b + 16 + 8 * i);
     if (!entries.empty() && e.set_index <= entries.back().set_index) {
       if (strict)
         throw Error(atOffset(path, off), "frame set " + std::to_string(e.set_index) +

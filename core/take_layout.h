@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/bytes.h"
 #include "core/take_codec.h"
 
 namespace mugen::take_detail {
@@ -27,12 +28,6 @@ inline constexpr uint64_t kMissing = std::numeric_limits<uint64_t>::max();
 // A record larger than this is corruption, not a camera: 16k x 16k x 3 bytes.
 inline constexpr uint64_t kMaxPayload = 16384ull * 16384ull * 3ull;
 
-inline void put32(uint8_t* p, uint32_t v) { std::memcpy(p, &v, 4); }
-inline void put64(uint8_t* p, uint64_t v) { std::memcpy(p, &v, 8); }
-inline uint32_t get32(const uint8_t* p) { uint32_t v; std::memcpy(&v, p, 4); return v; }
-inline uint64_t get64(const uint8_t* p) { uint64_t v; std::memcpy(&v, p, 8); return v; }
-inline double getF64(const uint8_t* p) { double v; std::memcpy(&v, p, 8); return v; }
-inline void putF64(uint8_t* p, double v) { std::memcpy(p, &v, 8); }
 
 inline size_t walEntrySize(size_t cameras) { return 20 + 8 * cameras; }
 

@@ -12,7 +12,7 @@ PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libcgal-dev libgmp-dev libmpfr-dev
   libtinygltf-dev libstb-dev libceres-dev
   # take frame codecs (and the libavcodec/libpng peers the codec benchmark compares)
-  libzstd-dev liblz4-dev libavcodec-dev libavutil-dev libpng-dev
+  libzstd-dev liblz4-dev zlib1g-dev libavcodec-dev libavutil-dev libpng-dev
   # devices
   libaravis-dev aravis-tools libusb-1.0-0-dev libhidapi-dev
   # GL

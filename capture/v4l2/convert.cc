@@ -2,7 +2,6 @@
 
 #include <linux/videodev2.h>
 
-#include <algorithm>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -12,26 +11,17 @@ namespace mugen::capture::v4l2 {
 
 namespace {
 
-uint8_t clamp8(int v) { return static_cast<uint8_t>(std::clamp(v, 0, 255)); }
-
-// YUYV 4:2:2 (Y0 U Y1 V per pixel pair), BT.601 studio range as UVC cameras send it, in
-// 16.16 fixed point.
+// YUYV 4:2:2 (Y0 U Y1 V per pixel pair), BT.601 studio range as UVC cameras send it. OpenCV's
+// conversion is within one level of the exact BT.601 formula over the legal range (Y 16..235, U
+// and V 16..240) and decodes the footroom under Y 16 as black (tests/capture/v4l2_convert_test.cc).
 Image yuyv(const uint8_t* d, size_t size, int w, int h, const std::string& where) {
   MUGEN_CHECK(w % 2 == 0, where, "YUYV needs an even width, got " << w);
   const size_t need = static_cast<size_t>(w) * h * 2;
   MUGEN_CHECK(size >= need, where, "YUYV buffer has " << size << " bytes, " << w << "x" << h << " needs " << need);
   Image out{w, h, PixelFormat::kRgb8, std::vector<uint8_t>(static_cast<size_t>(w) * h * 3)};
-  uint8_t* o = out.data.data();
-  for (size_t i = 0; i < static_cast<size_t>(w) * h / 2; ++i) {
-    const int y0 = d[4 * i] - 16, u = d[4 * i + 1] - 128, y1 = d[4 * i + 2] - 16, v = d[4 * i + 3] - 128;
-    const int rv = 104597 * v, gu = -25675 * u, gv = -53279 * v, bu = 132201 * u;
-    for (int y : {y0, y1}) {
-      const int c = 76309 * y;
-      *o++ = clamp8((c + rv + 32768) >> 16);
-      *o++ = clamp8((c + gu + gv + 32768) >> 16);
-      *o++ = clamp8((c + bu + 32768) >> 16);
-    }
-  }
+  const cv::Mat src(h, w, CV_8UC2, const_cast<uint8_t*>(d));
+  cv::Mat rgb(h, w, CV_8UC3, out.data.data());
+  cv::cvtColor(src, rgb, cv::COLOR_YUV2RGB_YUYV);
   return out;
 }
 

@@ -4,6 +4,8 @@
 
 #include <linux/videodev2.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -102,6 +104,32 @@ TEST(V4l2Convert, YuyvDecodesToTheOriginalColours) {
   const uint8_t grey[4] = {126, 128, 126, 128};
   const Image g = v4l2::toRgb(v4l2::WireFormat::kYuyv, grey, 4, 2, 1, "test");
   for (uint8_t c : g.data) EXPECT_NEAR(c, 128, 1);
+}
+
+// Every legal (Y, U, V) (studio range: Y 16..235, U and V 16..240, in steps of 3) decodes within
+// one level of the BT.601 formula; the footroom under Y 16 decodes as Y 16 (black).
+TEST(V4l2Convert, YuyvFollowsBt601StudioRange) {
+  std::vector<uint8_t> yuyv;
+  std::vector<std::array<int, 3>> yuv;
+  for (int y = 0; y <= 235; y += 3)
+    for (int u = 16; u <= 240; u += 3)
+      for (int v = 16; v <= 240; v += 3) {
+        yuv.push_back({y, u, v});
+        yuyv.insert(yuyv.end(), {uint8_t(y), uint8_t(u), uint8_t(y), uint8_t(v)});
+      }
+  const int pairs = static_cast<int>(yuv.size());
+  const Image rgb = v4l2::toRgb(v4l2::WireFormat::kYuyv, yuyv.data(), yuyv.size(), 2, pairs, "test");
+  int worst = 0;
+  for (int i = 0; i < pairs; ++i) {
+    const double y = 1.164383 * (std::max(yuv[i][0], 16) - 16), u = yuv[i][1] - 128.0, v = yuv[i][2] - 128.0;
+    const double want[3] = {y + 1.596027 * v, y - 0.391762 * u - 0.812968 * v, y + 2.017232 * u};
+    for (int k = 0; k < 2; ++k)
+      for (int c = 0; c < 3; ++c) {
+        const int exact = static_cast<int>(std::lround(std::clamp(want[c], 0.0, 255.0)));
+        worst = std::max(worst, std::abs(int(rgb.data[(2 * size_t(i) + k) * 3 + c]) - exact));
+      }
+  }
+  EXPECT_LE(worst, 1);
 }
 
 TEST(V4l2Convert, MjpegDecodesWithAndWithoutHuffmanTables) {

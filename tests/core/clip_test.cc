@@ -7,6 +7,7 @@
 #include <cstring>
 #include <thread>
 
+#include "core/bytes.h"
 #include "core/error.h"
 #include "core/fileio.h"
 #include "tests/core/core_fixtures.h"
@@ -76,16 +77,8 @@ void readAll(const std::string& path) {
   }
 }
 
-template <typename T>
-T load(const std::vector<uint8_t>& b, size_t at) {
-  T v;
-  std::memcpy(&v, b.data() + at, sizeof(T));
-  return v;
-}
-template <typename T>
-void store(std::vector<uint8_t>& b, size_t at, T v) {
-  std::memcpy(b.data() + at, &v, sizeof(T));
-}
+using bytes::load;
+using bytes::store;
 
 // Offsets of a clip as docs/formats.md lays it out.
 struct Layout {

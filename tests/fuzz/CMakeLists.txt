@@ -32,6 +32,7 @@ find_package(spdlog REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+find_package(ZLIB REQUIRED)
 
 # core: the formats (no GL).
 file(GLOB CORE_SRCS CONFIGURE_DEPENDS ${ROOT}/core/*.cc)
@@ -39,7 +40,7 @@ add_library(fuzz_core STATIC ${CORE_SRCS})
 target_include_directories(fuzz_core PUBLIC ${ROOT})
 target_include_directories(fuzz_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(fuzz_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb
-                      Threads::Threads ${OpenCV_LIBS} PkgConfig::ZSTD PkgConfig::LZ4)
+                      Threads::Threads ${OpenCV_LIBS} PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB)
 
 # The readers of the stages that the harnesses reach, and nothing else of them.
 add_library(fuzz_readers STATIC

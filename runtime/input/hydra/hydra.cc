@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "runtime/input/bytes.h"
+#include "core/bytes.h"
 
 namespace mugen::runtime::input::hydra {
 
@@ -34,18 +34,18 @@ std::optional<Report> parse(const uint8_t* data, size_t size) {
   for (size_t c = 0; c < 2; ++c) {
     const size_t o = kControllerOffset[c];
     Controller& k = r.controllers[c];
-    for (int i = 0; i < 3; ++i) k.position_mm[i] = readI16(data, size, o + kPositionOffset + 2 * i);
-    const double w = readI16(data, size, o + kQuaternionOffset) * kQuaternionScale;
-    const double x = readI16(data, size, o + kQuaternionOffset + 2) * kQuaternionScale;
-    const double y = readI16(data, size, o + kQuaternionOffset + 4) * kQuaternionScale;
-    const double z = readI16(data, size, o + kQuaternionOffset + 6) * kQuaternionScale;
+    for (int i = 0; i < 3; ++i) k.position_mm[i] = mugen::bytes::load<int16_t>(data, size, o + kPositionOffset + 2 * i);
+    const double w = mugen::bytes::load<int16_t>(data, size, o + kQuaternionOffset) * kQuaternionScale;
+    const double x = mugen::bytes::load<int16_t>(data, size, o + kQuaternionOffset + 2) * kQuaternionScale;
+    const double y = mugen::bytes::load<int16_t>(data, size, o + kQuaternionOffset + 4) * kQuaternionScale;
+    const double z = mugen::bytes::load<int16_t>(data, size, o + kQuaternionOffset + 6) * kQuaternionScale;
     const double n = std::sqrt(w * w + x * x + y * y + z * z);
     // Motion reports carry unit quaternions (to int16 rounding); anything far off is not one.
     if (!(n > 0.9 && n < 1.1)) return std::nullopt;
     k.orientation = Eigen::Quaterniond(w / n, x / n, y / n, z / n);
     k.buttons = data[o + kButtonsOffset];
-    k.joystick = {readI16(data, size, o + kJoystickOffset) * kQuaternionScale,
-                  readI16(data, size, o + kJoystickOffset + 2) * kQuaternionScale};
+    k.joystick = {mugen::bytes::load<int16_t>(data, size, o + kJoystickOffset) * kQuaternionScale,
+                  mugen::bytes::load<int16_t>(data, size, o + kJoystickOffset + 2) * kQuaternionScale};
     k.trigger = data[o + kTriggerOffset] / 255.0;
   }
   return r;
@@ -57,16 +57,16 @@ std::vector<uint8_t> encode(const Report& r) {
   for (size_t c = 0; c < 2; ++c) {
     const size_t o = kControllerOffset[c];
     const Controller& k = r.controllers[c];
-    for (int i = 0; i < 3; ++i) writeI16(b, o + kPositionOffset + 2 * i, clampI16(k.position_mm[i]));
+    for (int i = 0; i < 3; ++i) mugen::bytes::store<int16_t>(b, o + kPositionOffset + 2 * i, clampI16(k.position_mm[i]));
     const Eigen::Quaterniond q = k.orientation.normalized();
     const double s = 32767.0;  // 1.0 itself does not fit an int16
-    writeI16(b, o + kQuaternionOffset, clampI16(q.w() * s));
-    writeI16(b, o + kQuaternionOffset + 2, clampI16(q.x() * s));
-    writeI16(b, o + kQuaternionOffset + 4, clampI16(q.y() * s));
-    writeI16(b, o + kQuaternionOffset + 6, clampI16(q.z() * s));
+    mugen::bytes::store<int16_t>(b, o + kQuaternionOffset, clampI16(q.w() * s));
+    mugen::bytes::store<int16_t>(b, o + kQuaternionOffset + 2, clampI16(q.x() * s));
+    mugen::bytes::store<int16_t>(b, o + kQuaternionOffset + 4, clampI16(q.y() * s));
+    mugen::bytes::store<int16_t>(b, o + kQuaternionOffset + 6, clampI16(q.z() * s));
     b[o + kButtonsOffset] = k.buttons;
-    writeI16(b, o + kJoystickOffset, clampI16(k.joystick.x() * 32768.0));
-    writeI16(b, o + kJoystickOffset + 2, clampI16(k.joystick.y() * 32768.0));
+    mugen::bytes::store<int16_t>(b, o + kJoystickOffset, clampI16(k.joystick.x() * 32768.0));
+    mugen::bytes::store<int16_t>(b, o + kJoystickOffset + 2, clampI16(k.joystick.y() * 32768.0));
     b[o + kTriggerOffset] = static_cast<uint8_t>(std::lround(std::clamp(k.trigger, 0.0, 1.0) * 255));
   }
   return b;

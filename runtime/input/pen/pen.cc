@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "runtime/input/bytes.h"
+#include "core/bytes.h"
 
 namespace mugen::runtime::input::pen {
 
@@ -11,8 +11,8 @@ std::optional<Report> parse(const uint8_t* data, size_t size, const Layout& layo
   if (data == nullptr || size != kReportSize || data[0] != layout.report_id) return std::nullopt;
   const uint8_t s = data[kStatusOffset];
   if (s & ~(kTipSwitch | kBarrelSwitch | kEraser | kInvert | kInRange)) return std::nullopt;
-  const uint16_t x = readU16(data, size, kXOffset), y = readU16(data, size, kYOffset);
-  const uint16_t p = readU16(data, size, kPressureOffset);
+  const uint16_t x = mugen::bytes::load<uint16_t>(data, size, kXOffset), y = mugen::bytes::load<uint16_t>(data, size, kYOffset);
+  const uint16_t p = mugen::bytes::load<uint16_t>(data, size, kPressureOffset);
   if (x > layout.max_x || y > layout.max_y || p > layout.max_pressure) return std::nullopt;
   Report r;
   r.tip = s & kTipSwitch;
@@ -33,9 +33,9 @@ std::vector<uint8_t> encode(const Report& r, const Layout& layout) {
   auto q = [](double v, uint16_t max) {
     return static_cast<uint16_t>(std::lround(std::clamp(v, 0.0, 1.0) * max));
   };
-  writeU16(b, kXOffset, q(r.x, layout.max_x));
-  writeU16(b, kYOffset, q(r.y, layout.max_y));
-  writeU16(b, kPressureOffset, q(r.pressure, layout.max_pressure));
+  mugen::bytes::store<uint16_t>(b, kXOffset, q(r.x, layout.max_x));
+  mugen::bytes::store<uint16_t>(b, kYOffset, q(r.y, layout.max_y));
+  mugen::bytes::store<uint16_t>(b, kPressureOffset, q(r.pressure, layout.max_pressure));
   return b;
 }
 

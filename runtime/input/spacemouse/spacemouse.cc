@@ -1,13 +1,13 @@
 #include "runtime/input/spacemouse/spacemouse.h"
 
-#include "runtime/input/bytes.h"
+#include "core/bytes.h"
 
 namespace mugen::runtime::input::spacemouse {
 
 namespace {
 
 Eigen::Vector3d axes(const uint8_t* d, size_t size, size_t off) {
-  return Eigen::Vector3d(readI16(d, size, off), readI16(d, size, off + 2), readI16(d, size, off + 4)) /
+  return Eigen::Vector3d(mugen::bytes::load<int16_t>(d, size, off), mugen::bytes::load<int16_t>(d, size, off + 2), mugen::bytes::load<int16_t>(d, size, off + 4)) /
          kAxisLimit;
 }
 
@@ -46,7 +46,7 @@ std::optional<Report> parse(const uint8_t* data, size_t size) {
 std::vector<uint8_t> encodeAxes(uint8_t id, const std::array<int16_t, 3>& counts) {
   std::vector<uint8_t> b(kAxisReportSize, 0);
   b[0] = id;
-  for (int i = 0; i < 3; ++i) writeI16(b, 1 + 2 * i, counts[i]);
+  for (int i = 0; i < 3; ++i) mugen::bytes::store<int16_t>(b, 1 + 2 * i, counts[i]);
   return b;
 }
 
