@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "core/camera_cv.h"
+#include "core/camera_json.h"
 #include "core/error.h"
 #include "core/progress.h"
 
@@ -242,24 +243,21 @@ nlohmann::json toJson(const IntrinsicsResult& r) {
     if (!v.reason.empty()) j["reason"] = v.reason;
     views.push_back(j);
   }
-  const Camera& c = r.camera;
-  return {{"camera", c.name},
-          {"width", c.width},
-          {"height", c.height},
-          {"fx", c.fx},
-          {"fy", c.fy},
-          {"cx", c.cx},
-          {"cy", c.cy},
-          {"distortion",
-           {c.distortion.k1, c.distortion.k2, c.distortion.p1, c.distortion.p2, c.distortion.k3}},
-          {"rms_px", r.rms_px},
-          {"used_views", r.used_views},
-          {"corner_box",
-           {{"min", {r.corner_box.min().x(), r.corner_box.min().y()}},
-            {"max", {r.corner_box.max().x(), r.corner_box.max().y()}}}},
-          {"grid_coverage", r.grid_coverage},
-          {"warnings", r.warnings},
-          {"views", views}};
+  // The camera's fields as rig.json writes them (core/camera_json.h), without a pose.
+  nlohmann::json j = cameraToJson(r.camera);
+  j.erase("cam_from_world");
+  j.erase("name");
+  j.erase("serial");
+  j.update({{"camera", r.camera.name},
+            {"rms_px", r.rms_px},
+            {"used_views", r.used_views},
+            {"corner_box",
+             {{"min", {r.corner_box.min().x(), r.corner_box.min().y()}},
+              {"max", {r.corner_box.max().x(), r.corner_box.max().y()}}}},
+            {"grid_coverage", r.grid_coverage},
+            {"warnings", r.warnings},
+            {"views", views}});
+  return j;
 }
 
 }  // namespace mugen::calib
