@@ -9,6 +9,14 @@
 #include "core/fileio.h"
 
 namespace mugen {
+
+Eigen::Isometry3d sourceFromTarget(double yaw, const Eigen::Vector3d& translation) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+  m.linear() << c, -s, 0, s, c, 0, 0, 0, 1;
+  m.translation() = translation;
+  return m;
+}
 namespace {
 
 constexpr int kGraphVersion = 1;
@@ -246,7 +254,8 @@ void MotionGraph::save(const std::string& path) const {
   }
   root["loops"] = json::array();
   for (const auto& l : loops) root["loops"].push_back({{"clip", clips[l.clip].name}, {"transition", l.transition}});
-  if (!wait.empty()) root["wait"] = wait;
+  // The wait table is not stored: the player computes its own (core/graph_paths.h), with the
+  // clips it could not stream left out.
   writeJsonAtomic(path, root);
 }
 

@@ -1,6 +1,6 @@
 // Paths through a motion graph at the level of content frames: which frames can go on playing
-// forever, and the shortest wait from any frame until another clip is playing. The linker
-// stores the wait table in graph.json; the runtime's player steers by the same definition.
+// forever, and the shortest wait from any frame until another clip is playing. The runtime's
+// player steers by it; graph.json stores no wait table.
 //
 // A *state* is one displayed content frame of a clip: (clip c, frame f). From it, one content
 // step goes to (c, f + 1) when that frame exists; a transition t with from_clip c and from_frame

@@ -113,10 +113,9 @@ SkeletonMatch finish(const MatchSkeleton& source, const MatchSkeleton& target, d
   m.cost = cost;
   m.points = source.size;
   m.yaw = wrapAngle(yaw);
-  const double c = std::cos(m.yaw), s = std::sin(m.yaw);
-  const Eigen::Vector3d gt = target.centroid.cast<double>();
-  const Eigen::Vector3d rg(c * gt.x() - s * gt.y(), s * gt.x() + c * gt.y(), gt.z());
-  m.translation = source.centroid.cast<double>() - rg;
+  // The turn carries the target's centroid onto the source's.
+  m.translation = source.centroid.cast<double>() -
+                  sourceFromTarget(m.yaw, Eigen::Vector3d::Zero()) * target.centroid.cast<double>();
   return m;
 }
 
@@ -679,14 +678,12 @@ std::vector<int> correspondParts(const Skeleton& source, const Skeleton& target,
   const int P = static_cast<int>(source.parts.size());
   if (!m.matched || P == 0 || P != static_cast<int>(target.parts.size())) return {};
   constexpr int kSamples = 16;
-  const double c = std::cos(m.yaw), s = std::sin(m.yaw);
+  const Eigen::Isometry3d source_from_target = m.sourceFromTarget();
   std::vector<std::vector<Eigen::Vector3d>> src(P), tgt(P);
   for (int k = 0; k < P; ++k) {
     for (const auto& p : resamplePolyline(source.parts[k].points, kSamples)) src[k].push_back(p.cast<double>());
-    for (const auto& p : resamplePolyline(target.parts[k].points, kSamples)) {
-      const Eigen::Vector3d q = p.cast<double>();
-      tgt[k].push_back(Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()) + m.translation);
-    }
+    for (const auto& p : resamplePolyline(target.parts[k].points, kSamples))
+      tgt[k].push_back(source_from_target * p.cast<double>());
   }
   std::vector<double> cost(P * P);
   for (int a = 0; a < P; ++a)
@@ -741,15 +738,12 @@ ResampledPair resamplePair(const Skeleton& source, const Skeleton& target, const
   MUGEN_CHECK(!out.correspondence.empty(), "skeleton resampling",
               "the skeletons do not match (invalid, or " << source.parts.size() << " vs "
                                                           << target.parts.size() << " parts)");
-  const double c = std::cos(m.yaw), s = std::sin(m.yaw);
+  const Eigen::Isometry3d source_from_target = m.sourceFromTarget();
   for (size_t k = 0; k < source.parts.size(); ++k) {
     const int n = resampledCount(source.parts[k].points.size(), sample_rate);
     out.parts_source.push_back(resamplePolyline(source.parts[k].points, n));
     auto t = resamplePolyline(target.parts[out.correspondence[k]].points, n);
-    for (auto& p : t) {
-      const Eigen::Vector3d q = p.cast<double>();
-      p = (Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()) + m.translation).cast<float>();
-    }
+    for (auto& p : t) p = (source_from_target * p.cast<double>()).cast<float>();
     out.parts_target.push_back(std::move(t));
   }
   return out;

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "core/graph.h"
 #include "core/skeleton.h"
 
 namespace mugen::link {
@@ -80,6 +81,7 @@ struct SkeletonMatch {
   int points = 0;        // source points summed
   double yaw = 0;        // R_best: p_source = R_z(yaw) (p_target - g_target) + g_source
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // g_source - R_z(yaw) g_target
+  Eigen::Isometry3d sourceFromTarget() const { return mugen::sourceFromTarget(yaw, translation); }
   double meanCost() const { return points > 0 ? cost / points : 0; }
 };
 

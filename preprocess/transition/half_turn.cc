@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/graph.h"
 #include "preprocess/transition/point_grid.h"
 
 namespace mugen::transition {
@@ -40,9 +41,7 @@ SurfaceDistance surfaceDistance(const Mesh& source, const Mesh& target, double y
                                 const Eigen::Vector3d& translation, const SurfaceDistanceOptions& options) {
   MUGEN_CHECK(!source.positions.empty() && !target.positions.empty(), "surface distance",
               "a mesh is empty (" << source.positions.size() << " and " << target.positions.size() << " vertices)");
-  Eigen::Affine3f source_from_target = Eigen::Affine3f::Identity();
-  source_from_target.rotate(Eigen::AngleAxisf(static_cast<float>(yaw), Eigen::Vector3f::UnitZ()));
-  source_from_target.pretranslate(translation.cast<float>());
+  const Eigen::Affine3f source_from_target(sourceFromTarget(yaw, translation).matrix().cast<float>());
   constexpr float kCell = 0.02f;
   const PointGrid source_grid(source.positions, kCell), target_grid(target.positions, kCell);
   double geometry = 0, chroma = 0, count = 0;

@@ -16,10 +16,10 @@ namespace fs = std::filesystem;
 
 namespace mugen::transition {
 
-Mesh alignMesh(const Mesh& m, double yaw, const Eigen::Vector3d& translation) {
+Mesh alignMesh(const Mesh& m, const Eigen::Isometry3d& source_from_target) {
   Mesh out = m;
-  const Eigen::Matrix3f r = Eigen::AngleAxisf(static_cast<float>(yaw), Eigen::Vector3f::UnitZ()).toRotationMatrix();
-  const Eigen::Vector3f tr = translation.cast<float>();
+  const Eigen::Matrix3f r = source_from_target.linear().cast<float>();
+  const Eigen::Vector3f tr = source_from_target.translation().cast<float>();
   for (auto& p : out.positions) p = r * p + tr;
   for (auto& n : out.normals) n = r * n;
   return out;
@@ -63,7 +63,7 @@ void TransitionClipBuilder::build(const MotionGraph& graph, size_t index, Transi
     pairs.source_end_node.push_back(p.end_node);
   }
   orientTargetParts(&pairs);
-  const Mesh target = alignMesh(b.mesh, t.yaw, t.translation);
+  const Mesh target = alignMesh(b.mesh, t.sourceFromTarget());
   // The link step plans each transition's length from how far apart its poses are
   // (link/pacing.h); without a plan the options' fixed count.
   TransitionOptions interpolation = options_.interpolation;

@@ -40,8 +40,8 @@ class TransitionClipBuilder final : public link::TransitionBuilder {
   double seconds_ = 0;
 };
 
-// The target frame's mesh brought into the source's coordinates: p -> R_z(yaw) p + translation.
-Mesh alignMesh(const Mesh& m, double yaw, const Eigen::Vector3d& translation);
+// The target frame's mesh brought into the source's coordinates (Transition::sourceFromTarget).
+Mesh alignMesh(const Mesh& m, const Eigen::Isometry3d& source_from_target);
 
 // Front (-Y) orthographic thumbnails of the meshes side by side, with labels; PNG bytes.
 std::vector<uint8_t> renderStripPng(const std::vector<const Mesh*>& meshes,

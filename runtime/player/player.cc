@@ -24,18 +24,6 @@ const char* playModeName(PlayMode m) {
   return "?";
 }
 
-namespace {
-
-// A_from_B for a transition: p_source = R_z(yaw) * p_target + translation.
-Eigen::Isometry3d sourceFromTarget(const Transition& t) {
-  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
-  m.linear() = Eigen::AngleAxisd(t.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  m.translation() = t.translation;
-  return m;
-}
-
-}  // namespace
-
 Player::Player(const MotionGraph& graph, PlayerOptions options)
     : graph_(graph), options_(std::move(options)), rng_(options_.seed) {
   MUGEN_CHECK(!graph_.clips.empty(), "graph", "the motion graph has no clips");
@@ -311,7 +299,7 @@ void Player::enterTransition(int t) {
   transition_taken_[t] = step_ + 1;
   last_transition_ = t;
   if (tr.length == 0) {
-    current_.world_from_content = current_.world_from_content * sourceFromTarget(tr);
+    current_.world_from_content = current_.world_from_content * tr.sourceFromTarget();
     enterClip(tr.to_clip, tr.to_frame);
     return;
   }
@@ -347,7 +335,7 @@ const ContentFrame& Player::advance() {
     if (current_.frame + 1 < tr.length) {
       ++current_.frame;
     } else {
-      current_.world_from_content = current_.world_from_content * sourceFromTarget(tr);
+      current_.world_from_content = current_.world_from_content * tr.sourceFromTarget();
       enterClip(tr.to_clip, tr.to_frame);
     }
     return current_;

@@ -69,7 +69,7 @@ TEST(Graph, SaveLoadRoundTrip) {
   ASSERT_EQ(h.loops.size(), 1u);
   EXPECT_EQ(h.loops[0].clip, 0);
   EXPECT_EQ(h.loops[0].transition, 0);
-  EXPECT_EQ(h.wait, g.wait);
+  EXPECT_TRUE(h.wait.empty());  // not stored: the player computes its own
   EXPECT_EQ(h.clipIndex("wave"), 1);
   EXPECT_EQ(h.clipIndex("jump"), -1);
 
@@ -77,6 +77,18 @@ TEST(Graph, SaveLoadRoundTrip) {
   const auto j = readJsonFile(dir.str("graph.json"));
   EXPECT_EQ(j["format"], "mugen-graph");
   EXPECT_EQ(j["transitions"][1]["to_clip"], "wave");
+  EXPECT_FALSE(j.contains("wait"));
+}
+
+// Graphs linked before the wait table was dropped from graph.json still read, table and all.
+TEST(Graph, OlderFilesWithAWaitTableRead) {
+  test::TempDir dir;
+  const MotionGraph g = makeGraph();
+  g.save(dir.str("graph.json"));
+  nlohmann::json j = readJsonFile(dir.str("graph.json"));
+  j["wait"] = g.wait;
+  test::writeText(dir.str("graph.json"), j.dump());
+  EXPECT_EQ(MotionGraph::load(dir.str("graph.json")).wait, g.wait);
 }
 
 TEST(Graph, OptionalPartsMayBeAbsent) {
@@ -122,7 +134,8 @@ TEST(Graph, BadFilesNameFieldAndReason) {
   test::TempDir dir;
   const std::string p = dir.str("graph.json");
   makeGraph().save(p);
-  const nlohmann::json good = readJsonFile(p);
+  nlohmann::json good = readJsonFile(p);
+  good["wait"] = makeGraph().wait;  // as older files stored it
   auto bad = [&](auto mutate, std::initializer_list<std::string> needles) {
     nlohmann::json j = good;
     mutate(j);

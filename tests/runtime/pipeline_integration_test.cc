@@ -234,14 +234,6 @@ TEST_F(PipelineIntegration, InteractiveWaitsMatchTheGraphOnTheRealGraph) {
     const uint64_t start = p.step();
     while (p.current().clip != target) p.advance();
     EXPECT_EQ(static_cast<int32_t>(p.step() - start), expected) << g.clips[target].name;
-    // The linker's stored wait table agrees with the runtime's wherever playback can go on.
-    if (!g.wait.empty()) {
-      size_t differ = 0;
-      for (size_t c = 0; c < g.clips.size(); ++c)
-        for (size_t f = 0; f < g.clips[c].frames; ++f)
-          if (p.paths().alive[c][f] && g.wait[c][f] != p.paths().wait[c][f]) ++differ;
-      EXPECT_EQ(differ, 0u);
-    }
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "core/clip.h"
 #include "core/error.h"
@@ -55,8 +56,7 @@ TEST_F(LinkCommand, WritesGraphTableHeatmapsAndReport) {
   ASSERT_EQ(g.clips.size(), 2u);
   EXPECT_EQ(g.clips[0].file, "../idle.clip");
   EXPECT_FALSE(g.transitions.empty());
-  ASSERT_EQ(g.wait.size(), 2u);
-  EXPECT_EQ(g.wait[0].size(), 30u);
+  EXPECT_FALSE(readJsonFile(dir.str("graph/graph.json")).contains("wait"));  // the player computes it
   for (const Transition& t : g.transitions) {
     EXPECT_LE(t.cost, SearchParams{}.threshold);
     // Each edge has its transition clip (skeletons only here: these clips have no meshes).
