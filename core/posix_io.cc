@@ -11,25 +11,17 @@ namespace mugen::posix {
 std::string errnoText() { return std::strerror(errno); }
 
 bool writeAll(int fd, const void* data, size_t n) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    if (w == 0) {
-      errno = ENOSPC;
-      return false;
-    }
-    p += w;
-    n -= static_cast<size_t>(w);
-  }
-  return true;
+  iovec one{const_cast<void*>(data), n};
+  return writevAll(fd, &one, 1);
 }
 
 bool writevAll(int fd, iovec* iov, int cnt) {
-  while (cnt > 0) {
+  for (;;) {
+    while (cnt > 0 && iov->iov_len == 0) {  // nothing to write there (an empty buffer)
+      ++iov;
+      --cnt;
+    }
+    if (cnt == 0) break;
     const ssize_t w = ::writev(fd, iov, cnt);
     if (w < 0) {
       if (errno == EINTR) continue;

@@ -28,7 +28,6 @@ inline constexpr uint64_t kMissing = std::numeric_limits<uint64_t>::max();
 // A record larger than this is corruption, not a camera: 16k x 16k x 3 bytes.
 inline constexpr uint64_t kMaxPayload = 16384ull * 16384ull * 3ull;
 
-
 inline size_t walEntrySize(size_t cameras) { return 20 + 8 * cameras; }
 
 struct RecordHeader {

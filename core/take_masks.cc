@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "core/image_cv.h"
 
 namespace mugen {
 
@@ -53,14 +54,7 @@ std::optional<Image> readTakeMask(const TakeReader& take, size_t camera, uint32_
   MUGEN_CHECK(m.cols == c.width && m.rows == c.height, where,
               "mask is " << m.cols << "x" << m.rows << ", the camera " << c.width << "x"
                          << c.height);
-  Image img;
-  img.width = m.cols;
-  img.height = m.rows;
-  img.format = PixelFormat::kMono8;
-  img.data.resize(img.expectedSize());
-  for (int y = 0; y < m.rows; ++y)
-    std::copy_n(m.ptr<uint8_t>(y), m.cols, img.data.data() + static_cast<size_t>(y) * m.cols);
-  return img;
+  return imageFromMat(m, PixelFormat::kMono8);
 }
 
 }  // namespace mugen

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/image_cv.h"
 
 namespace mugen::take_detail {
 
@@ -30,10 +31,6 @@ Image decodePlatePng(const std::vector<uint8_t>& bytes, const TakeCamera& c, con
   MUGEN_CHECK(!m8.empty(), where, "not a readable PNG");
   MUGEN_CHECK(m8.cols == c.width && m8.rows == c.height, where,
               "plate is " << m8.cols << "x" << m8.rows << ", the camera " << c.width << "x" << c.height);
-  Image img;
-  img.width = c.width;
-  img.height = c.height;
-  img.format = c.format;
   cv::Mat conv;
   if (c.format == PixelFormat::kRgb8) {
     MUGEN_CHECK(m8.type() == CV_8UC3, where, "plate is not 8-bit colour");
@@ -45,9 +42,7 @@ Image decodePlatePng(const std::vector<uint8_t>& bytes, const TakeCamera& c, con
     MUGEN_CHECK(m8.type() == CV_8UC1, where, "plate is not 8-bit grey");
     conv = m8;
   }
-  if (!conv.isContinuous()) conv = conv.clone();
-  img.data.assign(conv.data, conv.data + img.expectedSize());
-  return img;
+  return imageFromMat(conv, c.format);
 }
 
 }  // namespace mugen::take_detail

@@ -11,6 +11,7 @@
 
 #include "core/cli.h"
 #include "core/error.h"
+#include "core/image_cv.h"
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
@@ -36,15 +37,7 @@ Image toImage(const cv::Mat& bgr) {
   else
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   if (rgb.depth() != CV_8U) rgb.convertTo(rgb, CV_8U, rgb.depth() == CV_16U ? 1.0 / 257 : 1.0);
-  Image img;
-  img.width = rgb.cols;
-  img.height = rgb.rows;
-  img.format = PixelFormat::kRgb8;
-  img.data.resize(img.expectedSize());
-  for (int y = 0; y < rgb.rows; ++y)
-    std::copy_n(rgb.ptr<uint8_t>(y), static_cast<size_t>(rgb.cols) * 3,
-                img.data.data() + static_cast<size_t>(y) * rgb.cols * 3);
-  return img;
+  return imageFromMat(rgb, PixelFormat::kRgb8);
 }
 
 bool isImageFile(const std::string& path) {
@@ -93,16 +86,7 @@ Image backgroundPlate(const ImportCameraSpec& c, int width, int height) {
   return plate;
 }
 
-Image toMask(const cv::Mat& grey) {
-  Image img;
-  img.width = grey.cols;
-  img.height = grey.rows;
-  img.format = PixelFormat::kMono8;
-  img.data.resize(img.expectedSize());
-  for (int y = 0; y < grey.rows; ++y)
-    std::copy_n(grey.ptr<uint8_t>(y), grey.cols, img.data.data() + static_cast<size_t>(y) * grey.cols);
-  return img;
-}
+Image toMask(const cv::Mat& grey) { return imageFromMat(grey, PixelFormat::kMono8); }
 
 Eigen::Vector3d parseUp(const std::string& s) {
   if (s == "+z" || s == "z") return Eigen::Vector3d::UnitZ();

@@ -34,22 +34,7 @@ RingProblem ringProblem() {
   p.board_fixed[0] = true;
   p.board_points = board.objectPoints();
   for (const auto& o : obs) p.observations.push_back({o.camera, static_cast<int>(o.frame), o.corners});
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n(0, 1);
-  for (mugen::Camera& c : p.cameras) {
-    c.cam_from_world.linear() =
-        calib::rotationExp(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01) * c.cam_from_world.linear();
-    c.cam_from_world.translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
-    c.fx *= 1.02;
-    c.fy *= 0.985;
-    c.cx += 4;
-    c.cy -= 3;
-  }
-  for (size_t b = 1; b < poses.size(); ++b) {
-    p.world_from_board[b].linear() =
-        calib::rotationExp(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01) * p.world_from_board[b].linear();
-    p.world_from_board[b].translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
-  }
+  calib::synth::perturb(&p);
   return r;
 }
 

@@ -9,20 +9,15 @@
 
 #include "core/camera_cv.h"
 #include "core/error.h"
+#include "tests/support/test_support.h"
+#include "tests/support/cameras.h"
 
 namespace mugen {
 namespace {
 
 // A camera 3 m from the origin looking roughly at it, with distortion like a real wide lens.
 Camera testCamera(const Distortion& d = {-0.28, 0.09, 0.0012, -0.0007, -0.012}) {
-  Camera c;
-  c.name = "cam00";
-  c.width = 1280;
-  c.height = 960;
-  c.fx = 1010.5;
-  c.fy = 1008.25;
-  c.cx = 641.3;
-  c.cy = 478.9;
+  Camera c = test::pinholeCamera("cam00", 1280, 960, 1010.5, 1008.25, 641.3, 478.9);
   c.distortion = d;
   c.cam_from_world.linear() =
       (Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1, 0.1).normalized()) *
@@ -171,18 +166,7 @@ TEST(Camera, OpenCvConversionRoundTrip) {
             0.5);
 }
 
-// Asserts that f throws a mugen::Error whose message contains every one of `parts`.
-template <typename F>
-void expectError(F&& f, std::initializer_list<const char*> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown; expected one mentioning " << *parts.begin();
-  } catch (const Error& e) {
-    for (const char* p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos)
-          << "message '" << e.what() << "' lacks '" << p << "'";
-  }
-}
+using test::expectError;
 
 TEST(Camera, CvConversionRejectsBadMatrices) {
   const Camera c = testCamera();

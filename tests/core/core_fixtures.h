@@ -14,20 +14,9 @@
 #include "core/error.h"
 #include "core/mesh.h"
 #include "core/skeleton.h"
+#include "tests/support/test_support.h"
 
 namespace mugen::test {
-
-// Runs f, which must throw a mugen::Error whose message mentions every needle (what failed, where).
-template <typename F>
-void expectError(F f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown";
-  } catch (const Error& e) {
-    for (const auto& n : needles)
-      EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << "'" << e.what() << "' lacks '" << n << "'";
-  }
-}
 
 // Axis-aligned cube [lo, lo+size]^3, 8 vertices, 12 triangles wound outward.
 inline Mesh makeCube(Eigen::Vector3f lo = Eigen::Vector3f::Zero(), float size = 1.f) {
@@ -107,6 +96,25 @@ inline void writeText(const std::string& path, const std::string& s) {
   std::filesystem::remove(path);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << s;
+}
+
+// Flips every byte of `text` in turn (XOR mask), writes it to `path` and calls load(): each
+// either still loads or throws a mugen::Error naming `path`. Returns how many threw.
+template <typename F>
+int corruptEveryByte(const std::string& text, const std::string& path, char mask, F&& load) {
+  int errors = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    std::string c = text;
+    c[i] = char(c[i] ^ mask);
+    writeText(path, c);
+    try {
+      load();
+    } catch (const Error& e) {
+      ++errors;
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+  }
+  return errors;
 }
 
 }  // namespace mugen::test

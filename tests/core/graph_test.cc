@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -91,6 +94,20 @@ TEST(Graph, OlderFilesWithAWaitTableRead) {
   EXPECT_EQ(MotionGraph::load(dir.str("graph.json")).wait, g.wait);
 }
 
+// p_source = R_z(yaw) p_target + translation, turning about +Z counter-clockwise seen from above.
+TEST(Graph, SourceFromTargetTurnsAboutZThenTranslates) {
+  Transition t;
+  t.yaw = std::numbers::pi / 2;
+  t.translation = {1.0, 2.0, 0.5};
+  const Eigen::Vector3d p = t.sourceFromTarget() * Eigen::Vector3d(1.0, 0.0, 3.0);
+  EXPECT_NEAR((p - Eigen::Vector3d(1.0, 3.0, 3.5)).norm(), 0, 1e-12);
+  const Eigen::Isometry3d m = sourceFromTarget(-0.7, Eigen::Vector3d::Zero());
+  const Eigen::Vector3d q(0.3, -1.1, 2.0), r = m * q;
+  EXPECT_DOUBLE_EQ(r.x(), std::cos(-0.7) * q.x() - std::sin(-0.7) * q.y());
+  EXPECT_DOUBLE_EQ(r.y(), std::sin(-0.7) * q.x() + std::cos(-0.7) * q.y());
+  EXPECT_DOUBLE_EQ(r.z(), q.z());
+}
+
 TEST(Graph, OptionalPartsMayBeAbsent) {
   test::TempDir dir;
   test::writeText(dir.str("g.json"),
@@ -175,19 +192,7 @@ TEST(Graph, EveryTruncationAndByteCorruptionIsAnError) {
     SCOPED_TRACE("truncated to " + std::to_string(n));
     expectError([&] { MotionGraph::load(p); }, {p, "offset"});
   }
-  int errors = 0;
-  for (size_t i = 0; i < text.size(); ++i) {
-    std::string c = text;
-    c[i] = char(c[i] ^ 0x21);
-    test::writeText(p, c);
-    try {
-      MotionGraph::load(p);
-    } catch (const Error& e) {
-      ++errors;
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-    }
-  }
-  EXPECT_GT(errors, int(text.size() / 2));
+  EXPECT_GT(test::corruptEveryByte(text, p, 0x21, [&] { MotionGraph::load(p); }), int(text.size() / 2));
 }
 
 }  // namespace

@@ -15,25 +15,21 @@
 #include <random>
 #include <regex>
 
+#include "core/camera_json.h"
 #include "core/error.h"
 #include "core/fileio.h"
 #include "tests/support/test_support.h"
+#include "tests/support/cameras.h"
 
 namespace mugen {
 namespace {
 
+using test::expectError;
 using test::TempDir;
 
 Camera makeCamera(const std::string& name, double angle) {
-  Camera c;
-  c.name = name;
+  Camera c = test::pinholeCamera(name, 1920, 1080, 1400.123456789, 1401.5, 959.75, 541.25);
   c.serial = "SN-" + name;
-  c.width = 1920;
-  c.height = 1080;
-  c.fx = 1400.123456789;
-  c.fy = 1401.5;
-  c.cx = 959.75;
-  c.cy = 541.25;
   c.distortion = {-0.11, 0.031, 0.0004, -0.0002, 0.0012};
   // On a circle of radius 3 m at 1.5 m height, looking at the origin.
   const Eigen::Vector3d centre(3 * std::cos(angle), 3 * std::sin(angle), 1.5);
@@ -60,20 +56,6 @@ void writeText(const std::string& path, const std::string& text) {
   // close (auto_da_alloc), which made the damage sweeps take seconds.
   std::filesystem::remove(path);
   std::ofstream(path, std::ios::binary) << text;
-}
-
-// Asserts that f throws a mugen::Error whose message contains every one of `parts`.
-template <typename F>
-void expectError(F&& f, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown; expected one mentioning " << *parts.begin();
-  } catch (const Error& e) {
-    if (std::getenv("MUGEN_SHOW_ERRORS")) std::printf("  %s\n", e.what());
-    for (const auto& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos)
-          << "message '" << e.what() << "' lacks '" << p << "'";
-  }
 }
 
 void expectSameCamera(const Camera& a, const Camera& b, double tol) {
@@ -184,6 +166,24 @@ TEST(RigJson, OptionalFieldsMayBeOmitted) {
   EXPECT_TRUE(r.cameras[0].serial.empty());
   EXPECT_FALSE(r.capture_volume);
   EXPECT_EQ(r.cameras[0].project(Eigen::Vector3d(0, 0, 0)), Eigen::Vector2d(320, 240));
+}
+
+// Calibration reports once wrote distortion as the array [k1, k2, p1, p2, k3]; a camera written
+// that way reads as the same camera.
+TEST(RigJson, DistortionArrayReadsAsTheObject) {
+  TempDir dir;
+  const Rig rig = makeRig();
+  rig.save(dir.str("rig.json"));
+  nlohmann::json j = readJsonFile(dir.str("rig.json"));
+  const Distortion& d = rig.cameras[1].distortion;
+  EXPECT_EQ(j["cameras"][1]["distortion"], distortionToJson(d));
+  j["cameras"][1]["distortion"] = {d.k1, d.k2, d.p1, d.p2, d.k3};
+  writeText(dir.str("rig.json"), j.dump(1));
+  const Rig back = Rig::load(dir.str("rig.json"));
+  expectSameCamera(back.cameras[1], rig.cameras[1], 0);
+  j["cameras"][1]["distortion"] = {d.k1, d.k2, d.p1, d.p2};
+  writeText(dir.str("rig.json"), j.dump(1));
+  expectError([&] { Rig::load(dir.str("rig.json")); }, {"cameras[1].distortion", "expected 5 values, got 4"});
 }
 
 // Each case edits the saved JSON of makeRig() and names what the message must contain.

@@ -108,19 +108,7 @@ TEST(Skeleton, TruncatedAndCorruptedFilesNameFileAndOffset) {
     expectError(load, {p, "offset", "invalid JSON"});
   }
   // Corrupting any byte either still parses to a valid skeleton or is a mugen::Error.
-  int errors = 0;
-  for (size_t i = 0; i < text.size(); ++i) {
-    std::string c = text;
-    c[i] = char(c[i] ^ 0x20);
-    test::writeText(p, c);
-    try {
-      load();
-    } catch (const Error& e) {
-      ++errors;
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-    }
-  }
-  EXPECT_GT(errors, int(text.size() / 2));
+  EXPECT_GT(test::corruptEveryByte(text, p, 0x20, load), int(text.size() / 2));
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "core/bytes.h"
 #include "core/error.h"
 #include "core/fileio.h"
 #include "core/take.h"
@@ -83,34 +84,15 @@ struct Take {
   }
 };
 
-std::string expectError(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a mugen::Error";
-  return "";
-}
+using mugen::test::expectError;
 
 std::vector<uint8_t> fileBytes(const std::string& p) { return readFileBytes(p); }
 void putBytes(const std::string& p, const std::vector<uint8_t>& b) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
   f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
-uint32_t get32(const std::vector<uint8_t>& b, size_t o) {
-  uint32_t v;
-  std::memcpy(&v, &b[o], 4);
-  return v;
-}
-void put32(std::vector<uint8_t>& b, size_t o, uint32_t v) { std::memcpy(&b[o], &v, 4); }
-uint64_t get64(const std::vector<uint8_t>& b, size_t o) {
-  uint64_t v;
-  std::memcpy(&v, &b[o], 8);
-  return v;
-}
 // Recomputes a record header's CRC (bytes 44..47 over 0..43) after an edit.
-void resealHeader(std::vector<uint8_t>& b, size_t rec) { put32(b, rec + 44, crc32(&b[rec], 44)); }
+void resealHeader(std::vector<uint8_t>& b, size_t rec) { bytes::store<uint32_t>(b, rec + 44, crc32(&b[rec], 44)); }
 
 }  // namespace
 
@@ -234,9 +216,9 @@ TEST(TakeCodec, TakesFromBeforeCompressionStillRead) {
   for (const auto& c : t.info.cameras) {
     const std::string p = dir + "/frames/" + c.name + ".frames";
     auto b = fileBytes(p);
-    ASSERT_EQ(get32(b, 8), 2u);
-    put32(b, 8, 1);
-    put32(b, 92, crc32(b.data(), 92));
+    ASSERT_EQ(bytes::load<uint32_t>(b, 8), 2u);
+    bytes::store<uint32_t>(b, 8, 1);
+    bytes::store<uint32_t>(b, 92, crc32(b.data(), 92));
     putBytes(p, b);
   }
   nlohmann::json j = readJsonFile(dir + "/take.json");
@@ -259,7 +241,7 @@ TEST(TakeCodec, CorruptCompressedRecordsNameCameraFrameAndOffset) {
   const auto orig = fileBytes(path);
   // Record offsets: walk the headers.
   std::vector<size_t> rec{kFileHeader};
-  for (int k = 0; k < 2; ++k) rec.push_back(rec.back() + kRecordHeader + get64(orig, rec.back() + 32));
+  for (int k = 0; k < 2; ++k) rec.push_back(rec.back() + kRecordHeader + bytes::load<uint64_t>(orig, rec.back() + 32));
   ASSERT_EQ(orig[rec[1] + 28], static_cast<uint8_t>(FrameCodec::kZstd));
   const std::string at = "cam1.frames at offset " + std::to_string(rec[1]);
   auto errorFor = [&](std::vector<uint8_t> b) {
@@ -293,8 +275,8 @@ TEST(TakeCodec, CorruptCompressedRecordsNameCameraFrameAndOffset) {
   {  // a flipped byte with the payload CRC recomputed: the decoder itself sees the damage
     auto b = orig;
     b[rec[1] + kRecordHeader + 20] ^= 0x5A;
-    const uint64_t n = get64(b, rec[1] + 32);
-    put32(b, rec[1] + 40, crc32(&b[rec[1] + kRecordHeader], n));
+    const uint64_t n = bytes::load<uint64_t>(b, rec[1] + 32);
+    bytes::store<uint32_t>(b, rec[1] + 40, crc32(&b[rec[1] + kRecordHeader], n));
     resealHeader(b, rec[1]);
     const std::string e = errorFor(b);
     EXPECT_TRUE(e.find("zstd") != std::string::npos || e.find("decoded image checksum mismatch") != std::string::npos)
@@ -330,8 +312,8 @@ TEST(TakeCodec, DamagedRecordsAreErrorsNeverCrashes) {
     for (size_t i = 0; i < rec.size(); ++i) {
       auto b = rec;
       b[i] ^= 0xA5;
-      if (i >= kRecordHeader) put32(b, 40, crc32(&b[kRecordHeader], b.size() - kRecordHeader));
-      if (i < 44) put32(b, 44, crc32(b.data(), 44));
+      if (i >= kRecordHeader) bytes::store<uint32_t>(b, 40, crc32(&b[kRecordHeader], b.size() - kRecordHeader));
+      if (i < 44) bytes::store<uint32_t>(b, 44, crc32(b.data(), 44));
       try {
         const Image got = decodeFrameRecord(b.data(), b.size(), "r");
         EXPECT_EQ(got.data.size(), got.expectedSize()) << name << " byte " << i;

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/fileio.h"
 #include "tests/support/test_support.h"
+#include "tests/support/cameras.h"
 
 namespace fs = std::filesystem;
 using mugen::Error;
@@ -48,14 +49,7 @@ struct Fixture {
       c.height = 12;
       c.format = f;
       info.cameras.push_back(c);
-      mugen::Camera rc;
-      rc.name = name;
-      rc.width = 16;
-      rc.height = 12;
-      rc.fx = rc.fy = 20;
-      rc.cx = 8;
-      rc.cy = 6;
-      rig.cameras.push_back(rc);
+      rig.cameras.push_back(mugen::test::pinholeCamera(name, 16, 12, 20, 20, 8, 6));
     }
     rig.name = "test-rig";
   }
@@ -74,15 +68,7 @@ struct Fixture {
   }
 };
 
-std::string expectError(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a mugen::Error";
-  return "";
-}
+using mugen::test::expectError;
 
 void flipByte(const std::string& path, uint64_t offset) {
   std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);

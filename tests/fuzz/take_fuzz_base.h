@@ -9,6 +9,7 @@
 #include "core/fileio.h"
 #include "core/take.h"
 #include "tests/fuzz/fuzz_support.h"
+#include "tests/support/cameras.h"
 
 namespace mugen::fuzz {
 
@@ -16,14 +17,7 @@ inline Rig smallRig() {
   Rig rig;
   rig.name = "fuzz";
   for (const char* name : {"cam0", "cam1"}) {
-    Camera c;
-    c.name = name;
-    c.width = 8;
-    c.height = 6;
-    c.fx = c.fy = 10;
-    c.cx = 4;
-    c.cy = 3;
-    rig.cameras.push_back(c);
+    rig.cameras.push_back(test::pinholeCamera(name, 8, 6, 10, 10, 4, 3));
   }
   return rig;
 }

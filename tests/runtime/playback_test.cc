@@ -11,6 +11,7 @@
 #include "core/clip.h"
 #include "core/error.h"
 #include "core/gl/context.h"
+#include "tests/support/egl_test.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::runtime {
@@ -68,19 +69,7 @@ std::string writeGraph(const test::TempDir& dir, int nclips, uint32_t frames,
   return dir.str();
 }
 
-struct GlTest : ::testing::Test {
-  void SetUp() override {
-    try {
-      ctx = std::make_unique<gl::EglOffscreenContext>();
-    } catch (const Error& e) {
-      GTEST_SKIP() << "no EGL context: " << e.what();
-    }
-    ctx->makeCurrent();
-  }
-  std::unique_ptr<gl::EglOffscreenContext> ctx;
-};
-
-using PlaybackGl = GlTest;
+using PlaybackGl = test::EglTest;
 
 TEST_F(PlaybackGl, HeadlessFramesShowTheAvatarWhereItStands) {
   test::TempDir dir;

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <initializer_list>
 #include <string>
+
+#include "core/error.h"
 
 namespace mugen::test {
 
@@ -34,5 +37,26 @@ std::string sourceDir();   // the project root
 
 // Runs a shell command, returns its exit status; output captured into *out when given.
 int runCommand(const std::string& cmd, std::string* out = nullptr);
+
+// Runs f, which must throw a mugen::Error; returns its message ("" and a failure when nothing is
+// thrown).
+template <typename F>
+std::string expectError(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected a mugen::Error";
+  return "";
+}
+
+// Runs f, which must throw a mugen::Error whose message mentions every needle (what failed, where).
+template <typename F>
+void expectError(F&& f, std::initializer_list<std::string> needles) {
+  const std::string what = expectError(f);
+  for (const auto& n : needles)
+    EXPECT_NE(what.find(n), std::string::npos) << "'" << what << "' lacks '" << n << "'";
+}
 
 }  // namespace mugen::test

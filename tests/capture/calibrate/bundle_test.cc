@@ -4,19 +4,13 @@
 
 #include "core/error.h"
 #include "tests/capture/calibrate/synthetic.h"
+#include "tests/support/cameras.h"
 
 namespace mugen::calib {
 namespace {
 
 Camera testCamera() {
-  Camera c;
-  c.name = "cam";
-  c.width = 1024;
-  c.height = 768;
-  c.fx = 880;
-  c.fy = 884;
-  c.cx = 515;
-  c.cy = 380;
+  Camera c = test::pinholeCamera("cam", 1024, 768, 880, 884, 515, 380);
   c.distortion = {-0.05, 0.013, 0.001, -0.0015, 0.002};
   c.cam_from_world.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   c.cam_from_world.translation() = Eigen::Vector3d(0.1, -0.2, 3.0);
@@ -86,22 +80,7 @@ TEST(BundleAdjust, RecoversRingRigFromPerturbedStart) {
   BundleProblem from_truth = p;
   const BundleResult rt = bundleAdjust(from_truth, {.refine = RefineIntrinsics::kPinhole});
   EXPECT_TRUE(rt.converged);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n(0, 1);
-  for (Camera& c : p.cameras) {
-    c.cam_from_world.linear() =
-        rotationExp(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01) * c.cam_from_world.linear();
-    c.cam_from_world.translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
-    c.fx *= 1.02;
-    c.fy *= 0.985;
-    c.cx += 4;
-    c.cy -= 3;
-  }
-  for (size_t b = 1; b < poses.size(); ++b) {
-    p.world_from_board[b].linear() =
-        rotationExp(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01) * p.world_from_board[b].linear();
-    p.world_from_board[b].translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
-  }
+  synth::perturb(&p);
   const BundleResult r = bundleAdjust(p, {.refine = RefineIntrinsics::kPinhole});
   std::printf("%d iterations, RMS %.3f -> %.4f px\n", r.iterations, r.initial_rms_px, r.final_rms_px);
   EXPECT_TRUE(r.converged);

@@ -7,18 +7,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/studio/board_render.h"
+#include "tests/support/cameras.h"
 
 namespace mugen::calib {
 namespace {
 
 Camera lensCamera(int w = 1024, int h = 768) {
-  Camera c;
-  c.name = "cam";
-  c.width = w;
-  c.height = h;
-  c.fx = c.fy = 0.866 * w;
-  c.cx = (w - 1) / 2.0 + 3;
-  c.cy = (h - 1) / 2.0 - 2;
+  Camera c = test::pinholeCamera("cam", w, h, 0.866 * w, 0.866 * w, (w - 1) / 2.0 + 3, (h - 1) / 2.0 - 2);
   c.distortion = {-0.045, 0.012, 0, 0, 0};
   return c;
 }

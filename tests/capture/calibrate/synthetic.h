@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "capture/calibrate/bundle.h"
 #include "capture/calibrate/extrinsics.h"
 #include "capture/studio/calib_record.h"
 #include "capture/studio/rig_builder.h"
@@ -54,6 +55,27 @@ inline std::vector<RigObservation> observe(const Rig& rig, const BoardSpec& boar
 
 inline double rotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a * b.transpose()).angle() * 180 / M_PI;
+}
+
+// A poor start for the bundle adjustment: every camera turned by about 0.6 degrees and moved
+// about 2 cm, focal lengths off by 2 and 1.5 %, the principal point off by (4, -3) px, and every
+// board after the first moved alike.
+inline void perturb(BundleProblem* p, uint32_t seed = 5) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  const auto turn = [&] { return rotationExp(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01); };
+  for (Camera& c : p->cameras) {
+    c.cam_from_world.linear() = turn() * c.cam_from_world.linear();
+    c.cam_from_world.translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
+    c.fx *= 1.02;
+    c.fy *= 0.985;
+    c.cx += 4;
+    c.cy -= 3;
+  }
+  for (size_t b = 1; b < p->world_from_board.size(); ++b) {
+    p->world_from_board[b].linear() = turn() * p->world_from_board[b].linear();
+    p->world_from_board[b].translation() += Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02;
+  }
 }
 
 }  // namespace mugen::calib::synth

@@ -4,20 +4,12 @@
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include "tests/support/cameras.h"
 
 namespace mugen::studio {
 namespace {
 
-Camera pinhole() {
-  Camera c;
-  c.name = "cam";
-  c.width = 320;
-  c.height = 240;
-  c.fx = c.fy = 300;
-  c.cx = 159.5;
-  c.cy = 119.5;
-  return c;
-}
+Camera pinhole() { return test::pinholeCamera("cam", 320, 240, 300, 300, 159.5, 119.5); }
 
 Image black(const Camera& c) {
   Image img;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <vector>
+#include "tests/support/cameras.h"
 
 namespace mugen::test {
 
@@ -53,12 +54,7 @@ double maskIoU(const cv::Mat& a, const cv::Mat& b) {
 namespace {
 
 TEST(StudioSilhouette, RasterisesPixelCentres) {
-  Camera cam;
-  cam.name = "t";
-  cam.width = 20;
-  cam.height = 20;
-  cam.fx = cam.fy = 10;
-  cam.cx = cam.cy = 9.5;
+  const Camera cam = test::pinholeCamera("t", 20, 20, 10, 10, 9.5, 9.5);
   // A square from pixel centre 2.5 to 7.5 (both axes) at depth 1: centres 3..7 inside, 5x5.
   Mesh m;
   auto at = [&](double u, double v) {

@@ -8,6 +8,7 @@
 
 #include "core/camera.h"
 #include "preprocess/reconstruct/mask.h"
+#include "tests/support/cameras.h"
 
 namespace mugen::test {
 
@@ -18,13 +19,7 @@ struct Sphere {
 
 inline Camera lookAtCamera(const std::string& name, const Eigen::Vector3d& eye,
                            const Eigen::Vector3d& target, int w, int h, double f) {
-  Camera c;
-  c.name = name;
-  c.width = w;
-  c.height = h;
-  c.fx = c.fy = f;
-  c.cx = (w - 1) / 2.0;
-  c.cy = (h - 1) / 2.0;
+  Camera c = test::pinholeCamera(name, w, h, f, f, (w - 1) / 2.0, (h - 1) / 2.0);
   const Eigen::Vector3d fwd = (target - eye).normalized();
   Eigen::Vector3d up(0, 0, 1);
   if (std::abs(fwd.dot(up)) > 0.99) up = Eigen::Vector3d(0, 1, 0);

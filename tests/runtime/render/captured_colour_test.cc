@@ -14,6 +14,7 @@
 #include "core/gl/context.h"
 #include "runtime/render/renderer.h"
 #include "runtime/runtime_config.h"
+#include "tests/support/egl_test.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::runtime {
@@ -136,14 +137,10 @@ ColourDifference renderAgainstVertexColours(const Mesh& mesh, const RuntimeConfi
   return d;
 }
 
-struct CapturedColour : ::testing::Test {
+struct CapturedColour : test::EglTest {
   void SetUp() override {
-    try {
-      ctx = std::make_unique<gl::EglOffscreenContext>();
-    } catch (const Error& e) {
-      GTEST_SKIP() << "no EGL context: " << e.what();
-    }
-    ctx->makeCurrent();
+    EglTest::SetUp();
+    if (IsSkipped()) return;
     test::TempDir dir;
     {
       ClipWriter w(dir.str("body.clip"), "body", 30);
@@ -154,7 +151,6 @@ struct CapturedColour : ::testing::Test {
     }
     mesh = ClipReader(dir.str("body.clip")).read(0).mesh;
   }
-  std::unique_ptr<gl::EglOffscreenContext> ctx;
   Mesh mesh;
 };
 
