@@ -7,7 +7,7 @@
 namespace mugen {
 
 Image imageFromMat(const cv::Mat& m, PixelFormat format) {
-  MUGEN_CHECK(m.dims == 2 && m.elemSize() == bytesPerPixel(format), "image copy",
+  MUGEN_CHECK(m.dims == 2 && static_cast<int>(m.elemSize()) == bytesPerPixel(format), "image copy",
               "a " << m.cols << "x" << m.rows << " matrix of " << m.elemSize() << "-byte pixels is not "
                    << pixelFormatName(format));
   Image img;

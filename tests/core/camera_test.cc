@@ -203,7 +203,7 @@ TEST(Camera, CvConversionRejectsBadMatrices) {
 TEST(Camera, ValidateNamesTheField) {
   Camera c = testCamera();
   EXPECT_NO_THROW(c.validate("rig.json"));
-  auto bad = [&](auto mutate, std::initializer_list<const char*> parts) {
+  auto bad = [&](auto mutate, std::initializer_list<std::string> parts) {
     Camera b = c;
     mutate(b);
     expectError([&] { b.validate("rig.json"); }, parts);
