@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -69,7 +72,7 @@ TEST(Graph, SaveLoadRoundTrip) {
   ASSERT_EQ(h.loops.size(), 1u);
   EXPECT_EQ(h.loops[0].clip, 0);
   EXPECT_EQ(h.loops[0].transition, 0);
-  EXPECT_EQ(h.wait, g.wait);
+  EXPECT_TRUE(h.wait.empty());  // not stored: the player computes its own
   EXPECT_EQ(h.clipIndex("wave"), 1);
   EXPECT_EQ(h.clipIndex("jump"), -1);
 
@@ -77,6 +80,32 @@ TEST(Graph, SaveLoadRoundTrip) {
   const auto j = readJsonFile(dir.str("graph.json"));
   EXPECT_EQ(j["format"], "mugen-graph");
   EXPECT_EQ(j["transitions"][1]["to_clip"], "wave");
+  EXPECT_FALSE(j.contains("wait"));
+}
+
+// Graphs linked before the wait table was dropped from graph.json still read, table and all.
+TEST(Graph, OlderFilesWithAWaitTableRead) {
+  test::TempDir dir;
+  const MotionGraph g = makeGraph();
+  g.save(dir.str("graph.json"));
+  nlohmann::json j = readJsonFile(dir.str("graph.json"));
+  j["wait"] = g.wait;
+  test::writeText(dir.str("graph.json"), j.dump());
+  EXPECT_EQ(MotionGraph::load(dir.str("graph.json")).wait, g.wait);
+}
+
+// p_source = R_z(yaw) p_target + translation, turning about +Z counter-clockwise seen from above.
+TEST(Graph, SourceFromTargetTurnsAboutZThenTranslates) {
+  Transition t;
+  t.yaw = std::numbers::pi / 2;
+  t.translation = {1.0, 2.0, 0.5};
+  const Eigen::Vector3d p = t.sourceFromTarget() * Eigen::Vector3d(1.0, 0.0, 3.0);
+  EXPECT_NEAR((p - Eigen::Vector3d(1.0, 3.0, 3.5)).norm(), 0, 1e-12);
+  const Eigen::Isometry3d m = sourceFromTarget(-0.7, Eigen::Vector3d::Zero());
+  const Eigen::Vector3d q(0.3, -1.1, 2.0), r = m * q;
+  EXPECT_DOUBLE_EQ(r.x(), std::cos(-0.7) * q.x() - std::sin(-0.7) * q.y());
+  EXPECT_DOUBLE_EQ(r.y(), std::sin(-0.7) * q.x() + std::cos(-0.7) * q.y());
+  EXPECT_DOUBLE_EQ(r.z(), q.z());
 }
 
 TEST(Graph, OptionalPartsMayBeAbsent) {
@@ -122,7 +151,8 @@ TEST(Graph, BadFilesNameFieldAndReason) {
   test::TempDir dir;
   const std::string p = dir.str("graph.json");
   makeGraph().save(p);
-  const nlohmann::json good = readJsonFile(p);
+  nlohmann::json good = readJsonFile(p);
+  good["wait"] = makeGraph().wait;  // as older files stored it
   auto bad = [&](auto mutate, std::initializer_list<std::string> needles) {
     nlohmann::json j = good;
     mutate(j);
@@ -162,19 +192,7 @@ TEST(Graph, EveryTruncationAndByteCorruptionIsAnError) {
     SCOPED_TRACE("truncated to " + std::to_string(n));
     expectError([&] { MotionGraph::load(p); }, {p, "offset"});
   }
-  int errors = 0;
-  for (size_t i = 0; i < text.size(); ++i) {
-    std::string c = text;
-    c[i] = char(c[i] ^ 0x21);
-    test::writeText(p, c);
-    try {
-      MotionGraph::load(p);
-    } catch (const Error& e) {
-      ++errors;
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-    }
-  }
-  EXPECT_GT(errors, int(text.size() / 2));
+  EXPECT_GT(test::corruptEveryByte(text, p, 0x21, [&] { MotionGraph::load(p); }), int(text.size() / 2));
 }
 
 }  // namespace
