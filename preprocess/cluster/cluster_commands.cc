@@ -65,6 +65,12 @@ void addSubmitCommand(CLI::App& app) {
                   "sbatch --cpus-per-task for the link job (default: --cpus-per-task)");
   cmd->add_option("--sbatch-arg", opt->slurm.extra, "Any other sbatch option, passed as it is (repeatable)");
   cmd->add_option("--link-arg", opt->link_args, "An option for `mugen-preprocess link` (repeatable)");
+  cmd->add_option("--link-split-pairs", opt->link_split_pairs,
+                  "Split the link into array tasks (matching, transition clips) from this many ordered clip pairs "
+                  "(clips squared; 0: never)")
+      ->capture_default_str();
+  cmd->add_option("--link-tasks", opt->link_tasks,
+                  "Transition-building tasks of a split link (default: one per ordered clip pair, at most 64)");
   cmd->add_flag("--no-link", ex->no_link, "Reconstruct and merge only");
   cmd->add_option("--binary", opt->binary, "mugen-preprocess as the nodes run it (default: this program)");
   cmd->add_flag("--dry-run", opt->dry_run, "Write the batch scripts and print the sbatch commands; submit nothing");

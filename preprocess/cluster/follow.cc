@@ -18,6 +18,7 @@
 #include "preprocess/cluster/layout.h"
 #include "preprocess/cluster/slurm.h"
 #include "preprocess/cluster/submit.h"
+#include "preprocess/link/link_split.h"
 
 namespace fs = std::filesystem;
 
@@ -43,8 +44,13 @@ std::vector<Task> tasksOf(const Layout& L, const std::vector<TakePlan>& takes, c
   for (const auto& t : takes) by_name[t.name] = &t;
   std::vector<Task> out;
   std::map<std::string, std::vector<size_t>> take_tasks;  // a take's chunk tasks
-  std::vector<size_t> merges;
+  std::vector<size_t> merges, link_before;
+  bool link_seen = false;
   for (const auto& j : submission["jobs"]) {
+    if (j["kind"].get<std::string>().rfind("link-", 0) == 0 && !link_seen) {
+      link_seen = true;
+      link_before = merges;
+    }
     const std::string kind = j["kind"], id = j["id"];
     if (kind == "reconstruct") {
       const TakePlan& t = *by_name.at(j["take"].get<std::string>());
@@ -74,6 +80,29 @@ std::vector<Task> tasksOf(const Layout& L, const std::vector<TakePlan>& takes, c
       k.deps = take_tasks[take];
       merges.push_back(out.size());
       out.push_back(std::move(k));
+    } else if (kind.rfind("link-", 0) == 0) {
+      // A split link's stage: each waits on the stage sent before it (or the merges).
+      const std::string stage = kind.substr(5);
+      std::vector<int> ids = {-1};
+      if (j.contains("tasks")) ids = j["tasks"].get<std::vector<int>>();
+      std::vector<size_t> mine;
+      for (int i : ids) {
+        Task k;
+        k.what = "link " + stage + (i >= 0 ? " task " + std::to_string(i) : "");
+        k.job = id;
+        k.key = i >= 0 ? id + "_" + std::to_string(i) : id;
+        k.log = L.stageLog(stage, id, i);
+        k.failed_note = L.stageFailed(stage, i);
+        const std::string parts = L.linkParts(), report = L.linkReport();
+        if (stage == "match") k.done = [parts, i] { return fs::exists(link::matchPartPath(parts, i)); };
+        if (stage == "plan") k.done = [parts] { return fs::exists(link::planPath(parts)); };
+        if (stage == "build") k.done = [parts, i] { return fs::exists(link::buildPartPath(parts, i)); };
+        if (stage == "finish") k.done = [report] { return fs::exists(report); };
+        k.deps = link_before;
+        mine.push_back(out.size());
+        out.push_back(std::move(k));
+      }
+      link_before = mine;
     } else {
       Task k;
       k.what = "link";

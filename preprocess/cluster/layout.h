@@ -47,6 +47,22 @@ struct Layout {
     return root + "/logs/merge-" + take + "-" + job + ".log";
   }
   std::string linkLog(const std::string& job) const { return root + "/logs/link-" + job + ".log"; }
+  // A link split into stages (docs/cluster.md): the stages' partial results, and per stage
+  // ("match", "plan", "build", "finish"; task < 0 for the single jobs) its report, failure note
+  // and log. The finish stage's report is linkReport().
+  std::string linkParts() const { return root + "/link-parts"; }
+  static std::string stageName(const std::string& stage, int task) {
+    return "link-" + stage + (task >= 0 ? "-" + std::to_string(task) : "");
+  }
+  std::string stageReport(const std::string& stage, int task) const {
+    return stage == "finish" ? linkReport() : root + "/reports/" + stageName(stage, task) + ".json";
+  }
+  std::string stageFailed(const std::string& stage, int task) const {
+    return stage == "finish" ? linkFailed() : root + "/status/" + stageName(stage, task) + ".failed";
+  }
+  std::string stageLog(const std::string& stage, const std::string& job, int task) const {
+    return root + "/logs/link-" + stage + "-" + job + (task >= 0 ? "_" + std::to_string(task) : "") + ".log";
+  }
 };
 
 std::vector<TakePlan> takesFromPlan(const nlohmann::json& plan);

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include "preprocess/cluster/chunk.h"
 #include "preprocess/cluster/layout.h"
 #include "preprocess/cluster/slurm.h"
+#include "preprocess/link/link_split.h"
 
 namespace fs = std::filesystem;
 
@@ -106,6 +108,38 @@ std::string scriptHead(const std::string& what) {
   return "#!/bin/bash\n# " + what + "\n# Written by `mugen-preprocess submit` (docs/cluster.md).\nset -u\n";
 }
 
+// The link split into stages (link_split.h): one script per stage; match and build are array
+// jobs whose task i is the stage's task i.
+void writeStageScripts(const Layout& L, const std::vector<TakePlan>& takes, const nlohmann::json& plan) {
+  const std::string bin = shellQuote(plan["binary"].get<std::string>());
+  const nlohmann::json& split = plan["link"]["split"];
+  for (const std::string stage : {"match", "plan", "build", "finish"}) {
+    const bool array = stage == "match" || stage == "build";
+    std::string k = scriptHead("Link stage '" + stage + "'" + (array ? ", array task i of it" : "") + " (docs/cluster.md).");
+    const std::string prefix = L.root + "/logs/link-" + stage + "-";
+    if (array) {
+      k += "i=${SLURM_ARRAY_TASK_ID:?run this as a Slurm array task}\n";
+      k += "log=" + shellQuote(prefix) + "\"${SLURM_ARRAY_JOB_ID}_${i}.log\"\n";
+      k += "failed=" + shellQuote(L.root + "/status/link-" + stage + "-") + "\"$i.failed\"\n";
+    } else {
+      k += "log=" + shellQuote(prefix) + "\"${SLURM_JOB_ID}.log\"\n";
+      k += "failed=" + shellQuote(L.stageFailed(stage, -1)) + "\n";
+    }
+    k += "rm -f \"$failed\"\n";
+    k += bin + " link";
+    for (const TakePlan& t : takes) k.append(1, ' ').append(shellQuote(L.clip(t.name)));
+    for (const auto& a : plan["link"]["args"]) k.append(1, ' ').append(shellQuote(a.get<std::string>()));
+    k += " --out " + shellQuote(L.graph()) + " --stage " + stage + " --parts " + shellQuote(L.linkParts()) +
+         " --match-groups " + split["match_groups"].dump() + " --build-tasks " + split["build_tasks"].dump();
+    if (array)
+      k += " --task \"$i\" --report " + shellQuote(L.root + "/reports/link-" + stage + "-") + "\"$i.json\"\n";
+    else
+      k += " --report " + shellQuote(L.stageReport(stage, -1)) + "\n";
+    k += failNote("failed", "log");
+    writeFileAtomic(L.script("link-" + stage), k);
+  }
+}
+
 void writeScripts(const Layout& L, const std::vector<TakePlan>& takes, const nlohmann::json& plan) {
   const std::string bin = shellQuote(plan["binary"].get<std::string>());
   std::string recon_opts;
@@ -142,7 +176,9 @@ void writeScripts(const Layout& L, const std::vector<TakePlan>& takes, const nlo
     m += failNote("failed", "log");
     writeFileAtomic(L.script("merge", t.name), m);
   }
-  if (plan["link"]["enabled"].get<bool>()) {
+  if (plan["link"]["enabled"].get<bool>() && !plan["link"]["split"].is_null()) {
+    writeStageScripts(L, takes, plan);
+  } else if (plan["link"]["enabled"].get<bool>()) {
     std::string k = scriptHead("Links the merged clips into the motion graph.");
     k += "log=" + shellQuote(L.root + "/logs/link-") + "\"${SLURM_JOB_ID}.log\"\n";
     k += "failed=" + shellQuote(L.linkFailed()) + "\nrm -f \"$failed\"\n";
@@ -184,7 +220,9 @@ std::string arraySpec(const std::vector<int>& tasks) {
 struct Work {
   std::map<std::string, std::vector<int>> chunks;
   std::set<std::string> merges;
-  bool link = false;
+  bool link = false;  // the link as one job, or (split) any of its stages below
+  std::vector<int> link_match, link_build;  // a split link's array tasks to send
+  bool link_plan = false, link_finish = false;
 };
 
 // Submits `work` (or prints it as a shell transcript with dry_run); returns the submission's
@@ -232,7 +270,34 @@ nlohmann::json sendWork(const Layout& L, const nlohmann::json& plan, const std::
     jobs.push_back({{"kind", "merge"}, {"take", t.name}, {"id", id}});
     merge_ids.push_back(id);
   }
-  if (work.link) {
+  if (work.link && !plan["link"]["split"].is_null()) {
+    // Each stage after the last stage sent (or the merges sent), with afterok.
+    std::vector<std::string> deps = merge_ids;
+    auto stage = [&](const std::string& name, const std::vector<int>* tasks) {
+      auto args = resourceArgs(slurm, link_cpus);
+      args.insert(args.begin(), {"--job-name=mugen-link-" + name,
+                                 "--output=" + L.root + "/logs/link-" + name + (tasks ? "-%A_%a.log" : "-%j.log"),
+                                 "--chdir=" + L.root});
+      if (tasks) args.insert(args.begin() + 1, "--array=" + arraySpec(*tasks));
+      if (!deps.empty()) {
+        std::string dep = "--dependency=afterok";
+        for (const auto& d : deps) dep += ":" + d;
+        args.insert(args.begin(), dep);
+      }
+      args.push_back(L.script("link-" + name));
+      std::string var = "LINK_" + name;
+      for (char& c : var) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      const std::string id = send(var, args);
+      nlohmann::json j = {{"kind", "link-" + name}, {"id", id}};
+      if (tasks) j["tasks"] = *tasks;
+      jobs.push_back(j);
+      deps = {id};
+    };
+    if (!work.link_match.empty()) stage("match", &work.link_match);
+    if (work.link_plan) stage("plan", nullptr);
+    if (!work.link_build.empty()) stage("build", &work.link_build);
+    if (work.link_finish) stage("finish", nullptr);
+  } else if (work.link) {
     auto args = resourceArgs(slurm, link_cpus);
     args.insert(args.begin(), {"--job-name=mugen-link", "--output=" + L.root + "/logs/link-%j.log", "--chdir=" + L.root});
     if (!merge_ids.empty()) {
@@ -246,6 +311,20 @@ nlohmann::json sendWork(const Layout& L, const nlohmann::json& plan, const std::
   return {{"dry_run", dry_run}, {"jobs", jobs}};
 }
 
+// Whether and how the link is split into stages: with at least link_split_pairs ordered clip
+// pairs, link_tasks build tasks (default one per ordered pair, at most 64) and the most clip
+// groups whose match tasks are no more than the build tasks. null: one link job.
+nlohmann::json linkSplit(const SubmitOptions& opt, size_t clips) {
+  MUGEN_CHECK(opt.link_split_pairs >= 0, "--link-split-pairs", "must not be negative");
+  MUGEN_CHECK(opt.link_tasks >= 0, "--link-tasks", "must not be negative");
+  const int pairs = static_cast<int>(clips * clips);
+  if (!opt.link || opt.link_split_pairs == 0 || pairs < opt.link_split_pairs) return nullptr;
+  const int build = opt.link_tasks > 0 ? opt.link_tasks : std::min(pairs, 64);
+  int groups = 1;
+  while (groups < static_cast<int>(clips) && link::matchTaskCount(groups + 1) <= build) ++groups;
+  return {{"match_groups", groups}, {"build_tasks", build}};
+}
+
 void recordSubmission(const Layout& L, const nlohmann::json& submission) {
   nlohmann::json all = fs::exists(L.jobs()) ? readJsonFile(L.jobs()) : nlohmann::json{{"submissions", nlohmann::json::array()}};
   all["submissions"].push_back(submission);
@@ -254,8 +333,42 @@ void recordSubmission(const Layout& L, const nlohmann::json& submission) {
 
 size_t taskCount(const nlohmann::json& submission) {
   size_t n = 0;
-  for (const auto& j : submission["jobs"]) n += j["kind"] == "reconstruct" ? j["tasks"].size() : 1;
+  for (const auto& j : submission["jobs"]) n += j.contains("tasks") ? j["tasks"].size() : 1;
   return n;
+}
+
+// A split link's stages to send again: every task of every stage after a stage that runs again
+// (or after a merge that does), and otherwise the tasks whose part is missing. Their earlier
+// outputs and failure notes are removed, so that --wait sees only what the new tasks write.
+nlohmann::json resumeLinkStages(const Layout& L, const nlohmann::json& split, bool merges_resent, bool dry_run, Work& work) {
+  const int groups = split["match_groups"].get<int>(), builds = split["build_tasks"].get<int>();
+  const std::string parts = L.linkParts();
+  for (int k = 0; groups > 1 && k < link::matchTaskCount(groups); ++k)
+    if (merges_resent || !fs::exists(link::matchPartPath(parts, k))) work.link_match.push_back(k);
+  work.link_plan = merges_resent || !work.link_match.empty() || !fs::exists(link::planPath(parts));
+  for (int k = 0; k < builds; ++k)
+    if (work.link_plan || !fs::exists(link::buildPartPath(parts, k))) work.link_build.push_back(k);
+  work.link_finish = work.link_plan || !work.link_build.empty() || !fs::exists(L.linkReport());
+  work.link = !work.link_match.empty() || work.link_plan || !work.link_build.empty() || work.link_finish;
+  if (!dry_run) {
+    for (int k : work.link_match) {
+      fs::remove(link::matchPartPath(parts, k));
+      fs::remove(L.stageFailed("match", k));
+    }
+    if (work.link_plan) {
+      fs::remove(link::planPath(parts));
+      fs::remove(L.stageFailed("plan", -1));
+    }
+    for (int k : work.link_build) {
+      fs::remove(link::buildPartPath(parts, k));
+      fs::remove(L.stageFailed("build", k));
+    }
+    if (work.link_finish) {
+      fs::remove(L.linkReport());
+      fs::remove(L.linkFailed());
+    }
+  }
+  return {{"match", work.link_match}, {"plan", work.link_plan}, {"build", work.link_build}, {"finish", work.link_finish}};
 }
 
 }  // namespace
@@ -284,7 +397,7 @@ nlohmann::json submit(const SubmitOptions& opt) {
       {"config", opt.config.empty() ? "" : absolutePath(opt.config)},
       {"voxel_size", opt.voxel_size ? nlohmann::json(*opt.voxel_size) : nlohmann::json()},
       {"frames_per_task", opt.frames_per_task},
-      {"link", {{"enabled", opt.link}, {"args", opt.link_args}}},
+      {"link", {{"enabled", opt.link}, {"args", opt.link_args}, {"split", linkSplit(opt, takes.size())}}},
       {"slurm",
        {{"partition", opt.slurm.partition}, {"account", opt.slurm.account}, {"time", opt.slurm.time},
         {"mem", opt.slurm.mem}, {"cpus_per_task", opt.slurm.cpus_per_task},
@@ -298,6 +411,12 @@ nlohmann::json submit(const SubmitOptions& opt) {
     work.merges.insert(t.name);
   }
   work.link = opt.link;
+  if (opt.link && !plan["link"]["split"].is_null()) {
+    const int groups = plan["link"]["split"]["match_groups"].get<int>();
+    for (int k = 0; groups > 1 && k < link::matchTaskCount(groups); ++k) work.link_match.push_back(k);
+    for (int k = 0; k < plan["link"]["split"]["build_tasks"].get<int>(); ++k) work.link_build.push_back(k);
+    work.link_plan = work.link_finish = true;
+  }
   const nlohmann::json submission = sendWork(L, plan, takes, work, opt.dry_run);
   if (opt.dry_run) {
     // A dry run leaves the scripts to read but no plan, so that a real submit may follow.
@@ -329,10 +448,12 @@ nlohmann::json resume(const std::string& dir, bool dry_run) {
       ids.push_back(j["id"].get<std::string>());
       if (j["kind"] != "reconstruct") waiting_kind.insert(j["id"].get<std::string>());
     }
+  // A link stage's array tasks wait like a merge: stale once what they wait on failed.
+  const auto job_of = [](const std::string& key) { return key.substr(0, key.find('_')); };
   const auto queue = squeue(ids);
   for (const auto& [id, e] : queue) {
     if (finalState(e.state)) continue;
-    if (e.state == "PENDING" && waiting_kind.count(id)) {
+    if (e.state == "PENDING" && waiting_kind.count(job_of(id))) {
       stale.push_back(id);
       continue;
     }
@@ -362,10 +483,15 @@ nlohmann::json resume(const std::string& dir, bool dry_run) {
       }
     }
   }
-  work.link = plan["link"]["enabled"].get<bool>() && (!work.merges.empty() || !fs::exists(L.linkReport()));
-  if (work.link && !dry_run) {
-    fs::remove(L.linkReport());
-    fs::remove(L.linkFailed());
+  nlohmann::json link_resent;
+  if (plan["link"]["enabled"].get<bool>() && !plan["link"]["split"].is_null()) {
+    link_resent = resumeLinkStages(L, plan["link"]["split"], !work.merges.empty(), dry_run, work);
+  } else {
+    work.link = plan["link"]["enabled"].get<bool>() && (!work.merges.empty() || !fs::exists(L.linkReport()));
+    if (work.link && !dry_run) {
+      fs::remove(L.linkReport());
+      fs::remove(L.linkFailed());
+    }
   }
   nlohmann::json resent = nlohmann::json::object();
   size_t chunks_resent = 0;
@@ -385,6 +511,7 @@ nlohmann::json resume(const std::string& dir, bool dry_run) {
           {"chunks_resubmitted_by_take", resent},
           {"merges_resubmitted", work.merges.size()},
           {"link_resubmitted", work.link},
+          {"link_tasks_resubmitted", link_resent},
           {"stale_jobs_cancelled", stale},
           {"submission", submission},
           {"tasks", taskCount(submission)}};

@@ -31,6 +31,10 @@ struct SubmitOptions {
   int frames_per_task = 0;           // 0: chosen per take (defaultFramesPerTask)
   bool link = true;
   std::vector<std::string> link_args;  // passed to `mugen-preprocess link`
+  // The link is split into stages run as array tasks (docs/cluster.md) when the ordered clip
+  // pairs (clips squared) are at least this many (0: never split).
+  int link_split_pairs = 16;
+  int link_tasks = 0;  // transition-building tasks of a split link (0: one per ordered clip pair, at most 64)
   SlurmOptions slurm;
   std::string binary;  // mugen-preprocess as the nodes run it; "" for this program
   bool dry_run = false;

@@ -1,4 +1,5 @@
 #include "preprocess/link/link_command.h"
+#include "preprocess/link/link_split.h"
 #include "preprocess/transition/transition_builder.h"
 
 #include <spdlog/spdlog.h>
@@ -187,6 +188,12 @@ LinkInput readClips(const LinkOptions& opt) {
   return in;
 }
 
+}  // namespace
+
+std::vector<ClipSkeletons> readLinkClips(const LinkOptions& opt) { return readClips(opt).clips; }
+
+namespace {
+
 // Step 3: the cheapest transitions of each clip pair, then exits where a visitor would wait too
 // long (each source frame's cheapest window toward each clip), in the search's order.
 struct Selection {
@@ -314,7 +321,7 @@ void waitsReport(const MotionGraph& planned_graph, const WaitSummary& ws, const 
 
 }  // namespace
 
-nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
+LinkPlan planLink(const LinkOptions& opt, bool cuts, const SearchFn& search) {
   Stopwatch total;
   MUGEN_CHECK(!opt.clips.empty(), "link", "no clip files given");
   MUGEN_CHECK(!opt.out.empty(), "link --out", "no graph folder given");
@@ -330,9 +337,11 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   for (size_t c = 0; c < in.clips.size(); ++c)
     in.graph_clips[c].file = fs::relative(fs::absolute(opt.clips[c]), out).generic_string();
 
-  // 2. Search.
+  // 2. Search (here, or gathered from the match tasks of a split link).
   SearchResult result;
-  {
+  if (search) {
+    result = search(in.clips);
+  } else {
     Progress progress("link: matching skeletons", searchWorkUnits(in.clips));
     result = searchTransitions(in.clips, opt.search, [&](size_t n) { progress.tick(n); });
   }
@@ -341,7 +350,9 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
 
   // 3. The graph: the cheapest transitions of each clip pair, then exits for the waits.
   const Selection sel = selectTransitions(opt, result, in);
-  MotionGraph graph = assembleGraph(in.graph_clips, sel.selected);
+  LinkPlan plan;
+  MotionGraph& graph = plan.graph;
+  graph = assembleGraph(in.graph_clips, sel.selected);
   const SccSummary scc = pruneToLargestScc(graph);
   MUGEN_CHECK(!graph.clips.empty(), "link",
               "no transitions were found under the threshold of " << opt.search.threshold
@@ -364,18 +375,8 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   MotionGraph planned_graph = graph;
   computeWaits(planned_graph);
   const WaitSummary waits = summariseWaits(planned_graph);
-  if (!builder)
-    for (Transition& t : graph.transitions) t.length = 0;  // cuts
-  if (builder && !graph.transitions.empty()) {
-    Progress progress("link: building transition clips", graph.transitions.size());
-    for (size_t t = 0; t < graph.transitions.size(); ++t) {
-      builder->build(graph, t, graph.transitions[t]);
-      progress.tick();
-    }
-  }
-  findLoops(graph);
-  computeWaits(graph);
-  graph.save((out / "graph.json").string());
+  if (cuts)
+    for (Transition& t : graph.transitions) t.length = 0;
 
   // 6. The table and the heatmaps.
   std::vector<std::string> names;
@@ -383,8 +384,8 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   const nlohmann::json table = transitionTable(result, names);
   const std::vector<std::string> written = writeTables(opt, out, result, names, table);
 
-  // 7. The report.
-  nlohmann::json report;
+  // 7. The report, but for what the built graph decides (finishLink).
+  nlohmann::json& report = plan.report;
   report["command"] = "link";
   report["graph_dir"] = out.string();
   report["clips"] = clipsReport(opt, in);
@@ -403,17 +404,43 @@ nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
   report["transitionable"] = table;
   nlohmann::json dropped = nlohmann::json::array();
   for (const auto& n : scc.dropped_clips) dropped.push_back(n);
-  report["graph"] = {{"clips", graph.clips.size()}, {"transitions", graph.transitions.size()}, {"loops", graph.loops.size()},
-                     {"frames", scc.frames_total}, {"frames_in_largest_scc", scc.frames_kept},
-                     {"dropped_clips", dropped}, {"transitions_dropped", scc.transitions_dropped},
-                     {"strongly_connected", stronglyConnected(graph)}};
+  report["graph"] = {{"frames", scc.frames_total}, {"frames_in_largest_scc", scc.frames_kept},
+                     {"dropped_clips", dropped}, {"transitions_dropped", scc.transitions_dropped}};
   report["outputs"] = written;
   report["timings_s"] = {{"read", seconds_read}, {"prepare", st.seconds_prepare}, {"bound", st.seconds_bound},
                          {"exact", st.seconds_exact}, {"select", st.seconds_select},
                          {"pacing", sel.seconds_pace}, {"exits", sel.seconds_density}, {"facing", seconds_facing},
-                         {"total", total.seconds()}};
+                         {"plan", total.seconds()}};
+  return plan;
+}
+
+nlohmann::json finishLink(const LinkOptions& opt, LinkPlan plan, double seconds) {
+  MotionGraph& graph = plan.graph;
+  findLoops(graph);
+  computeWaits(graph);
+  graph.save((fs::absolute(opt.out) / "graph.json").string());
+  nlohmann::json& report = plan.report;
+  report["graph"]["clips"] = graph.clips.size();
+  report["graph"]["transitions"] = graph.transitions.size();
+  report["graph"]["loops"] = graph.loops.size();
+  report["graph"]["strongly_connected"] = stronglyConnected(graph);
+  report["timings_s"]["total"] = seconds;
   writeReport(opt.report, report);
   return report;
+}
+
+nlohmann::json runLink(const LinkOptions& opt, TransitionBuilder* builder) {
+  Stopwatch total;
+  LinkPlan plan = planLink(opt, builder == nullptr);
+  MotionGraph& graph = plan.graph;
+  if (builder && !graph.transitions.empty()) {
+    Progress progress("link: building transition clips", graph.transitions.size());
+    for (size_t t = 0; t < graph.transitions.size(); ++t) {
+      builder->build(graph, t, graph.transitions[t]);
+      progress.tick();
+    }
+  }
+  return finishLink(opt, std::move(plan), total.seconds());
 }
 
 void addLinkCommand(CLI::App& app) {
@@ -467,16 +494,34 @@ void addLinkCommand(CLI::App& app) {
       ->check(CLI::Range(1, 240));
   sub->add_flag("--no-transitions", *no_transitions,
                 "write no transition clips: every transition is a cut (aligned, but a visible jump)");
-  sub->callback([opt, transitions, no_transitions] {
+  auto split = std::make_shared<SplitOptions>();
+  sub->add_option("--stage", split->stage,
+                  "run one stage of a split link (docs/cluster.md): match, plan, build or finish")
+      ->check(CLI::IsMember({"match", "plan", "build", "finish"}));
+  sub->add_option("--parts", split->parts, "with --stage: the folder of the stages' partial results");
+  sub->add_option("--task", split->task, "with --stage match or build: the task (default: SLURM_ARRAY_TASK_ID)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--match-groups", split->match_groups,
+                  "with --stage: the clips are cut into G groups, one match task per pair of groups (1: the plan "
+                  "stage searches)")
+      ->capture_default_str();
+  sub->add_option("--build-tasks", split->build_tasks, "with --stage: the transition clips are built by N tasks")
+      ->capture_default_str();
+  sub->callback([opt, transitions, no_transitions, split] {
     const int rc = runMain("preprocess", [&] {
       MUGEN_CHECK(opt->pacing.min_frames <= opt->pacing.max_frames, "link --min-transition-frames",
                   "the least (" << opt->pacing.min_frames << ") is above the most (" << opt->pacing.max_frames << ")");
       opt->pacing.sample_rate = opt->search.match.sample_rate;
+      transitions->sample_rate = opt->search.match.sample_rate;
+      if (!split->stage.empty()) {
+        const nlohmann::json report = runLinkStage(*opt, *split, *no_transitions, *transitions);
+        if (split->stage != "finish") writeReport(opt->report, report);
+        return 0;
+      }
       if (*no_transitions) {
         runLink(*opt);
         return 0;
       }
-      transitions->sample_rate = opt->search.match.sample_rate;
       std::error_code ec;
       fs::create_directories(opt->out, ec);
       transition::TransitionClipBuilder builder(opt->out, *transitions);

@@ -3,6 +3,7 @@
 // and the cost heatmaps into GRAPH_DIR.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -32,6 +33,24 @@ struct LinkOptions {
   bool heatmaps = true;
   std::string report;  // --report FILE; empty: none
 };
+
+// Every clip's skeletons, checked as the link step checks them (names differ, frames > 0).
+std::vector<ClipSkeletons> readLinkClips(const LinkOptions& options);
+
+// The link step up to the transition clips: reads the clips, searches (or takes `search`'s result,
+// gathered from the match tasks of a split link), selects, settles facing and pacing, writes the
+// tables and heatmaps. `graph` holds the planned lengths (0 with `cuts`), no loops or waits yet;
+// `report` all but what the built graph decides.
+struct LinkPlan {
+  MotionGraph graph;
+  nlohmann::json report;
+};
+using SearchFn = std::function<SearchResult(const std::vector<ClipSkeletons>&)>;
+LinkPlan planLink(const LinkOptions& options, bool cuts, const SearchFn& search = {});
+
+// The last step, once every transition clip is built (plan.graph's clip_file and length filled):
+// loops and waits, graph.json (written last, atomically), the report. Returns the report.
+nlohmann::json finishLink(const LinkOptions& options, LinkPlan plan, double seconds);
 
 // Runs the whole link step; returns the report (also written to options.report). `builder`,
 // when given, makes each transition's clip (docs/transitions.md); without it transitions are cuts.
