@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The link figures in docs/cluster.md: on the clips of a `tools/cluster-measure.sh` run whose
 # submit split the link (--link-split-pairs), back to back on the same machine and cluster:
-#   local   `mugen-preprocess link` in one process
-#   one     the same as one Slurm job (sbatch --wait, --cpus-per-task ONE_CPUS)
+#   local   `mugen-preprocess link` in one process (graph in OUT/slurm/graph-local, beside the
+#           split's graph so that the clips' relative paths in graph.json are the same)
+#   one     the same as one Slurm job (OUT/slurm/graph-one) (sbatch --wait, --cpus-per-task ONE_CPUS)
 #   split   the link's stages again through `submit --resume --wait` (its parts removed first)
 # and graph.json and every transition clip of the three compared.
 # Needs a running Slurm cluster (SLURM_CONF set, or the system's) whose nodes see OUT.
@@ -18,14 +19,14 @@ now() { date +%s.%N; }
 clips=()
 for c in "$RUN"/clips/*.clip; do clips+=("$c"); done
 LM="$OUT/link-measure"
-rm -rf "$LM"
+rm -rf "$LM" "$RUN/graph-local" "$RUN/graph-one"
 mkdir -p "$LM"
 
 t0=$(now)
-"$PRE" link "${clips[@]}" --out "$LM/local" --report "$LM/local.json" > "$LM/local.log" 2>&1
+"$PRE" link "${clips[@]}" --out "$RUN/graph-local" --report "$LM/local.json" > "$LM/local.log" 2>&1
 t1=$(now)
 sbatch --parsable --wait --job-name=mugen-link-one --cpus-per-task="$ONE_CPUS" --output="$LM/one.log" \
-  --wrap "$(printf '%q ' "$PRE" link "${clips[@]}" --out "$LM/one" --report "$LM/one.json")" > /dev/null
+  --wrap "$(printf '%q ' "$PRE" link "${clips[@]}" --out "$RUN/graph-one" --report "$LM/one.json")" > /dev/null
 t2=$(now)
 rm -rf "$RUN/link-parts" "$RUN/graph" "$RUN"/reports/link*.json
 "$PRE" submit --resume "$RUN" --wait --poll 0.5 --report "$LM/resume.json" > "$LM/resume.log" 2>&1
@@ -41,7 +42,7 @@ same() {
   done < <(cd "$a" && find . -type f | sort)
   echo "$((n - differ)) of $n files identical"
 }
-echo "one job vs local: $(same "$LM/local" "$LM/one"); split vs local: $(same "$LM/local" "$RUN/graph")"
+echo "one job vs local: $(same "$RUN/graph-local" "$RUN/graph-one"); split vs local: $(same "$RUN/graph-local" "$RUN/graph")"
 awk -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" 'BEGIN {
   printf "link: local %.1f s, one Slurm job %.1f s, split through submit --resume %.1f s (%.2f x one job)\n",
          b - a, c - b, d - c, (d - c) / (c - b) }'

@@ -223,6 +223,27 @@ TEST_F(LinkSplit, ThroughSlurmEqualsALocalLinkAndResumesOnlyMissingTasks) {
   EXPECT_EQ(resumed["link_tasks_resubmitted"]["finish"], true);
   EXPECT_EQ(resumed["tasks"], 2);
   expectSameGraphFolder(run + "/graph");
+
+  // Build tasks that cannot write their clips: --wait fails naming them and their logs, and the
+  // finish is not run.
+  fs::remove(run + "/link-parts/build-0.json");
+  fs::remove(run + "/reports/link.json");
+  fs::remove(run + "/graph/graph.json");
+  fs::remove_all(run + "/graph/transitions");
+  writeFileAtomic(run + "/graph/transitions", "not a folder");
+  EXPECT_NE(runCommand(preprocessBin() + " submit --resume " + run + " --wait --poll 0.5 --report " +
+                           dir_->str("failed.json"),
+                       &log),
+            0)
+      << log;
+  const auto failed = readJsonFile(dir_->str("failed.json"));
+  ASSERT_EQ(failed["follow"]["failures"].size(), 1u) << failed.dump(1);
+  EXPECT_EQ(failed["follow"]["failures"][0]["task"], "link build task 0");
+  const std::string task_log = failed["follow"]["failures"][0]["log"];
+  EXPECT_NE(log.find("log: " + task_log), std::string::npos) << log;
+  EXPECT_NE(readText(task_log).find("transitions"), std::string::npos) << readText(task_log);
+  EXPECT_EQ(failed["follow"]["not_run"], nlohmann::json::array({"link finish"}));
+  EXPECT_FALSE(fs::exists(run + "/graph/graph.json"));
 }
 
 }  // namespace
