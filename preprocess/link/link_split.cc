@@ -137,12 +137,18 @@ void writeMatchPart(const std::string& path, const MatchPart& m) {
       for (int i = 0; i < 3; ++i) w.put(c.match.translation[i]);
     }
   }
+  w.put(crc32(w.s.data(), w.s.size()));  // a part damaged on the shared filesystem is refused
   writeFileAtomic(path, w.s);
 }
 
 MatchPart readMatchPart(const std::string& path) {
   MUGEN_CHECK(fs::is_regular_file(path), path, "the match part is missing: its match task has not run or failed");
   const std::vector<uint8_t> bytes = readFileBytes(path);
+  MUGEN_CHECK(bytes.size() >= sizeof kMatchMagic + sizeof(uint32_t), path, "the match part is cut short");
+  uint32_t crc = 0;
+  std::memcpy(&crc, bytes.data() + bytes.size() - sizeof crc, sizeof crc);
+  MUGEN_CHECK(crc == crc32(bytes.data(), bytes.size() - sizeof crc), path,
+              "the match part is damaged or cut short (its CRC-32 does not match)");
   Reader r{bytes, path};
   r.need(sizeof kMatchMagic);
   MUGEN_CHECK(std::memcmp(bytes.data(), kMatchMagic, sizeof kMatchMagic) == 0, path, "is not a link match part");
@@ -185,7 +191,7 @@ MatchPart readMatchPart(const std::string& path) {
     m.pairs.push_back(std::move(p));
     m.found.push_back(std::move(found));
   }
-  MUGEN_CHECK(r.at == bytes.size(), path, "has " << bytes.size() - r.at << " bytes after its last pair");
+  MUGEN_CHECK(r.at + sizeof crc == bytes.size(), path, "has " << bytes.size() - sizeof crc - r.at << " bytes after its last pair");
   return m;
 }
 

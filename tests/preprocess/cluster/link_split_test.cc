@@ -146,12 +146,20 @@ TEST_F(LinkSplit, MissingOrForeignPartsAreNamed) {
   EXPECT_NE(err.find("build-1.json"), std::string::npos) << err;
   EXPECT_NE(err.find("not 1 of 2"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(out + "/graph.json"));
-  // A truncated match part.
+  // A match part cut short or with a byte flipped.
   const std::string bytes = readText(parts + "/match-1.bin");
-  writeFileAtomic(parts + "/match-1.bin", bytes.substr(0, bytes.size() / 2));
+  for (size_t at : {size_t{0}, bytes.size() / 3, bytes.size() / 2, bytes.size() - 1}) {
+    writeFileAtomic(parts + "/match-1.bin", bytes.substr(0, at));
+    err = stage(out, "--stage plan " + common);
+    EXPECT_NE(err.find("match-1.bin"), std::string::npos) << err;
+    EXPECT_NE(err.find("cut short"), std::string::npos) << at << ": " << err;
+  }
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] ^= 0x10;
+  writeFileAtomic(parts + "/match-1.bin", flipped);
   err = stage(out, "--stage plan " + common);
   EXPECT_NE(err.find("match-1.bin"), std::string::npos) << err;
-  EXPECT_NE(err.find("cut short"), std::string::npos) << err;
+  EXPECT_NE(err.find("damaged"), std::string::npos) << err;
 }
 
 TEST(LinkSplitSubmit, DryRunChainsTheStagesWithAfterok) {
