@@ -40,7 +40,8 @@ void addSubmitCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "submit",
       "Sends reconstruction and linking to a Slurm cluster: per take an array job reconstructs chunks of "
-      "frames, a merge job joins them into the take's clip, and a link job builds the graph (docs/cluster.md).");
+      "frames, a merge job joins them into the take's clip, and a link job (or, with many clip pairs, the link's "
+      "stages as array jobs) builds the graph (docs/cluster.md).");
   auto opt = std::make_shared<SubmitOptions>();
   struct Extra {
     std::string resume, report;

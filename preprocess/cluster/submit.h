@@ -1,11 +1,13 @@
 // `mugen-preprocess submit`: preprocessing as Slurm jobs (docs/cluster.md). Per take, one array
 // job reconstructs the chunks (one task per frame range) and a merge job, dependent on the array
 // (afterok), joins them into the take's clip; a link job, dependent on every merge, builds the
-// graph. Everything lives in the output folder, which every node must see:
+// graph (with many clip pairs: the link's stages, matching and transition clips as array jobs,
+// each stage afterok on the one before). Everything lives in the output folder, which every node must see:
 //   plan.json jobs.json            what was planned and every submission's job ids
 //   slurm/*.sh                     the batch scripts
 //   chunks/<take>/<a>-<b>.clip     chunks (with their .chunk.json manifests)
 //   clips/<take>.clip graph/       the merged clips and the motion graph
+//   link-parts/                    a split link's partial results
 //   logs/ status/ reports/         Slurm's output per task, failure notes, every step's --report
 #pragma once
 
