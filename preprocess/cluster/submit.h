@@ -1,11 +1,13 @@
 // `mugen-preprocess submit`: preprocessing as Slurm jobs (docs/cluster.md). Per take, one array
 // job reconstructs the chunks (one task per frame range) and a merge job, dependent on the array
 // (afterok), joins them into the take's clip; a link job, dependent on every merge, builds the
-// graph. Everything lives in the output folder, which every node must see:
+// graph (with many clip pairs: the link's stages, matching and transition clips as array jobs,
+// each stage afterok on the one before). Everything lives in the output folder, which every node must see:
 //   plan.json jobs.json            what was planned and every submission's job ids
 //   slurm/*.sh                     the batch scripts
 //   chunks/<take>/<a>-<b>.clip     chunks (with their .chunk.json manifests)
 //   clips/<take>.clip graph/       the merged clips and the motion graph
+//   link-parts/                    a split link's partial results
 //   logs/ status/ reports/         Slurm's output per task, failure notes, every step's --report
 #pragma once
 
@@ -31,6 +33,10 @@ struct SubmitOptions {
   int frames_per_task = 0;           // 0: chosen per take (defaultFramesPerTask)
   bool link = true;
   std::vector<std::string> link_args;  // passed to `mugen-preprocess link`
+  // The link is split into stages run as array tasks (docs/cluster.md) when the ordered clip
+  // pairs (clips squared) are at least this many (0: never split).
+  int link_split_pairs = 16;
+  int link_tasks = 0;  // transition-building tasks of a split link (0: one per ordered clip pair, at most 64)
   SlurmOptions slurm;
   std::string binary;  // mugen-preprocess as the nodes run it; "" for this program
   bool dry_run = false;
