@@ -70,6 +70,12 @@ int runRecordWith(uint32_t frames, const std::string& out, const std::string& re
   j["rig"] = o.rig_path;
   j["image_scale"] = o.image_scale;
   j["fps"] = o.fps;
+  j["degrade"] = {{"blur_sigma_px", o.degrade.blur_sigma_px},
+                  {"noise_sigma", o.noise_sigma},
+                  {"exposure_spread_stops", o.degrade.exposure_spread_stops},
+                  {"exposure_drift_stops", o.degrade.exposure_drift_stops},
+                  {"exposure_period_s", o.degrade.exposure_period_s},
+                  {"lossy_video", o.degrade.lossy_video}};
   writeReport(report, j);
   std::printf("recorded %u frame sets x %zu cameras into %s: %.2f frame sets/s (%.1f s)\n",
               r.frame_sets, r.cameras, out.c_str(), r.frame_sets_per_second, r.seconds);
@@ -105,6 +111,20 @@ void addSimRecordOptions(CLI::App& record) {
       ->capture_default_str();
   g->add_option("--noise", a.sim.noise_sigma, "Gaussian sensor noise, sigma in 8-bit levels")
       ->capture_default_str();
+  g->add_option("--blur", a.sim.degrade.blur_sigma_px,
+                "lens blur: Gaussian sigma in pixels (the noise then comes after it)")
+      ->capture_default_str();
+  g->add_option("--exposure-spread", a.sim.degrade.exposure_spread_stops,
+                "exposure differs between cameras by up to +-this many stops")
+      ->capture_default_str();
+  g->add_option("--exposure-drift", a.sim.degrade.exposure_drift_stops,
+                "exposure swings over time by +-this many stops (sinusoid, a phase per camera)")
+      ->capture_default_str();
+  g->add_option("--exposure-period", a.sim.degrade.exposure_period_s,
+                "period of the exposure swing, seconds")
+      ->capture_default_str();
+  g->add_flag("--lossy-video", a.sim.degrade.lossy_video,
+              "H.264 round trip of every camera's frames (libx264 CRF 23, yuv420p)");
   g->add_option("--samples", a.sim.samples, "antialiasing samples per pixel (1: none)")
       ->capture_default_str()
       ->check(CLI::Range(1, 16));

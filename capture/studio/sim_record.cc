@@ -150,11 +150,20 @@ struct SimFrame {
 
 // Frame set i at time t: the images, the ground-truth mesh (and its lit colours), the joints
 // and the masks.
+// With lossy video the degraded frames go to the encoders and reach the take after the loop.
 void writeSimFrame(TakeWriter& writer, StudioRenderer& renderer, const SimRecordOptions& o,
-                   const Rig& rig, const fs::path& gt, uint32_t i, double t, SimFrame& frame) {
+                   const DegradeOptions& d, LossyVideo* lossy, const Rig& rig, const fs::path& gt,
+                   uint32_t i, double t, SimFrame& frame) {
   std::vector<std::optional<Image>> images;
-  for (auto& v : frame.views) images.emplace_back(std::move(v.color));
-  writer.writeSet(i, t, images);
+  for (size_t c = 0; c < frame.views.size(); ++c) {
+    Image& img = frame.views[c].color;
+    if (degrades(d)) degradeImage(&img, d, c, i, t);
+    if (lossy)
+      lossy->write(c, img);
+    else
+      images.emplace_back(std::move(img));
+  }
+  if (!lossy) writer.writeSet(i, t, images);
   writePly((gt / frameName(i, "ply")).string(), frame.posed.mesh);
   // The same surface in the colours the cameras record: what a reconstruction from
   // these pictures can be held to (the albedo above is what it cannot separate from light).
@@ -168,6 +177,27 @@ void writeSimFrame(TakeWriter& writer, StudioRenderer& renderer, const SimRecord
   if (o.masks)
     for (size_t c = 0; c < frame.views.size(); ++c)
       writeMaskPng(groundTruthMaskPath(o.out_dir, rig.cameras[c].name, i), frame.views[c].mask);
+}
+
+// The options' degradation, with the renderer's noise moved after the blur when there is one.
+DegradeOptions degradeOptions(const SimRecordOptions& o, const Rig& rig, double* render_noise) {
+  DegradeOptions d = o.degrade;
+  d.seed = o.seed;
+  d.noise_sigma = o.noise_sigma;
+  checkDegradeOptions(d, rig);
+  *render_noise = d.blur_sigma_px > 0 ? 0 : o.noise_sigma;
+  if (*render_noise > 0) d.noise_sigma = 0;
+  return d;
+}
+
+// The lossy videos decoded in order: frame set i is every camera's i-th decoded frame.
+void writeLossySets(TakeWriter& writer, LossyVideo& lossy, const SimRecordOptions& o, size_t cameras) {
+  lossy.finishWriting();
+  for (uint32_t i = 0; i < o.frames; ++i) {
+    std::vector<std::optional<Image>> images;
+    for (size_t c = 0; c < cameras; ++c) images.emplace_back(lossy.read(c));
+    writer.writeSet(i, o.start_s + i / o.fps, images);
+  }
 }
 
 }  // namespace
@@ -190,9 +220,13 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
 
   const TakeInfo info = simTakeInfo(rig, o.fps);
 
-  StudioRenderer renderer(rig, {.samples = o.samples, .noise_sigma = o.noise_sigma, .seed = o.seed});
+  double render_noise = 0;
+  const DegradeOptions degrade = degradeOptions(o, rig, &render_noise);
+  StudioRenderer renderer(rig, {.samples = o.samples, .noise_sigma = render_noise, .seed = o.seed});
   TakeWriter writer(o.out_dir, rig, info, {.encoding = o.encoding});
   const fs::path gt = fs::path(o.out_dir) / "ground_truth";
+  // The encoders' files live in the take folder while recording and are removed after.
+  std::optional<LossyVideo> lossy;
   SimRecordResult result;
   result.cameras = rig.cameras.size();
   result.min_height_m = 1e9;
@@ -207,8 +241,14 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
     if (o.lit_ground_truth) fs::create_directories(gt / "lit");
     if (o.masks)
       for (const Camera& c : rig.cameras) fs::create_directories(gt / "masks" / c.name);
-    for (size_t c = 0; c < rig.cameras.size(); ++c)
-      writer.writeBackground(c, renderer.renderBackground(c));
+    for (size_t c = 0; c < rig.cameras.size(); ++c) {
+      Image plate = renderer.renderBackground(c);
+      if (degrades(degrade)) degradePlate(&plate, degrade, c, o.start_s);
+      if (degrade.lossy_video)
+        plate = h264RoundTrip(plate, (fs::path(o.out_dir) / "lossy").string(), rig.cameras[c].name);
+      writer.writeBackground(c, plate);
+    }
+    if (degrade.lossy_video) lossy.emplace((fs::path(o.out_dir) / "lossy").string(), rig, o.fps);
 
     std::optional<Progress> progress;
     if (o.progress) progress.emplace("record " + o.motion, o.frames);
@@ -233,7 +273,8 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
       auto frame = std::make_shared<SimFrame>(SimFrame{std::move(posed), std::move(views)});
       write_tasks.run([&, i, t, frame] {
         try {
-          writeSimFrame(writer, renderer, o, rig, gt, i, t, *frame);
+          writeSimFrame(writer, renderer, o, degrade, lossy ? &*lossy : nullptr, rig, gt, i, t,
+                        *frame);
         } catch (...) {
           write_error = std::current_exception();
         }
@@ -243,6 +284,11 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
     pose_tasks.wait();
     write_tasks.wait();
     if (write_error) std::rethrow_exception(write_error);
+    if (lossy) {
+      writeLossySets(writer, *lossy, o, rig.cameras.size());
+      lossy.reset();
+      fs::remove_all(fs::path(o.out_dir) / "lossy");
+    }
     if (progress) progress->finish();
     writer.finish("complete");
   } catch (const std::exception& e) {
@@ -257,6 +303,9 @@ SimRecordResult recordSimTake(const SimRecordOptions& o) {
       writer.finish("aborted", e.what());
     } catch (...) {
     }
+    lossy.reset();
+    std::error_code ec;
+    fs::remove_all(fs::path(o.out_dir) / "lossy", ec);
     throw;
   }
   result.frame_sets = o.frames;

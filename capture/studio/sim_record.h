@@ -10,6 +10,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "capture/studio/actor.h"
+#include "capture/studio/degrade.h"
 #include "core/rig.h"
 #include "core/take.h"
 
@@ -27,7 +28,10 @@ struct SimRecordOptions {
   // rig at half resolution: a cheaper take through the same camera layout.
   double image_scale = 1;
   std::string out_dir;
-  double noise_sigma = 0;  // 8-bit levels
+  double noise_sigma = 0;  // 8-bit levels; after the lens blur when there is one
+  // Real-camera conditions applied to every frame (degrade.h): lens blur, exposure between
+  // cameras and over time, lossy video. Its noise_sigma and seed are taken from the above.
+  DegradeOptions degrade;
   int samples = 4;         // MSAA
   bool masks = true;       // ground_truth/masks/<cam>/frame_NNNNNN.png
   // ground_truth/lit/frame_NNNNNN.ply: the actor's surface in the colours the studio's light
