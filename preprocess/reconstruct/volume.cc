@@ -107,6 +107,35 @@ nlohmann::json DerivedVolume::toJson() const {
           {"coarse_voxels", coarse_voxels}};
 }
 
+namespace {
+
+// The bounding box of a coarse hull's voxels seen by at least phantom_view_share of the cameras
+// that see its best-seen voxel (each voxel's centre in front of a camera and inside its image).
+Eigen::AlignedBox3d wellSeenBox(const HullGrid& grid, const std::vector<Camera>& cameras,
+                                const VolumeRule& rule) {
+  const double h = rule.coarse_voxel;
+  std::vector<std::pair<Eigen::Vector3d, int>> seen;
+  int best = 0;
+  for (auto it = grid.cbeginValueOn(); it; ++it) {
+    const openvdb::Coord c = it.getCoord();
+    const Eigen::Vector3d p(c.x() * h, c.y() * h, c.z() * h);
+    int n = 0;
+    for (const Camera& cam : cameras) {
+      Eigen::Vector2d px;
+      n += cam.project(p, &px) && cam.inImage(px);
+    }
+    best = std::max(best, n);
+    seen.emplace_back(p, n);
+  }
+  const int need = static_cast<int>(std::ceil(rule.phantom_view_share * best - 1e-9));
+  Eigen::AlignedBox3d box;
+  for (const auto& [p, n] : seen)
+    if (n >= need) box.extend(p - Eigen::Vector3d::Constant(h / 2)), box.extend(p + Eigen::Vector3d::Constant(h / 2));
+  return box;
+}
+
+}  // namespace
+
 DerivedVolume deriveCaptureVolume(const std::vector<Camera>& cameras, const CarveParams& carve,
                                   uint32_t frame_count,
                                   const std::function<std::vector<Mask>(uint32_t)>& silhouettes,
@@ -139,12 +168,7 @@ DerivedVolume deriveCaptureVolume(const std::vector<Camera>& cameras, const Carv
     const auto grid = carveHull(cameras, silhouettes(f), out.viewed, coarse);
     out.coarse_voxels += grid->activeVoxelCount();
     if (grid->activeVoxelCount() == 0) continue;
-    const openvdb::CoordBBox b = grid->evalActiveVoxelBoundingBox();
-    const double h = rule.coarse_voxel;
-    hull_box.extend(Eigen::Vector3d(b.min().x(), b.min().y(), b.min().z()) * h -
-                    Eigen::Vector3d::Constant(h / 2));
-    hull_box.extend(Eigen::Vector3d(b.max().x(), b.max().y(), b.max().z()) * h +
-                    Eigen::Vector3d::Constant(h / 2));
+    hull_box.extend(wellSeenBox(*grid, cameras, rule));
   }
   MUGEN_CHECK(!hull_box.isEmpty(), "capture volume",
               "no silhouette of the " << out.frames_sampled.size()
@@ -152,6 +176,7 @@ DerivedVolume deriveCaptureVolume(const std::vector<Camera>& cameras, const Carv
                                          "cameras see; name a carve.capture_volume in the config");
   hull_box.min().array() -= rule.margin;
   hull_box.max().array() += rule.margin;
+  hull_box.max().z() += std::max(0.0, rule.top_margin - rule.margin);
   out.box = hull_box.intersection(out.viewed);
   out.box.min().z() = std::max(out.box.min().z(), rule.floor_z);
   return out;

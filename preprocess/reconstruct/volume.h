@@ -24,6 +24,10 @@ struct VolumeRule {
   int max_samples = 16;      // frames carved to tighten (evenly spaced, first and last included)
   double extent_growth = 0.1;  // the cameras' horizontal extent grown by this x their spread
   double tighten_view_share = 1.0 / 3;  // the coarse carve's min_views: this share of the rig
+  // Coarse voxels seen by fewer than this share of the best-seen one's cameras are left out of
+  // the box: with few cameras, two silhouettes' cones also meet in phantoms far from the body.
+  double phantom_view_share = 0.6;
+  double top_margin = 0.25;  // added above the coarse hull: a raised hand is thinner than its voxels
 };
 
 // The bounding box of the grid points between floor_z and reach_z that at least `min_views`

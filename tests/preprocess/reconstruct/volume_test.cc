@@ -70,6 +70,38 @@ TEST(CaptureVolume, TightenedByTheSilhouettesItHoldsTheBodyAndLittleElse) {
   EXPECT_GE(d.box.min().z(), 0.0);
 }
 
+// Four cameras far out (a small studio: 5.8 m, 640x480, about 1.2 cm a pixel): the cones of two
+// facing cameras meet along the whole line between them, where the others do not look, and
+// the raised arm is thinner than the coarse carve's voxels. The box still holds the body, arm
+// included, and not those phantoms.
+TEST(CaptureVolume, FourDistantCamerasLeaveOutPhantomsAndKeepTheRaisedArm) {
+  std::vector<Camera> cams;
+  const double az[] = {40, 128, 222, 313}, height[] = {1.6, 2.1, 1.8, 1.95};
+  for (int i = 0; i < 4; ++i) {
+    const double a = az[i] * M_PI / 180;
+    cams.push_back(test::lookAtCamera("cam" + std::to_string(i),
+                                      Eigen::Vector3d(5.8 * std::cos(a), 5.8 * std::sin(a), height[i]),
+                                      Eigen::Vector3d(0, 0, 1.0), 640, 480, 490));
+  }
+  auto person = test::syntheticPerson();
+  for (int k = 0; k < 8; ++k) person.push_back({Eigen::Vector3d(0.2, 0.0, 1.55 + 0.06 * k), 0.03});
+  CarveParams carve;
+  const DerivedVolume d = deriveCaptureVolume(cams, carve, 1, [&](uint32_t) {
+    std::vector<Mask> m;
+    for (const Camera& c : cams) m.push_back(test::ballsSilhouette(c, person));
+    return m;
+  });
+  Eigen::AlignedBox3d truth = bounds(person);
+  truth.min().z() = std::max(truth.min().z(), 0.0);
+  EXPECT_TRUE(d.box.contains(truth)) << d.toJson().dump();
+  // The phantoms lie metres out along the lines between facing cameras; four views' hull of the
+  // body itself and the 10 cm margin stay within half a metre of it.
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_LT(truth.min()[a] - d.box.min()[a], 0.5) << d.toJson().dump();
+    EXPECT_LT(d.box.max()[a] - truth.max()[a], 0.5) << d.toJson().dump();
+  }
+}
+
 TEST(CaptureVolume, NothingSeenOrNothingCarvedIsAnErrorThatNamesTheOverride) {
   const auto cams = studioRing();
   CarveParams carve;
