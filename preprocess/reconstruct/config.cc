@@ -222,6 +222,13 @@ ReconstructConfig ReconstructConfig::fromJson(const json& j, const std::string& 
     g.number("second_min_ratio", &c.colour.second_min_ratio, 0, 1);
     g.number("rim_px", &c.colour.rim_px, 0, 100);
   }
+  if (const json* s = f.get("fusion")) {
+    Fields g(*s, f.at("fusion"));
+    g.boolean("enabled", &c.fusion.enabled);
+    g.number("ambiguous_alpha", &c.fusion.ambiguous_alpha, 0, 1);
+    g.number("min_clear_fraction", &c.fusion.min_clear_fraction, 0, 1);
+    g.number("min_height", &c.fusion.min_height, -10, 10);
+  }
   return c;
 }
 
@@ -263,7 +270,12 @@ json ReconstructConfig::toJson() const {
             {"depth_tolerance", colour.depth_tolerance},
             {"depth_map_scale", colour.depth_map_scale},
             {"second_min_ratio", colour.second_min_ratio},
-            {"rim_px", colour.rim_px}}}};
+            {"rim_px", colour.rim_px}}},
+          {"fusion",
+           {{"enabled", fusion.enabled},
+            {"ambiguous_alpha", fusion.ambiguous_alpha},
+            {"min_clear_fraction", fusion.min_clear_fraction},
+            {"min_height", fusion.min_height}}}};
 }
 
 }  // namespace mugen::reconstruct

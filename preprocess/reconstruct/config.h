@@ -93,6 +93,20 @@ struct ColourParams {
   double rim_px = 2.5;
 };
 
+// Silhouette-cue fusion (segment_fusion.h): off by default.
+struct FusionParams {
+  bool enabled = false;
+  // A shadow-like pixel (plate chroma, brightness ratio at least shadow_min) darker than this
+  // ratio of its plate is ambiguous: the plate in shadow, or a performer of the plate's hue.
+  double ambiguous_alpha = 0.9;
+  // Of the cameras that see a voxel, at least this share must see it as clear foreground (and
+  // at least carve.min_views of them) for the others' ambiguous pixels to be overruled.
+  double min_clear_fraction = 0.5;
+  // Voxels lower than this above the floor (z = 0, metres) are never rescued: the performer's
+  // shadow on the floor lies beside the feet, where half the cameras see a foot.
+  double min_height = 0.15;
+};
+
 struct ReconstructConfig {
   enum class OnError { kFail, kSkip } on_error = OnError::kFail;
   SegmentParams segment;                                 // defaults for every camera
@@ -100,6 +114,7 @@ struct ReconstructConfig {
   CarveParams carve;
   SurfaceParams surface;
   ColourParams colour;
+  FusionParams fusion;
 
   const SegmentParams& segmentFor(const std::string& camera) const;
 

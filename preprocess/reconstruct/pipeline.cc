@@ -17,6 +17,7 @@
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/segment.h"
+#include "preprocess/reconstruct/segment_fusion.h"
 #include "preprocess/reconstruct/surface.h"
 #include "preprocess/reconstruct/volume.h"
 
@@ -106,7 +107,7 @@ FrameInput readFrame(const TakeReader& take, const Rig& rig, const ReconstructCo
 }  // namespace
 
 nlohmann::json FrameReport::toJson() const {
-  return {{"frame", frame},
+  nlohmann::json j = {{"frame", frame},
           {"timings_ms",
            {{"segment", timings.segment_s * 1e3},
             {"carve", timings.carve_s * 1e3},
@@ -127,6 +128,9 @@ nlohmann::json FrameReport::toJson() const {
           {"vertices_refined", vertices_refined},
           {"vertices_filled", vertices_filled},
           {"skeleton_valid", skeleton_valid}};
+  if (!fusion_restored_px.empty())
+    j["fusion"] = {{"voxels_rescued", fusion_voxels_rescued}, {"restored_px", fusion_restored_px}};
+  return j;
 }
 
 Eigen::AlignedBox3d captureVolume(const Rig& rig, const ReconstructConfig& config) {
@@ -244,6 +248,13 @@ FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const Reconst
   rep.timings.segment_s = sw.seconds();
 
   Stopwatch sw_carve;
+  if (config.fusion.enabled) {
+    FusionStats fs;
+    out.silhouettes = fuseFrameSilhouettes(rig, in.images, in.plates, config, out.silhouettes,
+                                           volume, &fs);
+    rep.fusion_voxels_rescued = fs.voxels_rescued;
+    rep.fusion_restored_px = fs.restored_px;
+  }
   CarveStats cs;
   auto hull = carveHull(rig.cameras, out.silhouettes, volume, config.carve, &cs);
   rep.cells_tested = cs.cells_tested;

@@ -39,6 +39,9 @@ struct FrameReport {
   size_t vertices_seen = 0, vertices_filled = 0;
   size_t vertices_refined = 0;  // moved onto the silhouette boundary (refineToSilhouettes)
   bool skeleton_valid = false;
+  // Silhouette-cue fusion (config fusion.enabled): voxels rescued, pixels added per camera.
+  size_t fusion_voxels_rescued = 0;
+  std::vector<size_t> fusion_restored_px;
   nlohmann::json toJson() const;
 };
 

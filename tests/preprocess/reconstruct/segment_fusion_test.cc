@@ -1,0 +1,159 @@
+// Silhouette-cue fusion (segment_fusion.h): a camera that reads part of the performer as the
+// floor in shadow must not carve that part away when the other cameras clearly see it, and
+// shadows on the floor, which every camera reads so, stay out.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "capture/studio/sim_record.h"
+#include "core/fileio.h"
+#include "core/take.h"
+#include "preprocess/reconstruct/carve.h"
+#include "preprocess/reconstruct/pipeline.h"
+#include "preprocess/reconstruct/segment_fusion.h"
+#include "tests/support/test_support.h"
+
+namespace mugen::reconstruct {
+namespace {
+
+Image solid(int w, int h, uint8_t r, uint8_t g, uint8_t b) {
+  Image img;
+  img.width = w;
+  img.height = h;
+  img.format = PixelFormat::kRgb8;
+  img.data.resize(img.expectedSize());
+  for (size_t i = 0; i < img.data.size(); i += 3) img.data[i] = r, img.data[i + 1] = g, img.data[i + 2] = b;
+  return img;
+}
+
+TEST(SegmentFusion, ShadowLikePixelsAreAmbiguousThePlateAndClearColoursAreNot) {
+  const SegmentParams p;
+  const Image plate = solid(8, 8, 160, 106, 62);  // a floor plank
+  EXPECT_EQ(ambiguousPixels(solid(8, 8, 96, 64, 37), plate, p, 0.9).count(), 64u)
+      << "the plank at 0.6 of its brightness: shadow, or dark skin of its hue";
+  EXPECT_EQ(ambiguousPixels(plate, plate, p, 0.9).count(), 0u) << "the plate itself";
+  EXPECT_EQ(ambiguousPixels(solid(8, 8, 40, 90, 170), plate, p, 0.9).count(), 0u)
+      << "a blue shirt is clear foreground";
+  EXPECT_EQ(ambiguousPixels(solid(8, 8, 152, 101, 59), plate, p, 0.9).count(), 0u)
+      << "0.95 of the plate: lighting, not a body";
+}
+
+// Distance from p to the segment ab.
+double toSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (a + t * ab - p).norm();
+}
+
+struct Hull {
+  size_t voxels = 0, forearm = 0;
+};
+
+Hull hullOf(const FrameOutput& out, const Eigen::Vector3d& elbow, const Eigen::Vector3d& wrist) {
+  const HullGrid::Ptr g = hullFromBytes(out.clip_frame.volume, "test");
+  const double vs = g->voxelSize()[0];
+  Hull h;
+  for (auto it = g->cbeginValueOn(); it; ++it) {
+    const openvdb::Coord q = it.getCoord();
+    ++h.voxels;
+    h.forearm += toSegment(Eigen::Vector3d(q.x(), q.y(), q.z()) * vs, elbow, wrist) < 0.04;
+  }
+  return h;
+}
+
+Eigen::Vector3d joint(const nlohmann::json& gt, const std::string& name) {
+  for (const auto& j : gt.at("joints"))
+    if (j.at("name") == name) {
+      const auto& p = j.at("position");
+      return {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+    }
+  ADD_FAILURE() << "no joint " << name;
+  return Eigen::Vector3d::Zero();
+}
+
+// The built-in actor waving, one frame through rig-studio8 at 1 cm. In the two upper cameras
+// the right forearm's pixels are replaced by their plate at 0.6 of its brightness: what dark
+// skin of the floor's hue looks like against the floor (docs/reconstruction.md, "Camouflage").
+TEST(SegmentFusion, CamouflagedForearmSeenByTheOtherCamerasIsKept) {
+  test::TempDir dir;
+  studio::SimRecordOptions o;
+  o.actor = "builtin";
+  o.motion = "wave";
+  o.start_s = 0.5;
+  o.frames = 1;
+  o.rig_path = test::sourceDir() + "/config/rig-studio8.json";
+  o.out_dir = dir.str("take");
+  o.progress = false;
+  studio::recordSimTake(o);
+  const TakeReader take(o.out_dir);
+  const Rig& rig = take.rig();
+  const nlohmann::json gt = readJsonFile(take.groundTruthJointsPath(0));
+  const Eigen::Vector3d elbow = joint(gt, "r_elbow"), wrist = joint(gt, "r_wrist");
+
+  FrameInput in;
+  auto set = take.readSet(0);
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    in.images.push_back(*set[c]);
+    in.plates.push_back(*take.background(c));
+  }
+  // The two highest cameras.
+  std::vector<size_t> order(rig.cameras.size());
+  for (size_t c = 0; c < order.size(); ++c) order[c] = c;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return rig.cameras[a].center().z() > rig.cameras[b].center().z();
+  });
+  FrameInput camo = in;
+  for (size_t k = 0; k < 2; ++k) {
+    const size_t c = order[k];
+    const Camera& cam = rig.cameras[c];
+    const Mask truth = readMaskPng(take.dir() + "/ground_truth/masks/" + cam.name + "/frame_000000.png");
+    Image& img = camo.images[c];
+    const Image& plate = in.plates[c];
+    size_t changed = 0;
+    for (int y = 0; y < cam.height; ++y)
+      for (int x = 0; x < cam.width; ++x) {
+        if (!truth.at(x, y)) continue;
+        // The pixel's ray passes within 5 cm of the forearm.
+        const Eigen::Vector3d ray = cam.unprojectRay(Eigen::Vector2d(x, y));
+        const Eigen::Vector3d mid = 0.5 * (elbow + wrist);
+        const Eigen::Vector3d onray = cam.center() + ray * ray.dot(mid - cam.center());
+        if (toSegment(onray, elbow, wrist) > 0.05) continue;
+        const size_t i = (static_cast<size_t>(y) * cam.width + x) * 3;
+        for (int ch = 0; ch < 3; ++ch)
+          img.data[i + ch] = static_cast<uint8_t>(std::lround(0.6 * plate.data[i + ch]));
+        ++changed;
+      }
+    ASSERT_GT(changed, 500u) << cam.name << " sees the forearm";
+  }
+
+  ReconstructConfig hard;
+  hard.carve.voxel_size = 0.01;
+  ReconstructConfig fused = hard;
+  fused.fusion.enabled = true;
+  const Eigen::AlignedBox3d volume = captureVolume(rig, hard);
+  const Hull clean = hullOf(reconstructFrame(rig, in, hard, volume), elbow, wrist);
+  const Hull clean_fused = hullOf(reconstructFrame(rig, in, fused, volume), elbow, wrist);
+  const Hull cut = hullOf(reconstructFrame(rig, camo, hard, volume), elbow, wrist);
+  const FrameOutput kept_out = reconstructFrame(rig, camo, fused, volume);
+  const Hull kept = hullOf(kept_out, elbow, wrist);
+  std::printf("forearm voxels: clean %zu (fused %zu), camouflaged %zu, camouflaged and fused %zu; "
+              "hull voxels %zu, %zu, %zu, %zu\n",
+              clean.forearm, clean_fused.forearm, cut.forearm, kept.forearm, clean.voxels,
+              clean_fused.voxels, cut.voxels, kept.voxels);
+  ASSERT_GT(clean.forearm, 100u);
+  EXPECT_LT(cut.forearm, clean.forearm / 2) << "the hard-mask hull loses the forearm";
+  EXPECT_GT(kept.forearm, clean.forearm * 9 / 10) << "fusion keeps it";
+  // Nothing else grows: shadows on the floor stay out, with or without the camouflage.
+  EXPECT_LT(clean_fused.voxels, clean.voxels * 102 / 100);
+  EXPECT_LT(kept.voxels, clean.voxels * 102 / 100);
+  // The fused silhouettes of the camouflaged cameras have the forearm back.
+  for (size_t k = 0; k < 2; ++k) {
+    const Camera& cam = rig.cameras[order[k]];
+    const Mask truth = readMaskPng(take.dir() + "/ground_truth/masks/" + cam.name + "/frame_000000.png");
+    EXPECT_GT(maskIoU(kept_out.silhouettes[order[k]], truth), 0.95) << cam.name;
+  }
+}
+
+}  // namespace
+}  // namespace mugen::reconstruct
