@@ -104,7 +104,7 @@ struct FusionParams {
   double min_clear_fraction = 0.5;
   // Voxels lower than this above the floor (z = 0, metres) are never rescued: the performer's
   // shadow on the floor lies beside the feet, where half the cameras see a foot.
-  double min_height = 0.15;
+  double min_height = 0.3;
 };
 
 struct ReconstructConfig {

@@ -129,8 +129,17 @@ std::vector<Mask> fuseSilhouettes(const std::vector<Camera>& cameras,
   if (n_rescued > 0) {
     tbb::parallel_for(size_t{0}, nc, [&](size_t c) {
       const Mask foot = projectHull(*kept, cameras[c]);
-      for (size_t i = 0; i < fused[c].data.size(); ++i)
-        if (!fused[c].data[i] && lenient[c].data[i] && foot.data[i]) {
+      Mask grown = fused[c];
+      for (size_t i = 0; i < grown.data.size(); ++i)
+        if (lenient[c].data[i] && foot.data[i]) grown.data[i] = 255;
+      // Shading leaves specks of clear background inside a part of the floor's hue; within the
+      // rescued footprint a closing (2 px disc) fills them.
+      cv::Mat g(grown.height, grown.width, CV_8UC1, grown.data.data());
+      cv::morphologyEx(g, g, cv::MORPH_CLOSE,
+                       cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)),
+                       cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+      for (size_t i = 0; i < grown.data.size(); ++i)
+        if (!fused[c].data[i] && grown.data[i] && foot.data[i]) {
           fused[c].data[i] = 255;
           ++restored[c];
         }

@@ -24,7 +24,11 @@
 #include "preprocess/reconstruct/pipeline.h"
 #include "preprocess/skeleton/skeleton_from_volume.h"
 #include "tests/preprocess/reconstruct/surface_distance.h"
+// GCC 12 warns falsely (-Wrestrict) inside scoreSkeleton's string concatenation once inlined.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wrestrict"
 #include "tests/preprocess/skeleton/bone_truth.h"
+#pragma GCC diagnostic pop
 
 namespace {
 
