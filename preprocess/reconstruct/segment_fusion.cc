@@ -12,6 +12,8 @@
 namespace mugen::reconstruct {
 namespace {
 
+constexpr int kRimPx = 2;
+
 // Shadow-like: the background test says background (not differsFromPlate), the difference is
 // above the noise, the plate has chroma, and the pixel lies along the plate's colour at a
 // brightness ratio below alpha_max.
@@ -82,12 +84,19 @@ std::vector<Mask> fuseSilhouettes(const std::vector<Camera>& cameras,
                  << " ambiguous masks");
   // Lenient silhouettes: clear or ambiguous. Their hull holds every voxel no camera clearly
   // rules out.
+  // Ambiguous pixels within kRimPx of a clear silhouette are its outline's mixed pixels (the
+  // performer blended with the plate), not a lost part: they stay out.
   std::vector<Mask> lenient = clear;
   for (size_t c = 0; c < nc; ++c) {
     if (ambiguous[c].data.empty()) continue;
     MUGEN_CHECK(ambiguous[c].width == clear[c].width && ambiguous[c].height == clear[c].height,
                 "fuseSilhouettes", "camera " << cameras[c].name << ": mask sizes differ");
-    for (size_t i = 0; i < lenient[c].data.size(); ++i) lenient[c].data[i] |= ambiguous[c].data[i];
+    Mask near = clear[c];
+    cv::Mat m(near.height, near.width, CV_8UC1, near.data.data());
+    cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                               cv::Size(2 * kRimPx + 1, 2 * kRimPx + 1)));
+    for (size_t i = 0; i < lenient[c].data.size(); ++i)
+      if (ambiguous[c].data[i] && !near.data[i]) lenient[c].data[i] = 255;
   }
   HullGrid::Ptr hull = carveHull(cameras, lenient, volume, carve);
   hull->tree().voxelizeActiveTiles();
