@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "capture/studio/sim_record.h"
+#include "core/error.h"
 #include "core/fileio.h"
 #include "core/take.h"
 #include "preprocess/reconstruct/carve.h"
@@ -37,6 +38,27 @@ TEST(SegmentFusion, ShadowLikePixelsAreAmbiguousThePlateAndClearColoursAreNot) {
       << "a blue shirt is clear foreground";
   EXPECT_EQ(ambiguousPixels(solid(8, 8, 152, 101, 59), plate, p, 0.9).count(), 0u)
       << "0.95 of the plate: lighting, not a body";
+}
+
+TEST(SegmentFusion, ConfigReadsAndWritesItsKeys) {
+  const ReconstructConfig c = ReconstructConfig::fromJson(
+      nlohmann::json::parse(R"({"fusion": {"enabled": true, "ambiguous_alpha": 0.8,
+                                          "min_clear_fraction": 0.6, "min_height": 0.2}})"),
+      "test.json");
+  EXPECT_TRUE(c.fusion.enabled);
+  EXPECT_DOUBLE_EQ(c.fusion.ambiguous_alpha, 0.8);
+  EXPECT_DOUBLE_EQ(c.fusion.min_clear_fraction, 0.6);
+  EXPECT_DOUBLE_EQ(c.fusion.min_height, 0.2);
+  EXPECT_EQ(ReconstructConfig::fromJson(c.toJson(), "round trip").toJson(), c.toJson());
+  EXPECT_FALSE(ReconstructConfig{}.fusion.enabled) << "off by default";
+  try {
+    ReconstructConfig::fromJson(nlohmann::json::parse(R"({"fusion": {"min_clear_fraction": 2}})"),
+                                "test.json");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("test.json.fusion.min_clear_fraction"), std::string::npos)
+        << e.what();
+  }
 }
 
 // Distance from p to the segment ab.
@@ -162,7 +184,9 @@ TEST(SegmentFusion, CamouflagedForearmSeenByTheOtherCamerasIsKept) {
     std::printf("%s IoU: clean %.4f (fused %.4f), camouflaged %.4f (fused %.4f)\n", cam.name.c_str(),
                 iou_clean, iou_clean_fused, iou_cut, iou_kept);
     EXPECT_GE(iou_clean_fused, iou_clean - 0.005) << cam.name;
-    if (c == order[0] || c == order[1]) EXPECT_GT(iou_kept, iou_cut + 0.02) << cam.name;
+    if (c == order[0] || c == order[1]) {
+      EXPECT_GT(iou_kept, iou_cut + 0.02) << cam.name;
+    }
   }
 }
 
