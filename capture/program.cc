@@ -5,6 +5,7 @@
 #include "capture/calibrate/commands.h"
 #include "capture/cli/commands.h"
 #include "capture/import/import.h"
+#include "capture/monitor/monitor.h"
 #include "capture/studio/commands.h"
 #include "core/cli.h"
 
@@ -20,6 +21,7 @@ int programMain(int argc, char** argv) {
   // `record --backend sim` (the virtual studio) rides on capture's `record --config`.
   registerRecordBackend({"sim", studio::addSimRecordOptions, studio::runSimRecord});
   addCaptureCommands(app);
+  monitor::addMonitorCommand(app);
   importer::addImportCommand(app);
   calib::addCalibrateCommands(app);
   CLI11_PARSE(app, argc, argv);

@@ -9,7 +9,7 @@ namespace mugen::capture::daemon {
 
 namespace {
 
-const char* const kCommands = "cameras, status, background, start, stop";
+const char* const kCommands = "cameras, status, monitor, background, start, stop";
 
 std::string fieldString(const json& req, const char* key, bool required) {
   const auto it = req.find(key);
@@ -48,7 +48,7 @@ Request parseRequest(std::string_view line) {
                   "must be in 1.." << kMaxBackgroundFrames << ", got " << n);
       r.frames = static_cast<int>(n);
     }
-  } else if (r.cmd != "cameras" && r.cmd != "status") {
+  } else if (r.cmd != "cameras" && r.cmd != "status" && r.cmd != "monitor") {
     throw Error("request", "unknown command \"" + r.cmd.substr(0, 200) + "\" (" + kCommands + ")");
   }
   return r;

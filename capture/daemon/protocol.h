@@ -3,6 +3,7 @@
 // object per line:
 //   {"cmd": "cameras"}                    -> {"ok": true, "cameras": [...]}
 //   {"cmd": "status"}                     -> {"ok": true, "status": {...}}
+//   {"cmd": "monitor"}                    -> {"ok": true, "feed": "/SHM-NAME", "rig": "PATH", "fps": F}
 //   {"cmd": "background", "frames": N}    -> {"ok": true, "cameras": [{"name", "stored"}]}
 //   {"cmd": "start", "take": "NAME"}      -> {"ok": true, "take": "TAKES_DIR/NAME"}
 //   {"cmd": "stop" [, "take": "NAME"]}    -> {"ok": true, "take": {...take.json summary}}

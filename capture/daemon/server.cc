@@ -89,7 +89,7 @@ Peer peerOf(int fd, gid_t socket_gid) {
 
 class Server {
  public:
-  Server(const StudioConfig& cfg, Recorder& rec) : cfg_(cfg), rec_(rec) {}
+  Server(const StudioConfig& cfg, Recorder& rec, std::string feed) : cfg_(cfg), rec_(rec), feed_(std::move(feed)) {}
 
   // Never throws: every failure, whatever the line holds, is an error reply.
   std::string handle(const std::string& line, const Peer& peer) {
@@ -114,6 +114,8 @@ class Server {
   json run(const Request& req) {
     if (req.cmd == "cameras") return {{"ok", true}, {"cameras", rec_.cameras()}};
     if (req.cmd == "status") return {{"ok", true}, {"status", rec_.status()}};
+    if (req.cmd == "monitor")
+      return {{"ok", true}, {"feed", feed_}, {"rig", cfg_.rig}, {"fps", cfg_.fps}, {"cameras", rec_.cameras()}};
     if (req.cmd == "start") {
       MUGEN_CHECK(validTakeName(req.take), "start: take",
                   "\"" << req.take.substr(0, 200) << "\" is not a valid take name (letters, digits, _ - .)");
@@ -151,6 +153,7 @@ class Server {
 
   const StudioConfig& cfg_;
   Recorder& rec_;
+  std::string feed_;  // the monitor feed's shared-memory name
   std::string current_, current_name_;
 };
 
@@ -333,9 +336,11 @@ int serve(const StudioConfig& config, const std::string& socket_path) {
   if (!config.rig.empty()) rig = Rig::load(config.rig);
   Recorder rec(config, rig);
   rec.start(/*require_all=*/false);
+  const std::string feed = "/mugen-monitor-" + std::to_string(::getpid());
+  rec.startMonitorFeed(feed, gid);
   const int lfd = listenOn(socket_path, gid);
   spdlog::info("mugen-capture: serving {} cameras on {} (group {})", config.cameras.size(), socket_path, gid);
-  Server server(config, rec);
+  Server server(config, rec, feed);
   {
     Connections conns(server, gid);
     std::vector<pollfd> p;

@@ -9,6 +9,7 @@
 
 #include "capture/camera/open_camera.h"
 #include "capture/camera/thread_priority.h"
+#include "capture/monitor/feed.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
@@ -70,6 +71,20 @@ Recorder::Recorder(StudioConfig config, Rig rig, CameraOpener opener)
 }
 
 Recorder::~Recorder() { shutdown(); }
+
+void Recorder::startMonitorFeed(const std::string& name, gid_t group) {
+  std::vector<monitor::FeedCamera> cams;
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    std::lock_guard<std::mutex> lock(slots_[i]->mutex);
+    cams.push_back({config_.cameras[i].name, slots_[i]->width, slots_[i]->height, slots_[i]->format});
+  }
+  std::lock_guard<std::mutex> wl(write_mutex_);
+  MUGEN_CHECK(!feed_, "monitor feed", "already started");
+  feed_ = std::make_unique<monitor::FeedWriter>(name, cams, group);
+  for (size_t i = 0; i < backgrounds_.size(); ++i)
+    if (backgrounds_[i]) feed_->setPlate(i, *backgrounds_[i]);
+  feed_ptr_.store(feed_.get(), std::memory_order_release);
+}
 
 void Recorder::start(bool require_all) {
   if (running_) return;
@@ -196,6 +211,7 @@ void Recorder::grabLoop(size_t i) {
           bg_cv_.notify_all();
         }
       }
+      if (auto* feed = feed_ptr_.load(std::memory_order_acquire)) feed->offer(i, f->image, s.frames, f->host_time_s);
       std::lock_guard<std::mutex> lock(mutex_);
       if (sync_) sync_->push(i, std::move(*f));
     } catch (const Error& e) {
@@ -614,7 +630,10 @@ std::vector<std::optional<Image>> Recorder::captureBackground(int n, double time
   {
     std::lock_guard<std::mutex> tl(write_mutex_);
     for (size_t i = 0; i < out.size(); ++i)
-      if (out[i]) backgrounds_[i] = out[i];
+      if (out[i]) {
+        backgrounds_[i] = out[i];
+        if (feed_) feed_->setPlate(i, *out[i]);
+      }
   }
   return out;
 }

@@ -21,6 +21,8 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <sys/types.h>
+
 #include <thread>
 #include <vector>
 
@@ -32,6 +34,10 @@
 #include "core/take.h"
 
 namespace mugen::capture {
+
+namespace monitor {
+class FeedWriter;
+}
 
 // Opens camera i of the studio; replaceable so tests and the benchmark can inject cameras.
 using CameraOpener = std::function<std::unique_ptr<CameraSource>(const StudioConfig&, size_t)>;
@@ -61,6 +67,11 @@ class Recorder {
   // Per-pixel median of the next n frames of every connected camera; stored for later takes
   // under takes_dir/background/ and written into every take that starts afterwards.
   std::vector<std::optional<Image>> captureBackground(int n_frames, double timeout_s);
+
+  // Publishes the newest frames and the plates in shared memory `name` for `mugen-capture
+  // monitor` (capture/monitor/feed.h); call after start(). Frames are copied only while a
+  // monitor is attached, at the rate it asked for.
+  void startMonitorFeed(const std::string& name, gid_t group);
 
   nlohmann::json status();
   nlohmann::json cameras();
@@ -110,6 +121,8 @@ class Recorder {
   uint64_t sets_written_ = 0;
   std::vector<CameraStats> stats_at_start_;
   std::vector<std::optional<Image>> backgrounds_;
+  std::unique_ptr<monitor::FeedWriter> feed_;
+  std::atomic<monitor::FeedWriter*> feed_ptr_{nullptr};  // what the grab threads offer frames to
 
   // The write queue (assembler -> writer).
   std::mutex queue_mutex_;

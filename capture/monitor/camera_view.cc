@@ -1,0 +1,167 @@
+#include "capture/monitor/camera_view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace mugen::capture::monitor {
+
+namespace {
+
+bool isBayer(PixelFormat f) {
+  return f == PixelFormat::kBayerRG8 || f == PixelFormat::kBayerGR8 || f == PixelFormat::kBayerGB8 ||
+         f == PixelFormat::kBayerBG8;
+}
+
+// Colour (0 R, 1 G, 2 B) of mosaic position (x & 1, y & 1).
+int bayerColour(PixelFormat f, int x, int y) {
+  const int k = (y & 1) * 2 + (x & 1);
+  switch (f) {
+    case PixelFormat::kBayerRG8: return k == 0 ? 0 : k == 3 ? 2 : 1;
+    case PixelFormat::kBayerGR8: return k == 1 ? 0 : k == 2 ? 2 : 1;
+    case PixelFormat::kBayerGB8: return k == 2 ? 0 : k == 1 ? 2 : 1;
+    default: return k == 3 ? 0 : k == 0 ? 2 : 1;  // BG
+  }
+}
+
+// Row y as one 8-bit level per pixel: luma for RGB, the sample for mono and Bayer.
+void levelRow(const Image& img, int y, std::vector<int>* out) {
+  out->resize(img.width);
+  const size_t row = static_cast<size_t>(y) * img.width;
+  const uint8_t* d = img.data.data();
+  switch (img.format) {
+    case PixelFormat::kRgb8:
+      for (int x = 0; x < img.width; ++x) {
+        const uint8_t* p = d + 3 * (row + x);
+        (*out)[x] = (p[0] + 2 * p[1] + p[2]) >> 2;
+      }
+      break;
+    case PixelFormat::kMono16:
+      for (int x = 0; x < img.width; ++x) (*out)[x] = d[2 * (row + x) + 1];
+      break;
+    default:
+      for (int x = 0; x < img.width; ++x) (*out)[x] = d[row + x];
+  }
+}
+
+}  // namespace
+
+void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb) {
+  if (isBayer(img.format) && scale % 2 != 0) {
+    reduceToRgb(toRgb8(img), scale, width, height, rgb);
+    return;
+  }
+  const int s = std::max(1, scale), w = img.width / s, h = img.height / s;
+  *width = w;
+  *height = h;
+  rgb->assign(static_cast<size_t>(w) * h * 3, 0);
+  const uint8_t* d = img.data.data();
+  const bool bayer = isBayer(img.format);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      int sum[3] = {0, 0, 0}, cnt[3] = {0, 0, 0};
+      for (int yy = v * s; yy < v * s + s; ++yy) {
+        const size_t row = static_cast<size_t>(yy) * img.width;
+        for (int xx = u * s; xx < u * s + s; ++xx) {
+          const size_t i = row + xx;
+          if (img.format == PixelFormat::kRgb8) {
+            for (int c = 0; c < 3; ++c) sum[c] += d[3 * i + c];
+            cnt[0] = cnt[1] = ++cnt[2];
+          } else if (bayer) {
+            const int c = bayerColour(img.format, xx, yy);
+            sum[c] += d[i];
+            ++cnt[c];
+          } else {
+            const int l = img.format == PixelFormat::kMono16 ? d[2 * i + 1] : d[i];
+            sum[0] += l;
+            cnt[0] = cnt[1] = ++cnt[2];
+            sum[1] = sum[2] = sum[0];
+          }
+        }
+      }
+      uint8_t* o = rgb->data() + 3 * (static_cast<size_t>(v) * w + u);
+      for (int c = 0; c < 3; ++c) o[c] = static_cast<uint8_t>(cnt[c] ? sum[c] / cnt[c] : 0);
+    }
+}
+
+void updateView(const Image& img, const ViewThresholds& t, CameraView* v) {
+  reduceToRgb(img, v->scale, &v->width, &v->height, &v->rgb);
+  // Exposure and focus on every fourth row at full resolution; Bayer's Laplacian steps two
+  // pixels so it stays within one colour.
+  const int d = isBayer(img.format) ? 2 : 1;
+  std::vector<int> up, mid, down;
+  double sum = 0, lap = 0;
+  uint64_t n = 0, clipped = 0, nl = 0;
+  for (int y = d; y + d < img.height; y += 4) {
+    levelRow(img, y - d, &up);
+    levelRow(img, y, &mid);
+    levelRow(img, y + d, &down);
+    for (int x = 0; x < img.width; ++x) {
+      sum += mid[x];
+      clipped += mid[x] >= 250;
+      ++n;
+      if (x >= d && x + d < img.width) {
+        lap += std::abs(4 * mid[x] - mid[x - d] - mid[x + d] - up[x] - down[x]);
+        ++nl;
+      }
+    }
+  }
+  v->mean = n ? sum / n : 0;
+  v->clipped = n ? static_cast<double>(clipped) / n : 0;
+  v->sharpness = nl ? lap / nl : 0;
+  v->warnings.clear();
+  char buf[64];
+  if (v->clipped > t.clipped_share) {
+    std::snprintf(buf, sizeof buf, "clipped %.0f%%", 100 * v->clipped);
+    v->warnings.push_back(buf);
+  }
+  if (v->mean < t.dark_mean) {
+    std::snprintf(buf, sizeof buf, "dark (mean %.0f)", v->mean);
+    v->warnings.push_back(buf);
+  }
+  if (v->sharpness < t.min_sharpness) {
+    std::snprintf(buf, sizeof buf, "soft focus (%.1f)", v->sharpness);
+    v->warnings.push_back(buf);
+  }
+}
+
+void setPlate(const Image& plate, CameraView* v) {
+  int w = 0, h = 0;
+  reduceToRgb(plate, v->scale, &w, &h, &v->plate_rgb);
+  if (v->width && (w != v->width || h != v->height)) v->plate_rgb.clear();  // another size: unusable
+}
+
+void segmentView(const ViewThresholds& t, CameraView* v) {
+  const size_t n = static_cast<size_t>(v->width) * v->height;
+  if (v->plate_rgb.size() != 3 * n || v->rgb.size() != 3 * n) {
+    v->mask.clear();
+    v->silhouette_share = 0;
+    return;
+  }
+  std::vector<uint8_t> raw(n);
+  for (size_t i = 0; i < n; ++i) {
+    int diff = 0;
+    for (int c = 0; c < 3; ++c) diff = std::max(diff, std::abs(v->rgb[3 * i + c] - v->plate_rgb[3 * i + c]));
+    raw[i] = diff > t.silhouette_diff;
+  }
+  // Remove isolated pixels (noise) and fill isolated holes: the majority of the 3x3 block.
+  v->mask.assign(n, 0);
+  size_t on = 0;
+  for (int y = 0; y < v->height; ++y)
+    for (int x = 0; x < v->width; ++x) {
+      int votes = 0, cells = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= v->width || yy >= v->height) continue;
+          votes += raw[static_cast<size_t>(yy) * v->width + xx];
+          ++cells;
+        }
+      const bool in = 2 * votes > cells;
+      v->mask[static_cast<size_t>(y) * v->width + x] = in;
+      on += in;
+    }
+  v->silhouette_share = n ? static_cast<double>(on) / n : 0;
+}
+
+}  // namespace mugen::capture::monitor

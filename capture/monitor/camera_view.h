@@ -1,0 +1,42 @@
+// One camera as the monitor sees it: the newest frame reduced to a small RGB image, its
+// silhouette by background subtraction against the plate, and the exposure and focus figures
+// behind the tile's warnings.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+
+namespace mugen::capture::monitor {
+
+struct ViewThresholds {
+  int silhouette_diff = 25;      // a reduced pixel whose channels differ more from the plate is performer
+  double clipped_share = 0.02;   // warn when more of the image is at 250 or above
+  double dark_mean = 30;         // warn when the mean level is below this
+  double min_sharpness = 2.0;    // warn when the mean |Laplacian| of the luma is below this
+};
+
+struct CameraView {
+  std::string name;
+  int scale = 1;  // reduction factor of rgb and mask
+  int width = 0, height = 0;  // reduced size
+  std::vector<uint8_t> rgb, plate_rgb, mask;  // plate_rgb empty without a plate; mask empty then too
+  uint64_t frame_count = 0, frames_seen = 0;
+  double mean = 0, clipped = 0, sharpness = 0;  // level 0..255, share at >= 250, mean |Laplacian|
+  double silhouette_share = 0;
+  std::vector<std::string> warnings;  // exposure and focus (from the image), drops (from status)
+};
+
+// Any supported format -> RGB8 reduced by `scale` (box average; Bayer cells averaged per colour).
+void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb);
+
+// Measures exposure and focus on the full-resolution frame (every fourth row) and reduces it.
+void updateView(const Image& img, const ViewThresholds& t, CameraView* v);
+void setPlate(const Image& plate, CameraView* v);
+// Silhouette of the reduced image against the reduced plate (nothing without a plate), with
+// isolated pixels removed.
+void segmentView(const ViewThresholds& t, CameraView* v);
+
+}  // namespace mugen::capture::monitor
