@@ -56,6 +56,25 @@ void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vect
   *height = h;
   rgb->assign(static_cast<size_t>(w) * h * 3, 0);
   const uint8_t* d = img.data.data();
+  if (img.format == PixelFormat::kMono8 || img.format == PixelFormat::kRgb8) {
+    // The common case, row sums first: a frame reduces in one pass over its bytes.
+    const int ch = img.format == PixelFormat::kRgb8 ? 3 : 1;
+    std::vector<uint32_t> acc(static_cast<size_t>(w) * ch);
+    for (int v = 0; v < h; ++v) {
+      std::fill(acc.begin(), acc.end(), 0);
+      for (int yy = v * s; yy < v * s + s; ++yy) {
+        const uint8_t* row = d + static_cast<size_t>(yy) * img.width * ch;
+        for (int u = 0; u < w; ++u)
+          for (int k = 0; k < s; ++k)
+            for (int c = 0; c < ch; ++c) acc[static_cast<size_t>(u) * ch + c] += row[(u * s + k) * ch + c];
+      }
+      uint8_t* o = rgb->data() + static_cast<size_t>(v) * w * 3;
+      const uint32_t n = static_cast<uint32_t>(s * s);
+      for (int u = 0; u < w; ++u)
+        for (int c = 0; c < 3; ++c) o[3 * u + c] = static_cast<uint8_t>(acc[static_cast<size_t>(u) * ch + (ch == 3 ? c : 0)] / n);
+    }
+    return;
+  }
   const bool bayer = isBayer(img.format);
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {

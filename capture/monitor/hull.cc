@@ -73,29 +73,40 @@ HullResult CoarseHull::carve(const std::vector<const uint8_t*>& masks, const std
   std::vector<uint8_t> occ(n, 0);
   HullResult out;
   if (used.empty()) return out;
+  std::vector<const uint32_t*> luts;
+  std::vector<const uint8_t*> used_masks;
+  for (size_t c : used) {
+    luts.push_back(lut_[c].data());
+    used_masks.push_back(masks[c]);
+  }
   // 1. Carve: a voxel goes at the first camera that sees it outside its silhouette.
+  std::vector<size_t> counts(nz_, 0);
   tbb::parallel_for(0, nz_, [&](int z) {
     const size_t begin = static_cast<size_t>(z) * ny_ * nx_, end = begin + static_cast<size_t>(ny_) * nx_;
+    size_t count = 0;
     for (size_t v = begin; v < end; ++v) {
       int views = 0;
       bool in = true;
-      for (size_t c : used) {
-        const uint32_t idx = lut_[c][v];
+      for (size_t k = 0; k < luts.size(); ++k) {
+        const uint32_t idx = luts[k][v];
         if (idx == kOutside) continue;
-        if (!masks[c][idx]) {
+        if (!used_masks[k][idx]) {
           in = false;
           break;
         }
         ++views;
       }
       occ[v] = in && views >= min_views;
+      count += occ[v];
     }
+    counts[z] = count;
   });
   // 2. Surface voxels (an empty 6-neighbour or the grid's edge), normal from the empty sides,
   //    colour from the camera that looks most squarely at that normal. Slices are joined in
   //    order, so the result does not depend on the thread count.
   std::vector<std::vector<Surfel>> slices(nz_);
   tbb::parallel_for(0, nz_, [&](int z) {
+    if (!counts[z]) return;
     auto at = [&](int x, int y, int zz) {
       if (x < 0 || y < 0 || zz < 0 || x >= nx_ || y >= ny_ || zz >= nz_) return false;
       return occ[(static_cast<size_t>(zz) * ny_ + y) * nx_ + x] != 0;
@@ -126,12 +137,12 @@ HullResult CoarseHull::carve(const std::vector<const uint8_t*>& masks, const std
         slices[z].push_back(s);
       }
   });
-  for (size_t v = 0; v < n; ++v) out.occupied += occ[v];
-  for (int z = 0; z < nz_; ++z)
-    for (int y = 0; y < ny_; ++y)
-      for (int x = 0; x < nx_; ++x)
-        if (occ[(static_cast<size_t>(z) * ny_ + y) * nx_ + x]) out.bounds.extend(centre(x, y, z));
-  for (auto& s : slices) out.surface.insert(out.surface.end(), s.begin(), s.end());
+  for (size_t c : counts) out.occupied += c;
+  // The occupied voxels' extremes are surface voxels.
+  for (auto& s : slices) {
+    for (const Surfel& p : s) out.bounds.extend(p.position.cast<double>());
+    out.surface.insert(out.surface.end(), s.begin(), s.end());
+  }
   return out;
 }
 
