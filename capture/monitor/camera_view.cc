@@ -59,15 +59,19 @@ void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vect
   if (img.format == PixelFormat::kMono8 || img.format == PixelFormat::kRgb8) {
     // The common case, row sums first: a frame reduces in one pass over its bytes.
     const int ch = img.format == PixelFormat::kRgb8 ? 3 : 1;
-    std::vector<uint32_t> acc(static_cast<size_t>(w) * ch);
+    const int wide = w * s * ch;  // the columns the reduced image covers
+    std::vector<uint32_t> col(static_cast<size_t>(wide)), acc(static_cast<size_t>(w) * ch);
     for (int v = 0; v < h; ++v) {
-      std::fill(acc.begin(), acc.end(), 0);
+      // Column sums over the block's rows (vectorizes), then sums over each block's columns.
+      std::fill(col.begin(), col.end(), 0);
       for (int yy = v * s; yy < v * s + s; ++yy) {
         const uint8_t* row = d + static_cast<size_t>(yy) * img.width * ch;
-        for (int u = 0; u < w; ++u)
-          for (int k = 0; k < s; ++k)
-            for (int c = 0; c < ch; ++c) acc[static_cast<size_t>(u) * ch + c] += row[(u * s + k) * ch + c];
+        for (int x = 0; x < wide; ++x) col[x] += row[x];
       }
+      std::fill(acc.begin(), acc.end(), 0);
+      for (int u = 0; u < w; ++u)
+        for (int k = 0; k < s; ++k)
+          for (int c = 0; c < ch; ++c) acc[static_cast<size_t>(u) * ch + c] += col[(u * s + k) * ch + c];
       uint8_t* o = rgb->data() + static_cast<size_t>(v) * w * 3;
       const uint32_t n = static_cast<uint32_t>(s * s);
       for (int u = 0; u < w; ++u)
@@ -105,13 +109,13 @@ void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vect
 
 void updateView(const Image& img, const ViewThresholds& t, CameraView* v) {
   reduceToRgb(img, v->scale, &v->width, &v->height, &v->rgb);
-  // Exposure and focus on every fourth row at full resolution; Bayer's Laplacian steps two
+  // Exposure and focus on every eighth row at full resolution; Bayer's Laplacian steps two
   // pixels so it stays within one colour.
   const int d = isBayer(img.format) ? 2 : 1;
   std::vector<int> up, mid, down;
   double sum = 0, lap = 0;
   uint64_t n = 0, clipped = 0, nl = 0;
-  for (int y = d; y + d < img.height; y += 4) {
+  for (int y = d; y + d < img.height; y += 8) {
     levelRow(img, y - d, &up);
     levelRow(img, y, &mid);
     levelRow(img, y + d, &down);

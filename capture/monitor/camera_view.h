@@ -32,7 +32,7 @@ struct CameraView {
 // Any supported format -> RGB8 reduced by `scale` (box average; Bayer cells averaged per colour).
 void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb);
 
-// Measures exposure and focus on the full-resolution frame (every fourth row) and reduces it.
+// Measures exposure and focus on the full-resolution frame (every eighth row) and reduces it.
 void updateView(const Image& img, const ViewThresholds& t, CameraView* v);
 void setPlate(const Image& plate, CameraView* v);
 // Silhouette of the reduced image against the reduced plate (nothing without a plate), with

@@ -1,6 +1,7 @@
 #include "capture/monitor/monitor.h"
 
 #include <signal.h>
+#include <time.h>
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
@@ -33,6 +34,12 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 void onSignal(int) { g_stop = true; }
+
+double cpuS() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 double nowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -122,6 +129,7 @@ class Monitor {
   uint64_t updates_ = 0, pngs_ = 0, status_failures_ = 0;
   double read_s_ = 0, views_s_ = 0, carve_s_ = 0, render_s_ = 0, write_s_ = 0;
   double last_status_poll_ = -1e9;
+  double cpu_start_ = 0;
 };
 
 bool Monitor::readFrames() {
@@ -243,6 +251,9 @@ json Monitor::report(double elapsed) const {
           {"seconds", elapsed},
           {"hull_updates", updates_},
           {"hull_updates_per_s", elapsed > 0 ? updates_ / elapsed : 0.0},
+          // Processor time of the whole monitor (all its threads) per hull update: what the
+          // rate would be on otherwise idle cores, as load from other work does not count here.
+          {"cpu_ms_per_update", 1000 * (cpuS() - cpu_start_) / n},
           {"pngs", pngs_},
           {"hull", {{"voxel_m", o_.voxel_m}, {"grid", {hull_->nx(), hull_->ny(), hull_->nz()}},
                     {"occupied", last_hull_.occupied}, {"surface", last_hull_.surface.size()}, {"bounds", bounds}}},
@@ -259,6 +270,7 @@ int Monitor::run() {
   } else {
     window_ = std::make_unique<MonitorWindow>(4 * (o_.tile_width + 4) + o_.hull_size + 8, o_.hull_size + 40);
   }
+  cpu_start_ = cpuS();
   const double start = nowS(), period = 1.0 / std::max(0.1, o_.rate_hz);
   double next = start;
   while (!g_stop && !(window_ && window_->closed())) {

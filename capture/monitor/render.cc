@@ -169,7 +169,8 @@ void writePng(const Image& rgb, const std::string& path) {
   cv::Mat m(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.data.data())), bgr;
   cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
   const std::string tmp = path + ".tmp.png";
-  MUGEN_CHECK(cv::imwrite(tmp, bgr), tmp, "could not write the PNG");
+  // Fast compression: the monitor writes these while it keeps up with the cameras.
+  MUGEN_CHECK(cv::imwrite(tmp, bgr, {cv::IMWRITE_PNG_COMPRESSION, 1}), tmp, "could not write the PNG");
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   MUGEN_CHECK(!ec, path, "rename: " << ec.message());

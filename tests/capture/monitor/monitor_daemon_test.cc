@@ -5,7 +5,7 @@
 // the take must lose nothing.
 // Environment (tools/monitor-bench.sh runs the bar's size): MUGEN_MONITOR_CAMERAS (4),
 // MUGEN_MONITOR_WIDTH / _HEIGHT (640x480), MUGEN_MONITOR_SECONDS (4), MUGEN_MONITOR_VOXEL (0.02),
-// MUGEN_MONITOR_RATE (15).
+// MUGEN_MONITOR_RATE (15), MUGEN_MONITOR_PNG_EVERY (10).
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -97,6 +97,7 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
   const int w = test::envInt("MUGEN_MONITOR_WIDTH", 640), h = test::envInt("MUGEN_MONITOR_HEIGHT", 480);
   const double seconds = envDouble("MUGEN_MONITOR_SECONDS", 4), voxel = envDouble("MUGEN_MONITOR_VOXEL", 0.02);
   const double rate = envDouble("MUGEN_MONITOR_RATE", 15);
+  const int png_every = test::envInt("MUGEN_MONITOR_PNG_EVERY", 10);
   test::TempDir tmp;
   const test::SphereScene scene = test::makeSphereScene(cams, w, h);
   scene.rig.save(tmp.str("rig.json"));
@@ -135,7 +136,7 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
   call({{"cmd", "start"}, {"take", "mon"}});
   const double cpu0 = test::cpuSeconds(daemon.pid);
   const auto t0 = std::chrono::steady_clock::now();
-  Child monitor{spawn({bin, "monitor", "--socket", sock, "--headless", "--out", tmp.str("monitor"), "--png-every", "10",
+  Child monitor{spawn({bin, "monitor", "--socket", sock, "--headless", "--out", tmp.str("monitor"), "--png-every", std::to_string(png_every),
                        "--seconds", std::to_string(seconds), "--voxel", std::to_string(voxel), "--rate",
                        std::to_string(rate), "--report", tmp.str("monitor.json")},
                       tmp.str("monitor.log")),
@@ -169,7 +170,7 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
             << load_before << " -> " << loadAverage() << ": take " << take.frameCount() << " sets, "
             << take.info().incomplete_sets.size() << " incomplete, " << dropped << " frames dropped; daemon CPU "
             << 100 * (cpu1 - cpu0) / wall << "% of one core; monitor " << rep["hull_updates"] << " hull updates, "
-            << rep["hull_updates_per_s"] << "/s, ms per update " << rep["ms_per_update"].dump() << ", hull "
+            << rep["hull_updates_per_s"] << "/s, " << rep["cpu_ms_per_update"] << " ms of processor time per update, ms per update " << rep["ms_per_update"].dump() << ", hull "
             << rep["hull"].dump() << "\n";
   EXPECT_GT(rep["hull_updates"].get<int>(), 5);
   for (const auto& c : rep["cameras"]) {
