@@ -18,6 +18,7 @@
 #include "core/take.h"
 #include "preprocess/cluster/chunk.h"
 #include "preprocess/reconstruct/carve.h"
+#include "preprocess/reconstruct/follow.h"
 #include "preprocess/reconstruct/pipeline.h"
 #include "preprocess/reconstruct/segment.h"
 #include "preprocess/skeleton/skeleton_from_volume.h"
@@ -85,7 +86,7 @@ void addReconstructCommand(CLI::App& app) {
     std::string take, out, config, report, frames, masks;
     double voxel = 0;
     int threads = 0;
-    bool chunk = false;
+    bool chunk = false, follow = false;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("TAKE_DIR", args->take, "Take folder (take.json, rig.json, frames/)")
@@ -100,6 +101,9 @@ void addReconstructCommand(CLI::App& app) {
   cmd->add_flag("--chunk", args->chunk,
                 "The clip is one chunk of the take (with --frames): also write OUT.chunk.json, which "
                 "`merge` reads (docs/cluster.md)");
+  cmd->add_flag("--follow", args->follow,
+                "Reconstruct the take while it is being recorded, a few frames behind; finish the clip when the "
+                "take ends (docs/reconstruction.md)");
   cmd->callback([args] {
     runOrExit([&] {
       ReconstructConfig config;
@@ -114,7 +118,10 @@ void addReconstructCommand(CLI::App& app) {
       opt.masks_dir = args->masks;
       // A chunk run again must not pair its new clip with an earlier run's manifest.
       if (args->chunk) std::filesystem::remove(cluster::manifestPath(args->out));
-      const nlohmann::json report = reconstructTake(opt, config, skeletonHook());
+      MUGEN_CHECK(!(args->follow && (args->chunk || !args->masks.empty())), "--follow",
+                  "cannot be combined with --chunk or --masks");
+      const nlohmann::json report =
+          args->follow ? followTake(opt, config, skeletonHook()) : reconstructTake(opt, config, skeletonHook());
       writeReport(args->report, report);
       if (args->chunk) {
         const uint32_t take_frames = TakeReader(args->take).frameCount();

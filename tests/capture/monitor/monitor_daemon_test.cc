@@ -5,7 +5,7 @@
 // the take must lose nothing.
 // Environment (tools/monitor-bench.sh runs the bar's size): MUGEN_MONITOR_CAMERAS (4),
 // MUGEN_MONITOR_WIDTH / _HEIGHT (640x480), MUGEN_MONITOR_SECONDS (4), MUGEN_MONITOR_VOXEL (0.02),
-// MUGEN_MONITOR_RATE (15), MUGEN_MONITOR_PNG_EVERY (10).
+// MUGEN_MONITOR_RATE (15), MUGEN_MONITOR_PNG_EVERY (10), MUGEN_MONITOR_FOLLOW (below).
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
@@ -89,6 +90,38 @@ double envDouble(const char* name, double fallback) {
   return v ? std::atof(v) : fallback;
 }
 
+// With MUGEN_MONITOR_FOLLOW=VOXEL (tools/follow-bench.sh): `mugen-preprocess reconstruct
+// --follow` reconstructs the take as it is recorded; waits for it after the take's end (at most
+// MUGEN_MONITOR_FOLLOW_WAIT s, 900) and prints its follow report.
+struct Follower {
+  std::unique_ptr<Child> child;
+  std::string report;
+  void start(const std::string& take, const std::string& dir) {
+    const char* voxel = std::getenv("MUGEN_MONITOR_FOLLOW");
+    if (!voxel) return;
+    report = dir + "/follow.json";
+    child = std::make_unique<Child>(Child{spawn({test::binDir() + "/preprocess/mugen-preprocess", "reconstruct", take,
+                                                 "--follow", "--out", dir + "/follow.clip", "--voxel-size", voxel,
+                                                 "--report", report},
+                                                dir + "/follow.log"),
+                                          dir + "/follow.log"});
+  }
+  void finish() {
+    if (!child) return;
+    const double wait = envDouble("MUGEN_MONITOR_FOLLOW_WAIT", 900);
+    int st = 0;
+    for (double t = 0; t < wait && ::waitpid(child->pid, &st, WNOHANG) == 0; t += 0.5)
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (::waitpid(child->pid, &st, WNOHANG) == 0) {
+      std::cout << "follower still running after " << wait << " s: " << readFileText(child->log) << "\n";
+      return;  // Child kills it
+    }
+    child->pid = -1;
+    EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << readFileText(child->log);
+    if (fs::exists(report)) std::cout << "follow: " << nlohmann::json::parse(readFileText(report))["follow"].dump() << "\n";
+  }
+};
+
 }  // namespace
 
 TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothing) {
@@ -134,6 +167,8 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the fakes' pictures change
   const std::string load_before = loadAverage();
   call({{"cmd", "start"}, {"take", "mon"}});
+  Follower follower;
+  follower.start(tmp.str("takes/mon"), tmp.str());
   const double cpu0 = test::cpuSeconds(daemon.pid);
   const auto t0 = std::chrono::steady_clock::now();
   Child monitor{spawn({bin, "monitor", "--socket", sock, "--headless", "--out", tmp.str("monitor"), "--png-every", std::to_string(png_every),
@@ -147,6 +182,7 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu1 = test::cpuSeconds(daemon.pid);
   const auto stop = call({{"cmd", "stop"}});
+  follower.finish();
   ::kill(daemon.pid, SIGTERM);
   int dst = 0;
   ::waitpid(daemon.pid, &dst, 0);
@@ -188,7 +224,10 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
     EXPECT_LT(rep["hull"]["bounds"]["min"][a].get<double>(), scene.centre[a]);
     EXPECT_GT(rep["hull"]["bounds"]["max"][a].get<double>(), scene.centre[a]);
   }
-  for (const char* name : {"monitor-last.png", "hull-last.png", "monitor-000010.png", "hull-000010.png"}) {
+  char first[32];
+  std::snprintf(first, sizeof first, "%06d.png", png_every);
+  for (const std::string& name : {std::string("monitor-last.png"), std::string("hull-last.png"),
+                                 "monitor-" + std::string(first), "hull-" + std::string(first)}) {
     const cv::Mat img = cv::imread(tmp.str("monitor/") + name);
     ASSERT_FALSE(img.empty()) << name;
     EXPECT_GT(img.cols, 300) << name;
