@@ -235,17 +235,17 @@ void FeedReader::heartbeat(double period_s) {
   h->heartbeat_ns.store(nowNs(), std::memory_order_release);
 }
 
-std::optional<FeedFrame> FeedReader::latest(size_t i, uint64_t after_count) const {
-  if (i >= cameraCount()) return std::nullopt;
+bool FeedReader::latest(size_t i, uint64_t after_count, FeedFrame* out) const {
+  if (i >= cameraCount()) return false;
   const CamHeader& c = cams(base_)[i];
   for (int attempt = 0; attempt < 4; ++attempt) {
     const uint32_t slot = c.latest.load(std::memory_order_acquire) & 1;
-    FeedFrame f;
-    if (!readSlot(base_, c, slot, &f, nullptr)) continue;
-    if (f.frame_count <= after_count) return std::nullopt;
-    return f;
+    // Nothing new: no copy.
+    if (c.slots[slot].seq.load(std::memory_order_acquire) != 0 && c.slots[slot].frame_count <= after_count) return false;
+    if (!readSlot(base_, c, slot, out, nullptr)) continue;
+    return out->frame_count > after_count;
   }
-  return std::nullopt;
+  return false;
 }
 
 std::optional<Image> FeedReader::plate(size_t i, uint64_t* version) const {

@@ -62,8 +62,9 @@ class FeedReader {
   FeedCamera camera(size_t i) const;
   // Keeps the daemon feeding for the next 2 s at most one frame per `period_s` per camera.
   void heartbeat(double period_s);
-  // Camera i's newest frame when it is newer than `after_count`; nullopt otherwise.
-  std::optional<FeedFrame> latest(size_t i, uint64_t after_count) const;
+  // Camera i's newest frame into *out (its buffer reused) when it is newer than `after_count`;
+  // false otherwise.
+  bool latest(size_t i, uint64_t after_count, FeedFrame* out) const;
   std::optional<Image> plate(size_t i, uint64_t* version) const;  // version bumps on each new plate
 
  private:

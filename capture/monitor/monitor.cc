@@ -133,13 +133,12 @@ class Monitor {
 };
 
 bool Monitor::readFrames() {
-  fresh_.assign(views_.size(), FeedFrame{});
+  fresh_.resize(views_.size());  // buffers kept from update to update
   has_fresh_.assign(views_.size(), 0);
   bool any = false;
   for (size_t i = 0; i < views_.size(); ++i)
-    if (auto f = feed_.latest(i, counts_[i])) {
-      counts_[i] = f->frame_count;
-      fresh_[i] = std::move(*f);
+    if (feed_.latest(i, counts_[i], &fresh_[i])) {
+      counts_[i] = fresh_[i].frame_count;
       has_fresh_[i] = 1;
       any = true;
     }

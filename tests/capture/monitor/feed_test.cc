@@ -33,27 +33,28 @@ TEST(MonitorFeed, CopiesOnlyWhileAMonitorBeatsAndNeverTearsAFrame) {
   EXPECT_EQ(r.camera(0).width, 64);
   w.offer(0, frame(64, 48, 1), 1, 0.0);
   EXPECT_EQ(w.framesFed(), 0u);  // no monitor yet
-  EXPECT_FALSE(r.latest(0, 0));
+  FeedFrame got;
+  EXPECT_FALSE(r.latest(0, 0, &got));
   r.heartbeat(0);
   w.offer(0, frame(64, 48, 2), 2, 0.5);
   w.offer(1, frame(64, 48, 9), 1, 0.5);  // too big for camera b's slots: not fed
-  auto f = r.latest(0, 0);
-  ASSERT_TRUE(f);
-  EXPECT_EQ(f->frame_count, 2u);
-  EXPECT_EQ(f->image.data, frame(64, 48, 2).data);
-  EXPECT_FALSE(r.latest(0, 2));  // nothing newer
-  EXPECT_FALSE(r.latest(1, 0));
+  ASSERT_TRUE(r.latest(0, 0, &got));
+  EXPECT_EQ(got.frame_count, 2u);
+  EXPECT_EQ(got.image.data, frame(64, 48, 2).data);
+  EXPECT_FALSE(r.latest(0, 2, &got));  // nothing newer
+  EXPECT_FALSE(r.latest(1, 0, &got));
   // A writer overwriting as fast as it can: every frame read is one whole frame.
   std::atomic<bool> stop{false};
   std::thread t([&] {
     for (uint64_t n = 3; !stop; ++n) w.offer(0, frame(64, 48, static_cast<uint8_t>(n)), n, 0.0);
   });
   int read = 0;
+  FeedFrame g;
   for (int i = 0; i < 2000; ++i)
-    if (auto g = r.latest(0, 0)) {
+    if (r.latest(0, 0, &g)) {
       ++read;
-      for (uint8_t b : g->image.data) ASSERT_EQ(b, g->image.data[0]);
-      ASSERT_EQ(g->image.data[0], static_cast<uint8_t>(g->frame_count));
+      for (uint8_t b : g.image.data) ASSERT_EQ(b, g.image.data[0]);
+      ASSERT_EQ(g.image.data[0], static_cast<uint8_t>(g.frame_count));
     }
   stop = true;
   t.join();

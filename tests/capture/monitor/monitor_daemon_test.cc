@@ -74,7 +74,7 @@ struct Child {
       ::kill(pid, SIGKILL);
       ::waitpid(pid, &st, 0);
     }
-    if (::testing::Test::HasFailure()) std::cout << log << ":\n" << readFileText(log) << "\n";
+    if (::testing::Test::HasFailure() && fs::exists(log)) std::cout << log << ":\n" << readFileText(log) << "\n";
   }
 };
 
@@ -100,11 +100,10 @@ struct Follower {
     const char* voxel = std::getenv("MUGEN_MONITOR_FOLLOW");
     if (!voxel) return;
     report = dir + "/follow.json";
-    child = std::make_unique<Child>(Child{spawn({test::binDir() + "/preprocess/mugen-preprocess", "reconstruct", take,
-                                                 "--follow", "--out", dir + "/follow.clip", "--voxel-size", voxel,
-                                                 "--report", report},
-                                                dir + "/follow.log"),
-                                          dir + "/follow.log"});
+    child = std::make_unique<Child>(Child{-1, dir + "/follow.log"});
+    child->pid = spawn({test::binDir() + "/preprocess/mugen-preprocess", "reconstruct", take, "--follow", "--out",
+                        dir + "/follow.clip", "--voxel-size", voxel, "--report", report},
+                       child->log);
   }
   void finish() {
     if (!child) return;
