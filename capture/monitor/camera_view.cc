@@ -107,8 +107,9 @@ void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vect
     }
 }
 
-void updateView(const Image& img, const ViewThresholds& t, CameraView* v) {
+void updateView(const Image& img, const ViewThresholds& t, CameraView* v, bool measure) {
   reduceToRgb(img, v->scale, &v->width, &v->height, &v->rgb);
+  if (!measure) return;
   // Exposure and focus on every eighth row at full resolution; Bayer's Laplacian steps two
   // pixels so it stays within one colour.
   const int d = isBayer(img.format) ? 2 : 1;
@@ -167,23 +168,30 @@ void segmentView(const ViewThresholds& t, CameraView* v) {
     for (int c = 0; c < 3; ++c) diff = std::max(diff, std::abs(v->rgb[3 * i + c] - v->plate_rgb[3 * i + c]));
     raw[i] = diff > t.silhouette_diff;
   }
-  // Remove isolated pixels (noise) and fill isolated holes: the majority of the 3x3 block.
+  // Remove isolated pixels (noise) and fill isolated holes: the majority of the 3x3 block
+  // (of the cells inside the image), from horizontal sums of three.
+  const int w = v->width, h = v->height;
+  std::vector<uint8_t> row3(n);
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* r = raw.data() + static_cast<size_t>(y) * w;
+    uint8_t* o = row3.data() + static_cast<size_t>(y) * w;
+    for (int x = 0; x < w; ++x) o[x] = static_cast<uint8_t>(r[x] + (x > 0 ? r[x - 1] : 0) + (x + 1 < w ? r[x + 1] : 0));
+  }
   v->mask.assign(n, 0);
   size_t on = 0;
-  for (int y = 0; y < v->height; ++y)
-    for (int x = 0; x < v->width; ++x) {
-      int votes = 0, cells = 0;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = x + dx, yy = y + dy;
-          if (xx < 0 || yy < 0 || xx >= v->width || yy >= v->height) continue;
-          votes += raw[static_cast<size_t>(yy) * v->width + xx];
-          ++cells;
-        }
-      const bool in = 2 * votes > cells;
-      v->mask[static_cast<size_t>(y) * v->width + x] = in;
-      on += in;
+  for (int y = 0; y < h; ++y) {
+    const int rows = 1 + (y > 0) + (y + 1 < h);
+    const uint8_t* a = row3.data() + static_cast<size_t>(y > 0 ? y - 1 : y) * w;
+    const uint8_t* b = row3.data() + static_cast<size_t>(y) * w;
+    const uint8_t* c = row3.data() + static_cast<size_t>(y + 1 < h ? y + 1 : y) * w;
+    uint8_t* o = v->mask.data() + static_cast<size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const int votes = b[x] + (y > 0 ? a[x] : 0) + (y + 1 < h ? c[x] : 0);
+      const int cells = rows * (1 + (x > 0) + (x + 1 < w));
+      o[x] = 2 * votes > cells;
+      on += o[x];
     }
+  }
   v->silhouette_share = n ? static_cast<double>(on) / n : 0;
 }
 

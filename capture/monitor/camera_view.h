@@ -27,13 +27,15 @@ struct CameraView {
   double mean = 0, clipped = 0, sharpness = 0;  // level 0..255, share at >= 250, mean |Laplacian|
   double silhouette_share = 0;
   std::vector<std::string> warnings;  // exposure and focus (from the image), drops (from status)
+  std::vector<std::string> image_warnings;  // the last measured exposure and focus warnings
 };
 
 // Any supported format -> RGB8 reduced by `scale` (box average; Bayer cells averaged per colour).
 void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb);
 
-// Measures exposure and focus on the full-resolution frame (every eighth row) and reduces it.
-void updateView(const Image& img, const ViewThresholds& t, CameraView* v);
+// Reduces the frame and, with `measure`, measures exposure and focus on it at full resolution
+// (every eighth row) and sets the warnings from them.
+void updateView(const Image& img, const ViewThresholds& t, CameraView* v, bool measure = true);
 void setPlate(const Image& plate, CameraView* v);
 // Silhouette of the reduced image against the reduced plate (nothing without a plate), with
 // isolated pixels removed.

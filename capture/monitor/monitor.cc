@@ -183,11 +183,15 @@ void Monitor::update(double elapsed) {
   tbb::parallel_for(size_t{0}, views_.size(), [&](size_t i) {
     CameraView& v = views_[i];
     if (!has_fresh_[i]) return;
-    updateView(fresh_[i].image, o_.thresholds, &v);
+    // Exposure and focus change slowly: measured on every tenth frame the monitor takes.
+    const bool measure = v.frames_seen % 10 == 0;
+    updateView(fresh_[i].image, o_.thresholds, &v, measure);
     v.frame_count = fresh_[i].frame_count;
     ++v.frames_seen;
     if (!v.plate_rgb.empty() && v.plate_rgb.size() != v.rgb.size()) v.plate_rgb.clear();
     segmentView(o_.thresholds, &v);
+    if (measure) v.image_warnings = v.warnings;
+    v.warnings = v.image_warnings;
     for (const auto& w : status_warnings_[i]) v.warnings.push_back(w);
   });
   views_s_ += sw.seconds();

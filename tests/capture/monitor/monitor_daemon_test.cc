@@ -100,9 +100,12 @@ struct Follower {
     const char* voxel = std::getenv("MUGEN_MONITOR_FOLLOW");
     if (!voxel) return;
     report = dir + "/follow.json";
+    // A camera may miss the take's first set (docs/capture.md): such frames are skipped.
+    writeJsonAtomic(dir + "/reconstruct.json", {{"on_error", "skip"}});
     child = std::make_unique<Child>(Child{-1, dir + "/follow.log"});
     child->pid = spawn({test::binDir() + "/preprocess/mugen-preprocess", "reconstruct", take, "--follow", "--out",
-                        dir + "/follow.clip", "--voxel-size", voxel, "--report", report},
+                        dir + "/follow.clip", "--voxel-size", voxel, "--config", dir + "/reconstruct.json",
+                        "--report", report},
                        child->log);
   }
   void finish() {
