@@ -58,6 +58,34 @@ CoarseHull::CoarseHull(const Rig& rig, const Eigen::AlignedBox3d& volume, double
     });
     lut_.push_back(std::move(lut));
   }
+  // Per block and camera, the rectangle of mask pixels its voxel centres fall in.
+  bx_ = (nx_ + kBlock - 1) / kBlock;
+  by_ = (ny_ + kBlock - 1) / kBlock;
+  bz_ = (nz_ + kBlock - 1) / kBlock;
+  for (size_t c = 0; c < lut_.size(); ++c) {
+    std::vector<BlockRect> rects(static_cast<size_t>(bx_) * by_ * bz_);
+    tbb::parallel_for(0, bz_, [&](int bz) {
+      for (int by = 0; by < by_; ++by)
+        for (int bx = 0; bx < bx_; ++bx) {
+          BlockRect r{std::numeric_limits<uint16_t>::max(), std::numeric_limits<uint16_t>::max(), 0, 0};
+          bool seen = true;
+          for (int z = bz * kBlock; z < std::min(nz_, bz * kBlock + kBlock) && seen; ++z)
+            for (int y = by * kBlock; y < std::min(ny_, by * kBlock + kBlock) && seen; ++y)
+              for (int x = bx * kBlock; x < std::min(nx_, bx * kBlock + kBlock); ++x) {
+                const uint32_t idx = lut_[c][(static_cast<size_t>(z) * ny_ + y) * nx_ + x];
+                if (idx == kOutside) {
+                  seen = false;
+                  break;
+                }
+                const auto u = static_cast<uint16_t>(idx % mask_w_[c]), v = static_cast<uint16_t>(idx / mask_w_[c]);
+                r.u0 = std::min(r.u0, u), r.u1 = std::max(r.u1, u), r.v0 = std::min(r.v0, v), r.v1 = std::max(r.v1, v);
+              }
+          if (!seen) r = BlockRect{1, 0, 0, 0};  // u0 > u1: cannot rule the block out
+          rects[(static_cast<size_t>(bz) * by_ + by) * bx_ + bx] = r;
+        }
+    });
+    rects_.push_back(std::move(rects));
+  }
 }
 
 Eigen::Vector3d CoarseHull::centre(int x, int y, int z) const {
@@ -79,27 +107,59 @@ HullResult CoarseHull::carve(const std::vector<const uint8_t*>& masks, const std
     luts.push_back(lut_[c].data());
     used_masks.push_back(masks[c]);
   }
-  // 1. Carve: a voxel goes at the first camera that sees it outside its silhouette.
-  std::vector<size_t> counts(nz_, 0);
-  tbb::parallel_for(0, nz_, [&](int z) {
-    const size_t begin = static_cast<size_t>(z) * ny_ * nx_, end = begin + static_cast<size_t>(ny_) * nx_;
-    size_t count = 0;
-    for (size_t v = begin; v < end; ++v) {
-      int views = 0;
-      bool in = true;
-      for (size_t k = 0; k < luts.size(); ++k) {
-        const uint32_t idx = luts[k][v];
-        if (idx == kOutside) continue;
-        if (!used_masks[k][idx]) {
-          in = false;
-          break;
-        }
-        ++views;
+  // Summed-area tables of the silhouettes: a block whose voxel centres a camera sees all inside
+  // a rectangle without foreground is empty, with no voxel looked at.
+  std::vector<std::vector<uint32_t>> sats(used.size());
+  tbb::parallel_for(size_t{0}, used.size(), [&](size_t k) {
+    const int w = mask_w_[used[k]], h = mask_h_[used[k]];
+    auto& sat = sats[k];
+    sat.assign(static_cast<size_t>(w + 1) * (h + 1), 0);
+    for (int y = 0; y < h; ++y) {
+      uint32_t row = 0;
+      for (int x = 0; x < w; ++x) {
+        row += used_masks[k][static_cast<size_t>(y) * w + x] != 0;
+        sat[static_cast<size_t>(y + 1) * (w + 1) + x + 1] = sat[static_cast<size_t>(y) * (w + 1) + x + 1] + row;
       }
-      occ[v] = in && views >= min_views;
-      count += occ[v];
     }
-    counts[z] = count;
+  });
+  auto blockEmpty = [&](size_t block) {
+    for (size_t k = 0; k < used.size(); ++k) {
+      const BlockRect& r = rects_[used[k]][block];
+      if (r.u0 > r.u1) continue;  // some voxel centre out of view: this camera cannot rule it out
+      const int w1 = mask_w_[used[k]] + 1;
+      const auto& sat = sats[k];
+      const uint32_t sum = sat[static_cast<size_t>(r.v1 + 1) * w1 + r.u1 + 1] - sat[static_cast<size_t>(r.v0) * w1 + r.u1 + 1] -
+                           sat[static_cast<size_t>(r.v1 + 1) * w1 + r.u0] + sat[static_cast<size_t>(r.v0) * w1 + r.u0];
+      if (sum == 0) return true;
+    }
+    return false;
+  };
+  // 1. Carve, block by block: a voxel goes at the first camera that sees it outside its
+  //    silhouette. Each task owns whole z-slices, so per-slice counts need no lock.
+  std::vector<size_t> counts(nz_, 0);
+  tbb::parallel_for(0, bz_, [&](int bz) {
+    for (int by = 0; by < by_; ++by)
+      for (int bx = 0; bx < bx_; ++bx) {
+        if (blockEmpty((static_cast<size_t>(bz) * by_ + by) * bx_ + bx)) continue;
+        for (int z = bz * kBlock; z < std::min(nz_, bz * kBlock + kBlock); ++z)
+          for (int y = by * kBlock; y < std::min(ny_, by * kBlock + kBlock); ++y)
+            for (int x = bx * kBlock; x < std::min(nx_, bx * kBlock + kBlock); ++x) {
+              const size_t v = (static_cast<size_t>(z) * ny_ + y) * nx_ + x;
+              int views = 0;
+              bool in = true;
+              for (size_t k = 0; k < luts.size(); ++k) {
+                const uint32_t idx = luts[k][v];
+                if (idx == kOutside) continue;
+                if (!used_masks[k][idx]) {
+                  in = false;
+                  break;
+                }
+                ++views;
+              }
+              occ[v] = in && views >= min_views;
+              counts[z] += occ[v];
+            }
+      }
   });
   // 2. Surface voxels (an empty 6-neighbour or the grid's edge), normal from the empty sides,
   //    colour from the camera that looks most squarely at that normal. Slices are joined in

@@ -1,6 +1,8 @@
 // The monitor's coarse visual hull: a voxel grid over the capture volume carved against every
 // camera's silhouette through per-camera lookup tables (voxel -> silhouette pixel, computed once
-// with the lens model), then its surface voxels coloured from the camera that faces each best.
+// with the lens model; blocks of 4^3 voxels are ruled out at once where a camera sees no
+// foreground in the rectangle their voxel centres fall in, from a summed-area table), then its
+// surface voxels coloured from the camera that faces each best.
 // Meant for a live preview at a few centimetres, not for the reconstruction (preprocess/).
 #pragma once
 
@@ -56,6 +58,14 @@ class CoarseHull {
   std::vector<Eigen::Vector3d> cam_centres_;
   // lut_[c][voxel]: index into camera c's mask, kOutside where the voxel's centre is not in view.
   std::vector<std::vector<uint32_t>> lut_;
+  // Blocks of kBlock^3 voxels: rects_[c][block] bounds the mask pixels of the block's voxel
+  // centres in camera c (u0 > u1 where one is out of view), so an empty rectangle empties it.
+  static constexpr int kBlock = 4;
+  struct BlockRect {
+    uint16_t u0, v0, u1, v1;
+  };
+  int bx_ = 0, by_ = 0, bz_ = 0;
+  std::vector<std::vector<BlockRect>> rects_;
 };
 
 // The reduction factor for a camera image: the smallest factor (even when above 1, so a Bayer
