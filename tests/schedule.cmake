@@ -29,6 +29,7 @@ set_tests_properties(
   CaptureRecord.WriteFailureEndsTheTakeCleanly
   CaptureRecord.BadConfigAndMissingCameraGiveClearErrors
   CaptureGigEIntegration.EightCamerasSoftwareTriggerEverySetCompleteAndExact
+  CaptureMonitor.HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothing
   PROPERTIES RESOURCE_LOCK mugen_realtime_cameras)
 
 # The Slurm tests each start a one-node cluster of two CPUs on this host: one at a time, so that
