@@ -180,9 +180,11 @@ void Monitor::refreshPlatesAndStatus(double now) {
 
 void Monitor::update(double elapsed) {
   Stopwatch sw;
-  tbb::parallel_for(size_t{0}, views_.size(), [&](size_t i) {
+  // One camera after another: a few hundred microseconds each, and a parallel loop on a busy
+  // host waits for whichever of its threads the scheduler has put aside.
+  for (size_t i = 0; i < views_.size(); ++i) {
     CameraView& v = views_[i];
-    if (!has_fresh_[i]) return;
+    if (!has_fresh_[i]) continue;
     // Exposure and focus change slowly: measured on every tenth frame the monitor takes.
     const bool measure = v.frames_seen % 10 == 0;
     updateView(fresh_[i].image, o_.thresholds, &v, measure);
@@ -193,7 +195,7 @@ void Monitor::update(double elapsed) {
     if (measure) v.image_warnings = v.warnings;
     v.warnings = v.image_warnings;
     for (const auto& w : status_warnings_[i]) v.warnings.push_back(w);
-  });
+  }
   views_s_ += sw.seconds();
   Stopwatch sc;
   std::vector<const uint8_t*> masks(views_.size(), nullptr), colours(views_.size(), nullptr);
