@@ -46,16 +46,27 @@ void levelRow(const Image& img, int y, std::vector<int>* out) {
 
 }  // namespace
 
-void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb) {
+void reduceToRgb(const uint8_t* data, int img_width, int img_height, PixelFormat format, int scale, int* width,
+                 int* height, std::vector<uint8_t>* rgb) {
+  // The pixels as an Image in name only: the loops below read through `d`.
+  struct {
+    int width, height;
+    PixelFormat format;
+  } img{img_width, img_height, format};
   if (isBayer(img.format) && scale % 2 != 0) {
-    reduceToRgb(toRgb8(img), scale, width, height, rgb);
+    Image copy;
+    copy.width = img_width;
+    copy.height = img_height;
+    copy.format = format;
+    copy.data.assign(data, data + copy.expectedSize());
+    reduceToRgb(toRgb8(copy), scale, width, height, rgb);
     return;
   }
   const int s = std::max(1, scale), w = img.width / s, h = img.height / s;
   *width = w;
   *height = h;
   rgb->assign(static_cast<size_t>(w) * h * 3, 0);
-  const uint8_t* d = img.data.data();
+  const uint8_t* d = data;
   if (img.format == PixelFormat::kMono8 || img.format == PixelFormat::kRgb8) {
     // The common case, row sums first: a frame reduces in one pass over its bytes.
     const int ch = img.format == PixelFormat::kRgb8 ? 3 : 1;

@@ -31,7 +31,11 @@ struct CameraView {
 };
 
 // Any supported format -> RGB8 reduced by `scale` (box average; Bayer cells averaged per colour).
-void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb);
+void reduceToRgb(const uint8_t* data, int img_width, int img_height, PixelFormat format, int scale, int* width,
+                 int* height, std::vector<uint8_t>* rgb);
+inline void reduceToRgb(const Image& img, int scale, int* width, int* height, std::vector<uint8_t>* rgb) {
+  reduceToRgb(img.data.data(), img.width, img.height, img.format, scale, width, height, rgb);
+}
 
 // Reduces the frame and, with `measure`, measures exposure and focus on it at full resolution
 // (every eighth row) and sets the warnings from them.

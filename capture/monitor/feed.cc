@@ -248,6 +248,22 @@ bool FeedReader::latest(size_t i, uint64_t after_count, FeedFrame* out) const {
   return false;
 }
 
+bool FeedReader::useLatest(size_t i, uint64_t after_count, const FrameUse& use) const {
+  if (i >= cameraCount()) return false;
+  const CamHeader& c = cams(base_)[i];
+  const uint32_t slot = c.latest.load(std::memory_order_acquire) & 1;
+  const SlotMeta& m = c.slots[slot];
+  const uint64_t s1 = m.seq.load(std::memory_order_acquire);
+  if (s1 == 0 || (s1 & 1) || m.frame_count <= after_count || m.bytes > c.slot_bytes) return false;
+  const int w = m.width, h = m.height;
+  const auto format = static_cast<PixelFormat>(m.format);
+  const uint64_t count = m.frame_count;
+  if (static_cast<uint64_t>(w) * h * bytesPerPixel(format) != m.bytes) return false;
+  use(slotData(const_cast<void*>(base_), c, slot), w, h, format, count);
+  std::atomic_thread_fence(std::memory_order_acquire);
+  return m.seq.load(std::memory_order_relaxed) == s1;
+}
+
 std::optional<Image> FeedReader::plate(size_t i, uint64_t* version) const {
   if (i >= cameraCount()) return std::nullopt;
   const CamHeader& c = cams(base_)[i];

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <sys/types.h>
@@ -66,6 +67,11 @@ class FeedReader {
   // false otherwise.
   bool latest(size_t i, uint64_t after_count, FeedFrame* out) const;
   std::optional<Image> plate(size_t i, uint64_t* version) const;  // version bumps on each new plate
+  // Camera i's newest frame, when newer than `after_count`, handed to `use` in place (no copy);
+  // true when the daemon did not overwrite it meanwhile (else what `use` made of it is to be
+  // thrown away).
+  using FrameUse = std::function<void(const uint8_t* data, int width, int height, PixelFormat format, uint64_t count)>;
+  bool useLatest(size_t i, uint64_t after_count, const FrameUse& use) const;
 
  private:
   std::string name_;

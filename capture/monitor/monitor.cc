@@ -119,6 +119,12 @@ class Monitor {
   std::unique_ptr<CoarseHull> hull_;
   std::vector<CameraView> views_;
   std::vector<FeedFrame> fresh_;
+  struct Reduced {
+    int width = 0, height = 0;
+    uint64_t count = 0;
+    std::vector<uint8_t> rgb;
+  };
+  std::vector<Reduced> reduced_;  // frames reduced in place in the feed
   std::vector<char> has_fresh_;
   std::vector<uint64_t> counts_, plate_versions_;
   std::vector<std::vector<std::string>> status_warnings_;
@@ -134,14 +140,29 @@ class Monitor {
 
 bool Monitor::readFrames() {
   fresh_.resize(views_.size());  // buffers kept from update to update
+  reduced_.resize(views_.size());
   has_fresh_.assign(views_.size(), 0);
   bool any = false;
-  for (size_t i = 0; i < views_.size(); ++i)
-    if (feed_.latest(i, counts_[i], &fresh_[i])) {
+  for (size_t i = 0; i < views_.size(); ++i) {
+    CameraView& v = views_[i];
+    // Exposure and focus change slowly: the whole frame is copied out for them on every tenth
+    // frame the monitor takes; otherwise it is reduced in place in the feed.
+    if (v.frames_seen % 10 == 0) {
+      if (!feed_.latest(i, counts_[i], &fresh_[i])) continue;
       counts_[i] = fresh_[i].frame_count;
+      has_fresh_[i] = 2;
+    } else {
+      Reduced& r = reduced_[i];
+      const bool whole = feed_.useLatest(i, counts_[i], [&](const uint8_t* d, int w, int h, PixelFormat f, uint64_t n) {
+        reduceToRgb(d, w, h, f, v.scale, &r.width, &r.height, &r.rgb);
+        r.count = n;
+      });
+      if (!whole || r.count <= counts_[i]) continue;
+      counts_[i] = r.count;
       has_fresh_[i] = 1;
-      any = true;
     }
+    any = true;
+  }
   return any;
 }
 
@@ -185,10 +206,16 @@ void Monitor::update(double elapsed) {
   for (size_t i = 0; i < views_.size(); ++i) {
     CameraView& v = views_[i];
     if (!has_fresh_[i]) continue;
-    // Exposure and focus change slowly: measured on every tenth frame the monitor takes.
-    const bool measure = v.frames_seen % 10 == 0;
-    updateView(fresh_[i].image, o_.thresholds, &v, measure);
-    v.frame_count = fresh_[i].frame_count;
+    const bool measure = has_fresh_[i] == 2;
+    if (measure) {
+      updateView(fresh_[i].image, o_.thresholds, &v, true);
+      v.frame_count = fresh_[i].frame_count;
+    } else {
+      std::swap(v.rgb, reduced_[i].rgb);
+      v.width = reduced_[i].width;
+      v.height = reduced_[i].height;
+      v.frame_count = reduced_[i].count;
+    }
     ++v.frames_seen;
     if (!v.plate_rgb.empty() && v.plate_rgb.size() != v.rgb.size()) v.plate_rgb.clear();
     segmentView(o_.thresholds, &v);
