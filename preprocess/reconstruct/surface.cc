@@ -196,12 +196,23 @@ Mesh hullToMesh(const HullGrid& hull, const SurfaceParams& params, SurfaceStats*
   if (hull.activeVoxelCount() == 0) return mesh;
 
   // The zero crossing lies halfway between kept and carved voxel centres.
-  auto sdf = openvdb::tools::topologyToLevelSet(hull, /*halfWidth=*/3, params.closing_steps,
-                                                /*dilation=*/0, params.levelset_smoothing);
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> tris;
   std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(*sdf, points, tris, quads, 0.0, params.adaptivity, true);
+  if (params.closing_steps == 0 && params.levelset_smoothing == 0) {
+    // No level-set work asked for: -1 inside, +1 outside puts every edge crossing at the
+    // midpoint, which is where a level set of the topology has it, for a fraction of the cost.
+    openvdb::FloatGrid::Ptr field = openvdb::FloatGrid::create(
+        openvdb::FloatTree::Ptr(new openvdb::FloatTree(hull.tree(), 1.0f, -1.0f,
+                                                       openvdb::TopologyCopy())));
+    field->setTransform(hull.transform().copy());
+    field->setGridClass(openvdb::GRID_LEVEL_SET);
+    openvdb::tools::volumeToMesh(*field, points, tris, quads, 0.0, params.adaptivity, true);
+  } else {
+    auto sdf = openvdb::tools::topologyToLevelSet(hull, /*halfWidth=*/3, params.closing_steps,
+                                                  /*dilation=*/0, params.levelset_smoothing);
+    openvdb::tools::volumeToMesh(*sdf, points, tris, quads, 0.0, params.adaptivity, true);
+  }
   st.quads = quads.size();
 
   mesh.positions.resize(points.size());

@@ -6,7 +6,8 @@ foreach(src IN LISTS bench_srcs)
   add_executable(${n} ${src})
   target_include_directories(${n} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${n} PRIVATE mugen_capture_lib mugen_preprocess_lib mugen_runtime_lib benchmark::benchmark)
-  target_compile_definitions(${n} PRIVATE MUGEN_SHARED_DATA="${MUGEN_SHARED_DATA}")
+  target_compile_definitions(${n} PRIVATE MUGEN_SHARED_DATA="${MUGEN_SHARED_DATA}"
+                                            MUGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 # The codec comparison's peers: FFV1 (libavcodec) and PNG (libpng).
 pkg_check_modules(CODEC_PEERS REQUIRED IMPORTED_TARGET libavcodec libavutil libpng)

@@ -1,12 +1,26 @@
-// Reconstruction speed: the visual hull of a person-sized body seen by 8 cameras of 1024x768,
+// Reconstruction speed. The visual hull of a person-sized body seen by 8 cameras of 1024x768,
 // carved coarse to fine and densely (every voxel on its own) on the same lattice, at 5 mm and
 // 2.5 mm voxels, on one thread and on all cores; and a whole frame (segment, carve, mesh,
-// colour). Arguments: voxel size in tenths of a millimetre, thread count (0: all cores).
+// colour, skeleton) with each stage's time, on that synthetic body and on a take recorded in the
+// virtual studio (the built-in actor walking, config/rig-studio8.json: 8 cameras 768x1024), at
+// 1 cm and 5 mm. Arguments: voxel size in tenths of a millimetre, thread count (0: all cores).
+//
+//   reconstruct_bench [--take DIR] [benchmark flags]
+//
+// --take: the recorded frame set (default: $TMPDIR/mugen-reconstruct-bench-take, recorded there
+// when it holds no take yet: 4 frame sets of `walk` at 30 fps).
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+
+#include "capture/studio/sim_record.h"
+#include "core/take.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/pipeline.h"
+#include "preprocess/skeleton/skeleton_from_volume.h"
 #include "tests/preprocess/reconstruct/synthetic.h"
 
 namespace {
@@ -49,6 +63,52 @@ const Studio& studio() {
   return s;
 }
 
+std::string g_take_dir;
+
+// The recorded frame sets, read once: the take's cameras in its order, RGB8 images and plates.
+struct Recorded {
+  Rig rig;
+  std::vector<FrameInput> frames;
+  Eigen::AlignedBox3d volume;
+
+  Recorded() {
+    namespace fs = std::filesystem;
+    if (!fs::exists(fs::path(g_take_dir) / "take.json")) {
+      studio::SimRecordOptions o;
+      o.actor = "builtin";
+      o.motion = "walk";
+      o.frames = 4;
+      o.fps = 30;
+      o.rig_path = std::string(MUGEN_SOURCE_DIR) + "/config/rig-studio8.json";
+      o.out_dir = g_take_dir;
+      o.masks = false;
+      o.progress = false;
+      studio::recordSimTake(o);
+    }
+    TakeReader take(g_take_dir);
+    rig.name = take.rig().name;
+    rig.capture_volume = take.rig().capture_volume;
+    for (const TakeCamera& tc : take.info().cameras) rig.cameras.push_back(*take.rig().find(tc.name));
+    volume = *rig.capture_volume;
+    std::vector<Image> plates;
+    for (size_t c = 0; c < rig.cameras.size(); ++c) plates.push_back(toRgb8(*take.background(c)));
+    for (uint32_t f = 0; f < take.frameCount(); ++f) {
+      FrameInput in;
+      in.frame = f;
+      in.timestamp = f / take.info().fps;
+      for (const auto& img : take.readSet(f)) in.images.push_back(toRgb8(*img));
+      in.plates = plates;
+      in.masks.resize(rig.cameras.size());
+      frames.push_back(std::move(in));
+    }
+  }
+};
+
+const Recorded& recorded() {
+  static const Recorded r;
+  return r;
+}
+
 int threadsOf(const benchmark::State& state) {
   return state.range(1) > 0 ? static_cast<int>(state.range(1))
                             : tbb::this_task_arena::max_concurrency();
@@ -72,25 +132,56 @@ void runCarve(benchmark::State& state, Fn carve) {
 void BM_CarveCoarseToFine(benchmark::State& state) { runCarve(state, carveHull); }
 void BM_CarveDense(benchmark::State& state) { runCarve(state, carveHullDense); }
 
-void BM_ReconstructFrame(benchmark::State& state) {
-  const Studio& s = studio();
+// What `mugen-preprocess reconstruct` thins each frame with.
+Skeleton thinFrame(const std::vector<uint8_t>& volume, const std::string& where) {
+  return skeleton::skeletonFromVdbStream(volume, skeleton::SkeletonOptions{}, nullptr, where);
+}
+
+// Whole frames, cycling through `frames`; each stage's mean time per frame as counters.
+void runFrames(benchmark::State& state, const Rig& rig, const std::vector<const FrameInput*>& frames,
+               const Eigen::AlignedBox3d& volume) {
   ReconstructConfig config;
   config.carve.voxel_size = state.range(0) * 1e-4;
   tbb::task_arena arena(threadsOf(state));
-  FrameReport rep;
+  FrameTimings sum;
+  size_t n = 0, triangles = 0, voxels = 0;
   for (auto _ : state) {
     arena.execute([&] {
-      FrameOutput out = reconstructFrame(s.rig, s.frame, config, s.volume);
-      rep = out.report;
+      const FrameInput& in = *frames[n % frames.size()];
+      FrameOutput out = reconstructFrame(rig, in, config, volume, thinFrame);
+      const FrameTimings& t = out.report.timings;
+      sum.segment_s += t.segment_s, sum.carve_s += t.carve_s, sum.surface_s += t.surface_s;
+      sum.colour_s += t.colour_s, sum.skeleton_s += t.skeleton_s, sum.encode_s += t.encode_s;
+      triangles += out.report.triangles;
+      voxels += out.report.voxels;
+      ++n;
       benchmark::DoNotOptimize(out.clip_frame.mesh.positions.data());
     });
   }
+  const double k = 1e3 / static_cast<double>(std::max<size_t>(n, 1));
   state.counters["threads"] = threadsOf(state);
-  state.counters["segment_ms"] = rep.timings.segment_s * 1e3;
-  state.counters["carve_ms"] = rep.timings.carve_s * 1e3;
-  state.counters["surface_ms"] = rep.timings.surface_s * 1e3;
-  state.counters["colour_ms"] = rep.timings.colour_s * 1e3;
-  state.counters["triangles"] = static_cast<double>(rep.triangles);
+  state.counters["segment_ms"] = sum.segment_s * k;
+  state.counters["carve_ms"] = sum.carve_s * k;
+  state.counters["surface_ms"] = sum.surface_s * k;
+  state.counters["colour_ms"] = sum.colour_s * k;
+  state.counters["skeleton_ms"] = sum.skeleton_s * k;
+  state.counters["encode_ms"] = sum.encode_s * k;
+  state.counters["frame_ms"] = (sum.segment_s + sum.carve_s + sum.surface_s + sum.colour_s +
+                                sum.skeleton_s + sum.encode_s) * k;
+  state.counters["triangles"] = static_cast<double>(triangles) / std::max<size_t>(n, 1);
+  state.counters["voxels"] = static_cast<double>(voxels) / std::max<size_t>(n, 1);
+}
+
+void BM_ReconstructFrame(benchmark::State& state) {
+  const Studio& s = studio();
+  runFrames(state, s.rig, {&s.frame}, s.volume);
+}
+
+void BM_ReconstructRecordedFrame(benchmark::State& state) {
+  const Recorded& r = recorded();
+  std::vector<const FrameInput*> frames;
+  for (const FrameInput& f : r.frames) frames.push_back(&f);
+  runFrames(state, r.rig, frames, r.volume);
 }
 
 void carveArgs(benchmark::internal::Benchmark* b) {
@@ -98,17 +189,37 @@ void carveArgs(benchmark::internal::Benchmark* b) {
   b->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
+void frameArgs(benchmark::internal::Benchmark* b) {
+  b->Args({100, 1})->Args({100, 0})->Args({50, 1})->Args({50, 0});
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(4);
+}
+
 BENCHMARK(BM_CarveCoarseToFine)->Apply(carveArgs)->MinTime(1.0);
 // A dense carve at 2.5 mm tests 512 million voxels: a handful of runs is plenty.
 BENCHMARK(BM_CarveDense)->Apply(carveArgs)->Iterations(2);
-BENCHMARK(BM_ReconstructFrame)
-    ->Args({50, 0})
-    ->Args({25, 0})
-    ->Args({50, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(3);
+BENCHMARK(BM_ReconstructFrame)->Apply(frameArgs);
+BENCHMARK(BM_ReconstructRecordedFrame)->Apply(frameArgs);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  const char* tmp = std::getenv("TMPDIR");
+  g_take_dir = std::string(tmp && *tmp ? tmp : "/tmp") + "/mugen-reconstruct-bench-take";
+  // --take DIR / --take=DIR is ours; everything else goes to Google Benchmark.
+  int out = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--take") == 0 && i + 1 < argc) {
+      g_take_dir = argv[++i];
+    } else if (std::strncmp(argv[i], "--take=", 7) == 0) {
+      g_take_dir = argv[i] + 7;
+    } else {
+      argv[out++] = argv[i];
+    }
+  }
+  argc = out;
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
