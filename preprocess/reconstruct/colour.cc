@@ -32,16 +32,44 @@ Eigen::Vector3f sampleBilinear(const Image& img, double u, double v) {
          fy * ((1 - fx) * px(x0, y1) + fx * px(x1, y1));
 }
 
+// How deep inside its silhouette each pixel lies (pixels to the nearest background pixel),
+// computed over the silhouette's bounding box grown by one pixel: outside it every pixel is
+// background (0), and a path to the background from inside crosses that ring, so the values
+// are those of the whole image's transform.
+struct InsideMap {
+  int width = 0, height = 0;  // the image
+  int x0 = 0, y0 = 0;         // the box's corner in the image
+  cv::Mat dist;               // CV_32F over the box
+  float at(int x, int y) const {
+    x -= x0, y -= y0;
+    if (x < 0 || y < 0 || x >= dist.cols || y >= dist.rows) return 0.f;
+    return dist.at<float>(y, x);
+  }
+};
+
+InsideMap insideMap(const Mask& m) {
+  InsideMap out;
+  out.width = m.width, out.height = m.height;
+  const cv::Mat mask(m.height, m.width, CV_8U, const_cast<uint8_t*>(m.data.data()));
+  cv::Rect box = cv::boundingRect(mask);
+  if (box.area() == 0) return out;
+  box = cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) &
+        cv::Rect(0, 0, m.width, m.height);
+  out.x0 = box.x, out.y0 = box.y;
+  cv::distanceTransform(mask(box), out.dist, cv::DIST_L2, 3);
+  return out;
+}
+
 // A pixel position near the outline moved inward, up the distance map's slope, until it lies
 // `rim_px` inside: the pixels at the outline mix the performer with the background behind.
-Eigen::Vector2d pullInside(const cv::Mat& inside, Eigen::Vector2d px, double rim_px) {
+Eigen::Vector2d pullInside(const InsideMap& inside, Eigen::Vector2d px, double rim_px) {
   for (int step = 0; step < 4; ++step) {
     const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-    if (x < 1 || y < 1 || x >= inside.cols - 1 || y >= inside.rows - 1) return px;
-    const double d = inside.at<float>(y, x);
+    if (x < 1 || y < 1 || x >= inside.width - 1 || y >= inside.height - 1) return px;
+    const double d = inside.at(x, y);
     if (d >= rim_px) return px;
-    const Eigen::Vector2d g(inside.at<float>(y, x + 1) - inside.at<float>(y, x - 1),
-                            inside.at<float>(y + 1, x) - inside.at<float>(y - 1, x));
+    const Eigen::Vector2d g(inside.at(x + 1, y) - inside.at(x - 1, y),
+                            inside.at(x, y + 1) - inside.at(x, y - 1));
     if (g.norm() < 1e-6) return px;
     px += g.normalized() * (rim_px - d);
   }
@@ -153,7 +181,7 @@ void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vecto
 
   // How deep inside its silhouette each pixel lies (pixels to the nearest background pixel):
   // colour samples near the outline are taken from deeper inside (pullInside).
-  std::vector<cv::Mat> inside;
+  std::vector<InsideMap> inside;
   if (silhouettes && p.rim_px > 0) {
     MUGEN_CHECK(silhouettes->size() == cameras.size(), "colour",
                 cameras.size() << " cameras but " << silhouettes->size() << " silhouettes");
@@ -163,8 +191,7 @@ void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vecto
       MUGEN_CHECK(m.width == cameras[c].width && m.height == cameras[c].height &&
                       m.data.size() == static_cast<size_t>(m.width) * m.height,
                   "camera " + cameras[c].name, "silhouette is not " << cameras[c].width << "x" << cameras[c].height);
-      const cv::Mat mask(m.height, m.width, CV_8U, const_cast<uint8_t*>(m.data.data()));
-      cv::distanceTransform(mask, inside[c], cv::DIST_L2, 3);
+      inside[c] = insideMap(m);
     });
   }
   std::vector<int> best(nv, -1), second(nv, -1);

@@ -1,7 +1,7 @@
 #include "preprocess/reconstruct/segment.h"
 
+#include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -96,7 +96,21 @@ bool differsFromPlate(const float I[3], const float B[3], const SegmentParams& p
 }
 
 void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
-  cv::Mat m = wrap(*mask);
+  // Everything happens within the foreground's bounding box grown by what the morphology can
+  // spread (and a pixel): beyond it the mask is background before and after, so working there
+  // gives the whole image's result for the box's area.
+  cv::Mat full = wrap(*mask);
+  int margin = 2;
+  for (const MorphologyStep& s : p.morphology) margin += std::max(0, s.px);
+  cv::Rect box = cv::boundingRect(full);
+  if (box.area() == 0) {
+    if (stats) stats->foreground_px = 0;
+    return;
+  }
+  box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
+        cv::Rect(0, 0, full.cols, full.rows);
+  const cv::Mat roi = full(box);
+  cv::Mat m = roi;
   for (const MorphologyStep& s : p.morphology) {
     if (s.px <= 0) continue;
     const cv::Mat k = disc(s.px);
@@ -142,6 +156,8 @@ void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
     for (int i = 1; i < n; ++i) {
       const int x = comp_stats.at<int>(i, cv::CC_STAT_LEFT), y = comp_stats.at<int>(i, cv::CC_STAT_TOP);
       const int w = comp_stats.at<int>(i, cv::CC_STAT_WIDTH), h = comp_stats.at<int>(i, cv::CC_STAT_HEIGHT);
+      // The box's edge: background there reaches the image's border through the background
+      // around the box (or is at the image's border itself).
       const bool touches_border = x == 0 || y == 0 || x + w == m.cols || y + h == m.rows;
       if (!touches_border && comp_stats.at<int>(i, cv::CC_STAT_AREA) <= p.fill_holes_px) {
         fill[i] = 1;
@@ -156,7 +172,7 @@ void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
     }
   }
   // OpenCV wrote in place through the wrapper unless an operation reallocated.
-  if (m.data != mask->data.data()) std::memcpy(mask->data.data(), m.data, mask->data.size());
+  if (m.data != roi.data) m.copyTo(roi);
   if (stats) stats->foreground_px = mask->count();
 }
 

@@ -127,41 +127,77 @@ namespace {
 
 // Silhouette membership with the mask bilinearly interpolated between pixel centres (pixel (x, y)
 // covers [x - 0.5, x + 0.5)): 0.5 is the boundary. Cameras that do not see the point do not vote,
-// as in the carve.
+// as in the carve. The projection is inlined per camera; the cameras are asked in any order (a
+// point is inside only when none rejects it), the last one to reject first.
 class SilhouetteTest {
  public:
-  SilhouetteTest(const std::vector<Camera>& cameras, const std::vector<Mask>& masks)
-      : cameras_(cameras), masks_(masks) {
+  SilhouetteTest(const std::vector<Camera>& cameras, const std::vector<Mask>& masks) {
     MUGEN_CHECK(cameras.size() == masks.size(), "silhouette refinement",
                 cameras.size() << " cameras but " << masks.size() << " silhouettes");
-    for (size_t c = 0; c < cameras.size(); ++c)
+    for (size_t c = 0; c < cameras.size(); ++c) {
       MUGEN_CHECK(masks[c].width == cameras[c].width && masks[c].height == cameras[c].height &&
                       cameras[c].width >= 2 && cameras[c].height >= 2,
                   "silhouette refinement, camera " + cameras[c].name,
                   "silhouette is " << masks[c].width << "x" << masks[c].height << ", camera image is "
                                    << cameras[c].width << "x" << cameras[c].height);
-  }
-  bool inside(const Eigen::Vector3d& p) const {
-    for (size_t c = 0; c < cameras_.size(); ++c) {
-      Eigen::Vector2d px;
-      if (!cameras_[c].project(p, &px) || !cameras_[c].inImage(px)) continue;
-      if (interpolate(masks_[c], px) < 0.5) return false;
+      const Camera& cam = cameras[c];
+      views_.push_back({cam.cam_from_world.linear(), cam.cam_from_world.translation(), cam.fx,
+                        cam.fy, cam.cx, cam.cy, cam.distortion, !cam.distortion.isZero(),
+                        cam.width, cam.height, &masks[c]});
     }
+  }
+  // *first: the camera to ask first, updated to the one that rejected.
+  bool inside(const Eigen::Vector3d& p, size_t* first) const {
+    if (views_.empty()) return true;
+    if (rejects(views_[*first], p)) return false;
+    for (size_t c = 0; c < views_.size(); ++c)
+      if (c != *first && rejects(views_[c], p)) {
+        *first = c;
+        return false;
+      }
     return true;
   }
 
  private:
-  // The 0/1 mask bilinearly interpolated at pixel coordinates (pixel centres at integers).
-  static double interpolate(const Mask& m, const Eigen::Vector2d& px) {
-    const double x = std::clamp(px.x(), 0.0, m.width - 1.0), y = std::clamp(px.y(), 0.0, m.height - 1.0);
-    const int x0 = std::min(static_cast<int>(x), m.width - 2), y0 = std::min(static_cast<int>(y), m.height - 2);
-    const double fx = x - x0, fy = y - y0;
-    return (1 - fy) * ((1 - fx) * m.at(x0, y0) + fx * m.at(x0 + 1, y0)) +
-           fy * ((1 - fx) * m.at(x0, y0 + 1) + fx * m.at(x0 + 1, y0 + 1));
+  struct View {
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    double fx, fy, cx, cy;
+    Distortion d;
+    bool distorted;
+    int width, height;
+    const Mask* mask;
+  };
+
+  // Camera::project and Camera::inImage, then the interpolated mask below one half.
+  static bool rejects(const View& v, const Eigen::Vector3d& p) {
+    const Eigen::Vector3d q = v.R * p + v.t;
+    if (!(q.z() > 0)) return false;
+    double x = q.x() / q.z(), y = q.y() / q.z();
+    if (v.distorted) {
+      const double r2 = x * x + y * y;
+      const double radial = 1 + r2 * (v.d.k1 + r2 * (v.d.k2 + r2 * v.d.k3));
+      const double xd = x * radial + 2 * v.d.p1 * x * y + v.d.p2 * (r2 + 2 * x * x);
+      const double yd = y * radial + v.d.p1 * (r2 + 2 * y * y) + 2 * v.d.p2 * x * y;
+      x = xd, y = yd;
+    }
+    const double u = v.fx * x + v.cx, w = v.fy * y + v.cy;
+    if (!(u >= 0 && w >= 0 && u < v.width && w < v.height)) return false;
+    return interpolate(*v.mask, u, w) < 0.5;
   }
 
-  const std::vector<Camera>& cameras_;
-  const std::vector<Mask>& masks_;
+  // The 0/1 mask bilinearly interpolated at pixel coordinates (pixel centres at integers).
+  static double interpolate(const Mask& m, double px, double py) {
+    const double x = std::clamp(px, 0.0, m.width - 1.0), y = std::clamp(py, 0.0, m.height - 1.0);
+    const int x0 = std::min(static_cast<int>(x), m.width - 2), y0 = std::min(static_cast<int>(y), m.height - 2);
+    const uint8_t* row = m.data.data() + static_cast<size_t>(y0) * m.width + x0;
+    const bool a = row[0] != 0, b = row[1] != 0, c = row[m.width] != 0, d = row[m.width + 1] != 0;
+    if (a == b && b == c && c == d) return a ? 1.0 : 0.0;
+    const double fx = x - x0, fy = y - y0;
+    return (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * c + fx * d);
+  }
+
+  std::vector<View> views_;
 };
 
 }  // namespace
@@ -171,18 +207,22 @@ size_t refineToSilhouettes(Mesh* mesh, const std::vector<Camera>& cameras, const
   const SilhouetteTest test(cameras, silhouettes);
   if (mesh->normals.size() != mesh->positions.size()) mesh->computeNormals();
   std::vector<char> moved(mesh->positions.size(), 0);
-  tbb::parallel_for(size_t{0}, mesh->positions.size(), [&](size_t i) {
-    const Eigen::Vector3d p = mesh->positions[i].cast<double>();
-    const Eigen::Vector3d n = mesh->normals[i].cast<double>().normalized();
-    if (!n.allFinite()) return;
-    double in = -reach, out = reach;  // offsets along n: inside the hull at `in`, outside at `out`
-    if (!test.inside(p + in * n) || test.inside(p + out * n)) return;
-    for (int k = 0; k < steps; ++k) {
-      const double mid = 0.5 * (in + out);
-      (test.inside(p + mid * n) ? in : out) = mid;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh->positions.size(), 1024),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    size_t first = 0;  // neighbouring vertices tend to be rejected by the same camera
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      const Eigen::Vector3d p = mesh->positions[i].cast<double>();
+      const Eigen::Vector3d n = mesh->normals[i].cast<double>().normalized();
+      if (!n.allFinite()) continue;
+      double in = -reach, out = reach;  // offsets along n: inside the hull at `in`, outside at `out`
+      if (!test.inside(p + in * n, &first) || test.inside(p + out * n, &first)) continue;
+      for (int k = 0; k < steps; ++k) {
+        const double mid = 0.5 * (in + out);
+        (test.inside(p + mid * n, &first) ? in : out) = mid;
+      }
+      mesh->positions[i] = (p + 0.5 * (in + out) * n).cast<float>();
+      moved[i] = 1;
     }
-    mesh->positions[i] = (p + 0.5 * (in + out) * n).cast<float>();
-    moved[i] = 1;
   });
   mesh->computeNormals();
   return static_cast<size_t>(std::count(moved.begin(), moved.end(), 1));

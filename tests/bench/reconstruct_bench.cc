@@ -12,14 +12,18 @@
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 
 #include "capture/studio/sim_record.h"
 #include "core/take.h"
 #include "preprocess/reconstruct/carve.h"
+#include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/pipeline.h"
+#include "preprocess/reconstruct/surface.h"
 #include "preprocess/skeleton/skeleton_from_volume.h"
 #include "tests/preprocess/reconstruct/synthetic.h"
 
@@ -137,39 +141,76 @@ Skeleton thinFrame(const std::vector<uint8_t>& volume, const std::string& where)
   return skeleton::skeletonFromVdbStream(volume, skeleton::SkeletonOptions{}, nullptr, where);
 }
 
-// Whole frames, cycling through `frames`; each stage's mean time per frame as counters.
+// Processor time of the whole process (every thread): a stage's cost in core time, which the
+// other programs loading the machine do not inflate as they do wall time.
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+enum Stage { kSegment, kCarve, kSurface, kColour, kSkeleton, kEncode, kStages };
+const char* const kStageNames[kStages] = {"segment", "carve", "surface", "colour", "skeleton",
+                                          "encode"};
+
+// One frame through the stages reconstructFrame() runs, in its order, each timed on its own.
+void frameStages(const Rig& rig, const FrameInput& in, const ReconstructConfig& config,
+                 const Eigen::AlignedBox3d& volume, double wall[kStages], double cpu[kStages],
+                 size_t* triangles) {
+  using Clock = std::chrono::steady_clock;
+  auto w0 = Clock::now();
+  double c0 = cpuSeconds();
+  auto lap = [&](Stage s) {
+    const auto w1 = Clock::now();
+    const double c1 = cpuSeconds();
+    wall[s] += std::chrono::duration<double>(w1 - w0).count();
+    cpu[s] += c1 - c0;
+    w0 = w1, c0 = c1;
+  };
+  const std::vector<Mask> silhouettes = segmentFrame(rig, in, config);
+  lap(kSegment);
+  const auto hull = carveHull(rig.cameras, silhouettes, volume, config.carve);
+  lap(kCarve);
+  Mesh mesh = hullToMesh(*hull, config.surface);
+  if (config.surface.refine_to_silhouettes)
+    refineToSilhouettes(&mesh, rig.cameras, silhouettes, config.carve.voxel_size);
+  lap(kSurface);
+  colourMesh(&mesh, rig.cameras, in.images, config.colour, config.carve.voxel_size, nullptr,
+             &silhouettes);
+  lap(kColour);
+  const std::vector<uint8_t> bytes = hullToBytes(*hull);
+  lap(kEncode);
+  benchmark::DoNotOptimize(thinFrame(bytes, "frame " + std::to_string(in.frame)));
+  lap(kSkeleton);
+  *triangles += mesh.triangles.size();
+}
+
+// Whole frames, cycling through `frames`; each stage's mean wall and processor time per frame
+// as counters (cpu_* is core time: on N threads, the sum over them).
 void runFrames(benchmark::State& state, const Rig& rig, const std::vector<const FrameInput*>& frames,
                const Eigen::AlignedBox3d& volume) {
   ReconstructConfig config;
   config.carve.voxel_size = state.range(0) * 1e-4;
   tbb::task_arena arena(threadsOf(state));
-  FrameTimings sum;
-  size_t n = 0, triangles = 0, voxels = 0;
+  double wall[kStages] = {}, cpu[kStages] = {};
+  size_t n = 0, triangles = 0;
   for (auto _ : state) {
     arena.execute([&] {
-      const FrameInput& in = *frames[n % frames.size()];
-      FrameOutput out = reconstructFrame(rig, in, config, volume, thinFrame);
-      const FrameTimings& t = out.report.timings;
-      sum.segment_s += t.segment_s, sum.carve_s += t.carve_s, sum.surface_s += t.surface_s;
-      sum.colour_s += t.colour_s, sum.skeleton_s += t.skeleton_s, sum.encode_s += t.encode_s;
-      triangles += out.report.triangles;
-      voxels += out.report.voxels;
+      frameStages(rig, *frames[n % frames.size()], config, volume, wall, cpu, &triangles);
       ++n;
-      benchmark::DoNotOptimize(out.clip_frame.mesh.positions.data());
     });
   }
   const double k = 1e3 / static_cast<double>(std::max<size_t>(n, 1));
+  double wall_sum = 0, cpu_sum = 0;
+  for (int s = 0; s < kStages; ++s) {
+    state.counters[std::string(kStageNames[s]) + "_ms"] = wall[s] * k;
+    state.counters[std::string("cpu_") + kStageNames[s] + "_ms"] = cpu[s] * k;
+    wall_sum += wall[s], cpu_sum += cpu[s];
+  }
+  state.counters["frame_ms"] = wall_sum * k;
+  state.counters["cpu_frame_ms"] = cpu_sum * k;
   state.counters["threads"] = threadsOf(state);
-  state.counters["segment_ms"] = sum.segment_s * k;
-  state.counters["carve_ms"] = sum.carve_s * k;
-  state.counters["surface_ms"] = sum.surface_s * k;
-  state.counters["colour_ms"] = sum.colour_s * k;
-  state.counters["skeleton_ms"] = sum.skeleton_s * k;
-  state.counters["encode_ms"] = sum.encode_s * k;
-  state.counters["frame_ms"] = (sum.segment_s + sum.carve_s + sum.surface_s + sum.colour_s +
-                                sum.skeleton_s + sum.encode_s) * k;
   state.counters["triangles"] = static_cast<double>(triangles) / std::max<size_t>(n, 1);
-  state.counters["voxels"] = static_cast<double>(voxels) / std::max<size_t>(n, 1);
 }
 
 void BM_ReconstructFrame(benchmark::State& state) {
