@@ -1,9 +1,9 @@
 #include "core/mesh.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <unordered_map>
 
 #include "core/error.h"
 #include "core/union_find.h"
@@ -53,19 +53,33 @@ double Mesh::signedVolume() const {
 
 bool Mesh::isClosed() const {
   if (triangles.empty()) return false;
-  std::unordered_map<uint64_t, int> directed;
-  directed.reserve(triangles.size() * 3);
-  auto key = [](uint32_t a, uint32_t b) { return (uint64_t(a) << 32) | b; };
+  // Directed edges grouped by their first vertex (compressed rows): closed when no directed edge
+  // is used twice and every edge a->b has its twin b->a.
+  const size_t n = positions.size();
+  std::vector<uint32_t> offsets(n + 1, 0);
   for (const Triangle& t : triangles) {
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return false;
-    for (int k = 0; k < 3; ++k) {
-      if (++directed[key(t[k], t[(k + 1) % 3])] > 1) return false;  // edge used twice one way
+    for (uint32_t v : t) {
+      if (v >= n) return false;
+      ++offsets[v + 1];
     }
   }
-  for (const auto& [k, count] : directed) {
-    const uint32_t a = uint32_t(k >> 32), b = uint32_t(k & 0xFFFFFFFFu);
-    if (!directed.count(key(b, a))) return false;  // boundary edge
-  }
+  for (size_t i = 0; i < n; ++i) offsets[i + 1] += offsets[i];
+  std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1), to(offsets[n]);
+  for (const Triangle& t : triangles)
+    for (int k = 0; k < 3; ++k) to[fill[t[k]]++] = t[(k + 1) % 3];
+  auto has = [&](uint32_t a, uint32_t b) {
+    return std::find(to.begin() + offsets[a], to.begin() + offsets[a + 1], b) !=
+           to.begin() + offsets[a + 1];
+  };
+  for (uint32_t a = 0; a < n; ++a)
+    for (uint32_t e = offsets[a]; e < offsets[a + 1]; ++e) {
+      const uint32_t b = to[e];
+      if (std::find(to.begin() + e + 1, to.begin() + offsets[a + 1], b) !=
+          to.begin() + offsets[a + 1])
+        return false;  // edge used twice one way
+      if (!has(b, a)) return false;  // boundary edge
+    }
   return true;
 }
 

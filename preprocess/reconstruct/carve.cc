@@ -9,12 +9,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iterator>
 #include <optional>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "core/error.h"
+#include "preprocess/reconstruct/silhouette_sums.h"
 
 namespace mugen::reconstruct {
 namespace {
@@ -67,7 +67,7 @@ class View {
       }
     }
     r2max_ *= 1.21;
-    buildSummedArea();
+    sums_ = SilhouetteSums(mask);
   }
 
   // Normalized distorted coordinates -> pixel (OpenCV's model: k1 k2 p1 p2 k3).
@@ -147,7 +147,7 @@ class View {
     const long ci0 = std::max(0L, i0), ci1 = std::min<long>(w_ - 1, i1);
     const long cj0 = std::max(0L, j0), cj1 = std::min<long>(h_ - 1, j1);
     if (ci0 > ci1 || cj0 > cj1) return Footprint::kNotSeen;
-    const uint32_t sum = silhouetteCount(ci0, ci1, cj0, cj1);
+    const uint32_t sum = sums_.count(ci0, ci1, cj0, cj1);
     const uint64_t area = static_cast<uint64_t>(ci1 - ci0 + 1) * (cj1 - cj0 + 1);
     if (sum == 0) return inside ? Footprint::kEmpty : Footprint::kMixed;
     if (sum == area) return inside ? Footprint::kFull : Footprint::kPartialFull;
@@ -155,52 +155,8 @@ class View {
   }
 
  private:
-  // The summed-area table covers only the silhouette's bounding box (outside it every pixel is
-  // background), so building it costs the box's area, not the image's.
-  void buildSummedArea() {
-    int x0 = w_, x1 = -1, y0 = h_, y1 = -1;
-    for (int y = 0; y < h_; ++y) {
-      const uint8_t* row = mask_ + static_cast<size_t>(y) * w_;
-      const uint8_t* first = std::find_if(row, row + w_, [](uint8_t v) { return v != 0; });
-      if (first == row + w_) continue;
-      const uint8_t* last = std::find_if(std::make_reverse_iterator(row + w_),
-                                         std::make_reverse_iterator(row),
-                                         [](uint8_t v) { return v != 0; })
-                                .base() - 1;
-      x0 = std::min(x0, static_cast<int>(first - row));
-      x1 = std::max(x1, static_cast<int>(last - row));
-      y0 = std::min(y0, y), y1 = y;
-    }
-    box_x0_ = x0, box_y0_ = y0;
-    box_w_ = x1 >= x0 ? x1 - x0 + 1 : 0;
-    box_h_ = y1 >= y0 ? y1 - y0 + 1 : 0;
-    const size_t stride = box_w_ + 1;
-    sat_.assign(stride * (box_h_ + 1), 0);
-    for (int y = 0; y < box_h_; ++y) {
-      const uint8_t* row = mask_ + static_cast<size_t>(y + box_y0_) * w_ + box_x0_;
-      const uint32_t* above = sat_.data() + static_cast<size_t>(y) * stride;
-      uint32_t* here = sat_.data() + static_cast<size_t>(y + 1) * stride;
-      uint32_t run = 0;
-      for (int x = 0; x < box_w_; ++x) {
-        run += row[x] != 0;
-        here[x + 1] = above[x + 1] + run;
-      }
-    }
-  }
-
-  // Silhouette pixels in the image rectangle [i0, i1] x [j0, j1] (inclusive, inside the image).
-  uint32_t silhouetteCount(long i0, long i1, long j0, long j1) const {
-    i0 = std::max<long>(i0 - box_x0_, 0), i1 = std::min<long>(i1 - box_x0_, box_w_ - 1);
-    j0 = std::max<long>(j0 - box_y0_, 0), j1 = std::min<long>(j1 - box_y0_, box_h_ - 1);
-    if (i0 > i1 || j0 > j1) return 0;
-    const size_t stride = box_w_ + 1;
-    return sat_[(j1 + 1) * stride + i1 + 1] - sat_[j0 * stride + i1 + 1] -
-           sat_[(j1 + 1) * stride + i0] + sat_[j0 * stride + i0];
-  }
-
   static constexpr double kMinDepth = 1e-6;
   int w_, h_;
-  int box_x0_ = 0, box_y0_ = 0, box_w_ = 0, box_h_ = 0;
   const uint8_t* mask_;
   Eigen::Matrix3d R_;
   Eigen::Vector3d t_;
@@ -208,7 +164,7 @@ class View {
   Distortion d_;
   bool distorted_;
   double nx0_, nx1_, ny0_, ny1_, r2max_;
-  std::vector<uint32_t> sat_;
+  SilhouetteSums sums_;
 };
 
 struct Lattice {

@@ -6,8 +6,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
+#include "preprocess/reconstruct/silhouette_sums.h"
 
 namespace mugen::reconstruct {
 namespace {
@@ -20,21 +22,30 @@ struct Adjacency {
 
 Adjacency buildAdjacency(const Mesh& mesh) {
   const size_t n = mesh.positions.size();
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
-  edges.reserve(mesh.triangles.size() * 6);
-  for (const Triangle& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) {
-      edges.emplace_back(t[k], t[(k + 1) % 3]);
-      edges.emplace_back(t[(k + 1) % 3], t[k]);
-    }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   Adjacency a;
   a.offsets.assign(n + 1, 0);
-  for (const auto& e : edges) ++a.offsets[e.first + 1];
+  for (const Triangle& t : mesh.triangles)
+    for (uint32_t v : t) a.offsets[v + 1] += 2;
   for (size_t i = 0; i < n; ++i) a.offsets[i + 1] += a.offsets[i];
-  a.neighbours.resize(edges.size());
-  for (size_t i = 0; i < edges.size(); ++i) a.neighbours[i] = edges[i].second;
+  std::vector<uint32_t> fill(a.offsets.begin(), a.offsets.end() - 1);
+  a.neighbours.resize(a.offsets[n]);
+  for (const Triangle& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      a.neighbours[fill[t[k]]++] = t[(k + 1) % 3];
+      a.neighbours[fill[t[k]]++] = t[(k + 2) % 3];
+    }
+  // Each row sorted and made unique, then the rows packed together again.
+  uint32_t out = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const auto b = a.neighbours.begin() + a.offsets[i], e = a.neighbours.begin() + a.offsets[i + 1];
+    std::sort(b, e);
+    const auto last = std::unique(b, e);
+    a.offsets[i] = out;
+    out = static_cast<uint32_t>(std::copy(b, last, a.neighbours.begin() + out) -
+                                a.neighbours.begin());
+  }
+  a.offsets[n] = out;
+  a.neighbours.resize(out);
   return a;
 }
 
@@ -143,18 +154,49 @@ class SilhouetteTest {
       const Camera& cam = cameras[c];
       views_.push_back({cam.cam_from_world.linear(), cam.cam_from_world.translation(), cam.fx,
                         cam.fy, cam.cx, cam.cy, cam.distortion, !cam.distortion.isZero(),
-                        cam.width, cam.height, &masks[c]});
+                        cam.width, cam.height, &masks[c], SilhouetteSums()});
     }
+    MUGEN_CHECK(views_.size() <= 64, "silhouette refinement", "at most 64 cameras");
+    tbb::parallel_for(size_t{0}, views_.size(),
+                      [&](size_t c) { views_[c].sums = SilhouetteSums(masks[c]); });
   }
-  // *first: the camera to ask first, updated to the one that rejected.
-  bool inside(const Eigen::Vector3d& p, size_t* first) const {
-    if (views_.empty()) return true;
-    if (rejects(views_[*first], p)) return false;
-    for (size_t c = 0; c < views_.size(); ++c)
-      if (c != *first && rejects(views_[c], p)) {
+
+  // The cameras that may reject some point of the segment [a, b]: those where its image does not
+  // lie (with a pixel to spare, for the bilinear footprint and the lens's bending) in silhouette
+  // only. The others would say "inside" for every point of it.
+  uint64_t mayReject(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    uint64_t out = 0;
+    for (size_t c = 0; c < views_.size(); ++c) {
+      const View& v = views_[c];
+      double ua, va, ub, vb;
+      if (!pixel(v, a, &ua, &va) || !pixel(v, b, &ub, &vb)) {
+        out |= uint64_t{1} << c;
+        continue;
+      }
+      const long i0 = std::max(0L, static_cast<long>(std::floor(std::min(ua, ub))) - 1);
+      const long i1 = std::min<long>(v.width - 1, static_cast<long>(std::floor(std::max(ua, ub))) + 2);
+      const long j0 = std::max(0L, static_cast<long>(std::floor(std::min(va, vb))) - 1);
+      const long j1 = std::min<long>(v.height - 1, static_cast<long>(std::floor(std::max(va, vb))) + 2);
+      if (v.sums.count(i0, i1, j0, j1) != static_cast<uint64_t>(i1 - i0 + 1) * (j1 - j0 + 1))
+        out |= uint64_t{1} << c;
+    }
+    return out;
+  }
+
+  // Whether no camera of `cameras` (a bit set) rejects p. *first: the camera to ask first,
+  // updated to the one that rejected.
+  bool inside(const Eigen::Vector3d& p, uint64_t cameras, size_t* first) const {
+    if ((cameras >> *first) & 1) {
+      if (rejects(views_[*first], p)) return false;
+      cameras &= ~(uint64_t{1} << *first);
+    }
+    for (; cameras; cameras &= cameras - 1) {
+      const size_t c = static_cast<size_t>(__builtin_ctzll(cameras));
+      if (rejects(views_[c], p)) {
         *first = c;
         return false;
       }
+    }
     return true;
   }
 
@@ -167,10 +209,11 @@ class SilhouetteTest {
     bool distorted;
     int width, height;
     const Mask* mask;
+    SilhouetteSums sums;
   };
 
-  // Camera::project and Camera::inImage, then the interpolated mask below one half.
-  static bool rejects(const View& v, const Eigen::Vector3d& p) {
+  // Camera::project and Camera::inImage: the pixel, and whether the camera sees p.
+  static bool pixel(const View& v, const Eigen::Vector3d& p, double* u, double* w) {
     const Eigen::Vector3d q = v.R * p + v.t;
     if (!(q.z() > 0)) return false;
     double x = q.x() / q.z(), y = q.y() / q.z();
@@ -181,9 +224,14 @@ class SilhouetteTest {
       const double yd = y * radial + v.d.p1 * (r2 + 2 * y * y) + 2 * v.d.p2 * x * y;
       x = xd, y = yd;
     }
-    const double u = v.fx * x + v.cx, w = v.fy * y + v.cy;
-    if (!(u >= 0 && w >= 0 && u < v.width && w < v.height)) return false;
-    return interpolate(*v.mask, u, w) < 0.5;
+    *u = v.fx * x + v.cx, *w = v.fy * y + v.cy;
+    return *u >= 0 && *w >= 0 && *u < v.width && *w < v.height;
+  }
+
+  // The interpolated mask below one half, where the camera sees p.
+  static bool rejects(const View& v, const Eigen::Vector3d& p) {
+    double u, w;
+    return pixel(v, p, &u, &w) && interpolate(*v.mask, u, w) < 0.5;
   }
 
   // The 0/1 mask bilinearly interpolated at pixel coordinates (pixel centres at integers).
@@ -215,10 +263,12 @@ size_t refineToSilhouettes(Mesh* mesh, const std::vector<Camera>& cameras, const
       const Eigen::Vector3d n = mesh->normals[i].cast<double>().normalized();
       if (!n.allFinite()) continue;
       double in = -reach, out = reach;  // offsets along n: inside the hull at `in`, outside at `out`
-      if (!test.inside(p + in * n, &first) || test.inside(p + out * n, &first)) continue;
+      const uint64_t cams = test.mayReject(p + in * n, p + out * n);
+      if (!test.inside(p + in * n, cams, &first) || test.inside(p + out * n, cams, &first))
+        continue;
       for (int k = 0; k < steps; ++k) {
         const double mid = 0.5 * (in + out);
-        (test.inside(p + mid * n, &first) ? in : out) = mid;
+        (test.inside(p + mid * n, cams, &first) ? in : out) = mid;
       }
       mesh->positions[i] = (p + 0.5 * (in + out) * n).cast<float>();
       moved[i] = 1;
