@@ -148,9 +148,9 @@ bool visibleIn(const DepthMap& d, const Camera& cam, const Eigen::Vector3d& p, d
   return !(z > here + tol);
 }
 
-void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vector<Image>& images,
-                const ColourParams& p, double voxel_size, ColourStats* stats,
-                const std::vector<Mask>* silhouettes) {
+namespace {
+
+void checkImages(const std::vector<Camera>& cameras, const std::vector<Image>& images) {
   MUGEN_CHECK(cameras.size() == images.size(), "colour",
               cameras.size() << " cameras but " << images.size() << " images");
   for (size_t c = 0; c < cameras.size(); ++c) {
@@ -160,42 +160,50 @@ void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vecto
                 "camera " + cameras[c].name,
                 "colour image must be RGB8 " << cameras[c].width << "x" << cameras[c].height);
   }
-  const size_t nv = mesh->positions.size();
-  if (mesh->normals.size() != nv) mesh->computeNormals();
-  mesh->colors.assign(nv, Rgb{128, 128, 128});
-  ColourStats st;
-  st.vertices = nv;
-  st.chosen_per_camera.assign(cameras.size(), 0);
-  if (nv == 0) {
-    if (stats) *stats = st;
-    return;
-  }
+}
 
-  std::vector<DepthMap> depths(cameras.size());
-  tbb::parallel_for(size_t{0}, cameras.size(), [&](size_t c) {
-    depths[c] = renderDepth(*mesh, cameras[c], p.depth_map_scale);
-  });
-  const double tol = p.depth_tolerance * voxel_size;
+// How deep inside its silhouette each pixel lies, per camera: colour samples near the outline
+// are taken from deeper inside (pullInside). Empty without silhouettes or with rim_px 0.
+std::vector<InsideMap> insideMaps(const std::vector<Camera>& cameras,
+                                  const std::vector<Mask>* silhouettes, double rim_px) {
+  std::vector<InsideMap> inside;
+  if (!silhouettes || rim_px <= 0) return inside;
+  MUGEN_CHECK(silhouettes->size() == cameras.size(), "colour",
+              cameras.size() << " cameras but " << silhouettes->size() << " silhouettes");
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const Mask& m = (*silhouettes)[c];
+    MUGEN_CHECK(m.width == cameras[c].width && m.height == cameras[c].height &&
+                    m.data.size() == static_cast<size_t>(m.width) * m.height,
+                "camera " + cameras[c].name,
+                "silhouette is not " << cameras[c].width << "x" << cameras[c].height);
+  }
+  inside.resize(cameras.size());
+  tbb::parallel_for(size_t{0}, cameras.size(),
+                    [&](size_t c) { inside[c] = insideMap((*silhouettes)[c]); });
+  return inside;
+}
+
+// Per vertex: the most frontal camera that sees it (and the second, when blended).
+struct Choice {
+  std::vector<int> best, second;
+  std::vector<uint8_t> seen;
+};
+
+// Colours every vertex some camera sees from the most frontal one (blended with the second when
+// asked); the others keep their colour and are marked unseen.
+Choice sampleCameras(Mesh* mesh, const std::vector<Camera>& cameras,
+                     const std::vector<Image>& images, const ColourParams& p, double tol,
+                     const std::vector<DepthMap>& depths, const std::vector<InsideMap>& inside) {
+  const size_t nv = mesh->positions.size();
   std::vector<Eigen::Vector3d> centres(cameras.size());
   for (size_t c = 0; c < cameras.size(); ++c) centres[c] = cameras[c].center();
-
-  // How deep inside its silhouette each pixel lies (pixels to the nearest background pixel):
-  // colour samples near the outline are taken from deeper inside (pullInside).
-  std::vector<InsideMap> inside;
-  if (silhouettes && p.rim_px > 0) {
-    MUGEN_CHECK(silhouettes->size() == cameras.size(), "colour",
-                cameras.size() << " cameras but " << silhouettes->size() << " silhouettes");
-    inside.resize(cameras.size());
-    tbb::parallel_for(size_t{0}, cameras.size(), [&](size_t c) {
-      const Mask& m = (*silhouettes)[c];
-      MUGEN_CHECK(m.width == cameras[c].width && m.height == cameras[c].height &&
-                      m.data.size() == static_cast<size_t>(m.width) * m.height,
-                  "camera " + cameras[c].name, "silhouette is not " << cameras[c].width << "x" << cameras[c].height);
-      inside[c] = insideMap(m);
-    });
-  }
-  std::vector<int> best(nv, -1), second(nv, -1);
-  std::vector<uint8_t> seen(nv, 0);
+  Choice ch{std::vector<int>(nv, -1), std::vector<int>(nv, -1), std::vector<uint8_t>(nv, 0)};
+  auto sample = [&](int c, const Eigen::Vector3d& v) {
+    Eigen::Vector2d px;
+    cameras[c].project(v, &px);
+    if (!inside.empty()) px = pullInside(inside[c], px, p.rim_px);
+    return sampleBilinear(images[c], px.x(), px.y());
+  };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1024), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i < r.end(); ++i) {
       const Eigen::Vector3d v = mesh->positions[i].cast<double>();
@@ -214,70 +222,94 @@ void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vecto
         }
       }
       if (b1 < 0) continue;
-      seen[i] = 1;
-      Eigen::Vector2d px1;
-      cameras[b1].project(v, &px1);
-      if (!inside.empty()) px1 = pullInside(inside[b1], px1, p.rim_px);
-      Eigen::Vector3f colour = sampleBilinear(images[b1], px1.x(), px1.y());
+      ch.seen[i] = 1;
+      Eigen::Vector3f colour = sample(b1, v);
       if (p.blend_two && b2 >= 0 && c2 >= p.second_min_ratio * c1) {
-        Eigen::Vector2d px2;
-        cameras[b2].project(v, &px2);
-        if (!inside.empty()) px2 = pullInside(inside[b2], px2, p.rim_px);
-        const Eigen::Vector3f col2 = sampleBilinear(images[b2], px2.x(), px2.y());
+        const Eigen::Vector3f col2 = sample(b2, v);
         colour = (static_cast<float>(c1) * colour + static_cast<float>(c2) * col2) /
                  static_cast<float>(c1 + c2);
-        second[i] = b2;
+        ch.second[i] = b2;
       }
-      best[i] = b1;
+      ch.best[i] = b1;
       for (int k = 0; k < 3; ++k)
         mesh->colors[i][k] = static_cast<uint8_t>(std::clamp(std::lround(colour[k]), 0L, 255L));
     }
   });
+  return ch;
+}
 
-  for (size_t i = 0; i < nv; ++i) {
-    if (!seen[i]) continue;
-    ++st.seen;
-    ++st.chosen_per_camera[best[i]];
-    if (second[i] >= 0) ++st.blended;
-  }
-  // Vertices no camera sees (deep in a concavity, under the feet) take the mean of their
-  // coloured neighbours, front by front, so the mesh has no grey holes.
-  if (st.seen < nv && st.seen > 0) {
-    std::vector<std::vector<uint32_t>> nbr(nv);
-    for (const Triangle& t : mesh->triangles)
-      for (int k = 0; k < 3; ++k) {
-        nbr[t[k]].push_back(t[(k + 1) % 3]);
-        nbr[t[k]].push_back(t[(k + 2) % 3]);
-      }
-    std::vector<uint8_t> done = seen;
-    bool changed = true;
-    while (changed) {
-      changed = false;
-      std::vector<std::pair<uint32_t, Rgb>> updates;
-      for (size_t i = 0; i < nv; ++i) {
-        if (done[i]) continue;
-        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-        int count = 0;
-        for (uint32_t j : nbr[i])
-          if (done[j]) {
-            sum += Eigen::Vector3f(mesh->colors[j][0], mesh->colors[j][1], mesh->colors[j][2]);
-            ++count;
-          }
-        if (count == 0) continue;
-        sum /= static_cast<float>(count);
-        updates.emplace_back(static_cast<uint32_t>(i),
-                             Rgb{static_cast<uint8_t>(std::lround(sum[0])),
-                                 static_cast<uint8_t>(std::lround(sum[1])),
-                                 static_cast<uint8_t>(std::lround(sum[2]))});
-      }
-      for (const auto& [i, c] : updates) {
-        mesh->colors[i] = c;
-        done[i] = 1;
-        ++st.filled;
-        changed = true;
-      }
+// Vertices no camera sees (deep in a concavity, under the feet) take the mean of their
+// coloured neighbours, front by front, so the mesh has no grey holes. Returns how many.
+size_t fillUnseen(Mesh* mesh, const std::vector<uint8_t>& seen) {
+  const size_t nv = mesh->positions.size();
+  std::vector<std::vector<uint32_t>> nbr(nv);
+  for (const Triangle& t : mesh->triangles)
+    for (int k = 0; k < 3; ++k) {
+      nbr[t[k]].push_back(t[(k + 1) % 3]);
+      nbr[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  size_t filled = 0;
+  std::vector<uint8_t> done = seen;
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    std::vector<std::pair<uint32_t, Rgb>> updates;
+    for (size_t i = 0; i < nv; ++i) {
+      if (done[i]) continue;
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      int count = 0;
+      for (uint32_t j : nbr[i])
+        if (done[j]) {
+          sum += Eigen::Vector3f(mesh->colors[j][0], mesh->colors[j][1], mesh->colors[j][2]);
+          ++count;
+        }
+      if (count == 0) continue;
+      sum /= static_cast<float>(count);
+      updates.emplace_back(static_cast<uint32_t>(i),
+                           Rgb{static_cast<uint8_t>(std::lround(sum[0])),
+                               static_cast<uint8_t>(std::lround(sum[1])),
+                               static_cast<uint8_t>(std::lround(sum[2]))});
+    }
+    for (const auto& [i, c] : updates) {
+      mesh->colors[i] = c;
+      done[i] = 1;
+      ++filled;
+      changed = true;
     }
   }
+  return filled;
+}
+
+}  // namespace
+
+void colourMesh(Mesh* mesh, const std::vector<Camera>& cameras, const std::vector<Image>& images,
+                const ColourParams& p, double voxel_size, ColourStats* stats,
+                const std::vector<Mask>* silhouettes) {
+  checkImages(cameras, images);
+  const size_t nv = mesh->positions.size();
+  if (mesh->normals.size() != nv) mesh->computeNormals();
+  mesh->colors.assign(nv, Rgb{128, 128, 128});
+  ColourStats st;
+  st.vertices = nv;
+  st.chosen_per_camera.assign(cameras.size(), 0);
+  if (nv == 0) {
+    if (stats) *stats = st;
+    return;
+  }
+  std::vector<DepthMap> depths(cameras.size());
+  tbb::parallel_for(size_t{0}, cameras.size(), [&](size_t c) {
+    depths[c] = renderDepth(*mesh, cameras[c], p.depth_map_scale);
+  });
+  const std::vector<InsideMap> inside = insideMaps(cameras, silhouettes, p.rim_px);
+  const Choice ch =
+      sampleCameras(mesh, cameras, images, p, p.depth_tolerance * voxel_size, depths, inside);
+  for (size_t i = 0; i < nv; ++i) {
+    if (!ch.seen[i]) continue;
+    ++st.seen;
+    ++st.chosen_per_camera[ch.best[i]];
+    if (ch.second[i] >= 0) ++st.blended;
+  }
+  if (st.seen < nv && st.seen > 0) st.filled = fillUnseen(mesh, ch.seen);
   if (stats) *stats = st;
 }
 

@@ -297,6 +297,182 @@ FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const Reconst
   return out;
 }
 
+namespace {
+
+// The take's background plates (RGB8), read once; a camera whose method needs one and has none
+// fails here.
+std::vector<Image> readPlates(const TakeReader& take, const Rig& rig,
+                              const ReconstructConfig& config) {
+  std::vector<Image> plates(rig.cameras.size());
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const Camera& cam = rig.cameras[c];
+    const auto plate = take.background(c);
+    const bool needed =
+        config.segmentFor(cam.name).method == SegmentParams::Method::kBackground;
+    if (!plate) {
+      MUGEN_CHECK(!needed, take.dir() + "/background/" + cam.name + ".png",
+                  "camera " << cam.name << " has no background plate, which segmentation "
+                            "method \"background\" needs");
+      continue;
+    }
+    plates[c] = checkedRgb(plate, cam, "camera " + cam.name + " background plate");
+  }
+  return plates;
+}
+
+// What the frames of a take add up to, in take order.
+struct TakeTally {
+  nlohmann::json frames = nlohmann::json::array(), skipped = nlohmann::json::array();
+  FrameTimings sum;
+  size_t closed_frames = 0, single_component_frames = 0;
+};
+
+// Everything the frame pipeline reads, fixed for the whole take.
+struct TakeContext {
+  const TakeReader& take;
+  const Rig& rig;
+  const ReconstructConfig& config;
+  const std::vector<Image>& plates;
+  const Eigen::AlignedBox3d& volume;
+  const ReconstructOptions& opt;
+  const SkeletonHook& skeleton;
+};
+
+struct FrameItem {
+  uint32_t frame = 0;
+  std::unique_ptr<FrameOutput> out;
+  std::string error;  // set when the frame failed
+};
+
+// Reads and reconstructs one frame (and writes its masks when asked); errors are kept in the
+// item, for the serial stage to fail or skip in take order.
+std::shared_ptr<FrameItem> reconstructItem(const TakeContext& ctx, uint32_t f) {
+  auto item = std::make_shared<FrameItem>();
+  item->frame = f;
+  try {
+    const FrameInput in = readFrame(ctx.take, ctx.rig, ctx.config, ctx.plates, f);
+    item->out = std::make_unique<FrameOutput>(
+        reconstructFrame(ctx.rig, in, ctx.config, ctx.volume, ctx.skeleton));
+    if (!ctx.opt.masks_dir.empty()) {
+      char dir[32];
+      std::snprintf(dir, sizeof dir, "frame_%06u", f);
+      const auto d = std::filesystem::path(ctx.opt.masks_dir) / dir;
+      std::filesystem::create_directories(d);
+      for (size_t c = 0; c < ctx.rig.cameras.size(); ++c)
+        writeMaskPng((d / (ctx.rig.cameras[c].name + ".png")).string(),
+                     item->out->silhouettes[c]);
+    }
+  } catch (const Error& e) {
+    // Takes' own errors already name frame and camera; ours do too.
+    item->error = e.what();
+    item->out.reset();
+  } catch (const std::exception& e) {
+    item->error = frameWhere(f) + ": " + e.what();
+    item->out.reset();
+  }
+  return item;
+}
+
+// In take order: a failed frame stops the run ("fail") or is listed ("skip"); a good one is
+// appended to the clip and tallied.
+void collectItem(const TakeContext& ctx, const FrameItem& item, ClipWriter* writer,
+                 TakeTally* tally) {
+  if (!item.error.empty()) {
+    if (ctx.config.on_error == ReconstructConfig::OnError::kFail)
+      throw Error(frameWhere(item.frame), item.error + " (config on_error \"skip\" would skip it)");
+    spdlog::warn("skipping {}: {}", frameWhere(item.frame), item.error);
+    tally->skipped.push_back({{"frame", item.frame}, {"error", item.error}});
+    return;
+  }
+  const FrameReport& r = item.out->report;
+  writer->append(item.out->clip_frame);
+  tally->frames.push_back(r.toJson());
+  FrameTimings& sum = tally->sum;
+  sum.segment_s += r.timings.segment_s;
+  sum.carve_s += r.timings.carve_s;
+  sum.surface_s += r.timings.surface_s;
+  sum.colour_s += r.timings.colour_s;
+  sum.skeleton_s += r.timings.skeleton_s;
+  sum.encode_s += r.timings.encode_s;
+  tally->closed_frames += r.closed;
+  tally->single_component_frames += r.components == 1;
+}
+
+// Frames [first, end) through a TBB pipeline: read and reconstruct in parallel, collect in order.
+void runFrames(const TakeContext& ctx, uint32_t first, uint32_t end, int threads,
+               Progress* progress, ClipWriter* writer, TakeTally* tally) {
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    uint32_t next = first;
+    tbb::parallel_pipeline(
+        static_cast<size_t>(std::max(2, threads)),
+        tbb::make_filter<void, uint32_t>(tbb::filter_mode::serial_in_order,
+                                         [&](tbb::flow_control& fc) -> uint32_t {
+                                           if (next >= end) {
+                                             fc.stop();
+                                             return 0;
+                                           }
+                                           return next++;
+                                         }) &
+            tbb::make_filter<uint32_t, std::shared_ptr<FrameItem>>(
+                tbb::filter_mode::parallel,
+                [&](uint32_t f) { return reconstructItem(ctx, f); }) &
+            tbb::make_filter<std::shared_ptr<FrameItem>, void>(
+                tbb::filter_mode::serial_in_order, [&](std::shared_ptr<FrameItem> item) {
+                  if (progress) progress->tick();
+                  collectItem(ctx, *item, writer, tally);
+                }));
+  });
+}
+
+nlohmann::json takeReport(const TakeContext& ctx, const nlohmann::json& volume_json,
+                          uint32_t first, uint32_t end, int threads, const ClipWriter& writer,
+                          const TakeTally& tally, double seconds) {
+  const ReconstructConfig& config = ctx.config;
+  const FrameTimings& sum = tally.sum;
+  const double n = static_cast<double>(writer.framesWritten());
+  nlohmann::json report = {
+      {"command", "reconstruct"},
+      {"take", ctx.opt.take_dir},
+      {"out", ctx.opt.out_path},
+      {"threads", threads},
+      {"voxel_size", config.carve.voxel_size},
+      {"capture_volume", boxJson(ctx.volume)},
+      {"capture_volume_source", volume_json["source"]},
+      {"cameras", ctx.rig.cameras.size()},
+      {"frames_requested", end - first},
+      {"frames_written", writer.framesWritten()},
+      {"frames_skipped", tally.skipped.size()},
+      {"skipped", tally.skipped},
+      {"frames_closed", tally.closed_frames},
+      {"frames_single_component", tally.single_component_frames},
+      {"mean_ms_per_frame",
+       {{"segment", sum.segment_s / n * 1e3},
+        {"carve", sum.carve_s / n * 1e3},
+        {"surface", sum.surface_s / n * 1e3},
+        {"colour", sum.colour_s / n * 1e3},
+        {"skeleton", sum.skeleton_s / n * 1e3},
+        {"encode", sum.encode_s / n * 1e3}}},
+      {"total_s", seconds},
+      {"config", config.toJson()},
+      {"frames", tally.frames}};
+  if (volume_json.contains("derived")) report["capture_volume_derived"] = volume_json["derived"];
+  const double footprint = pixelFootprint(ctx.rig, ctx.volume);
+  report["pixel_footprint_m"] = footprint;
+  if (footprint > config.carve.voxel_size) {
+    const std::string w = fmt::format(
+        "the voxel ({:.4f} m) is finer than the cameras' pixel footprint at the capture volume's "
+        "centre ({:.4f} m, median over the cameras): the footage supports voxels of about "
+        "{:.4f} m; finer ones carve the silhouettes' pixel staircase",
+        config.carve.voxel_size, footprint, footprint);
+    spdlog::warn("{}", w);
+    report["warnings"] = nlohmann::json::array({w});
+  }
+  return report;
+}
+
+}  // namespace
+
 nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructConfig& config_in,
                                const SkeletonHook& skeleton) {
   Stopwatch total;
@@ -315,148 +491,24 @@ nlohmann::json reconstructTake(const ReconstructOptions& opt, const ReconstructC
   MUGEN_CHECK(first < end && end <= n_frames, "--frames",
               "range " << first << ":" << end << " outside the take's " << n_frames << " frames");
 
-  // Plates once for the whole take; a camera whose method needs one and has none fails here.
-  std::vector<Image> plates(rig.cameras.size());
-  for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const Camera& cam = rig.cameras[c];
-    const auto plate = take.background(c);
-    const bool needed =
-        config.segmentFor(cam.name).method == SegmentParams::Method::kBackground;
-    if (!plate) {
-      MUGEN_CHECK(!needed, take.dir() + "/background/" + cam.name + ".png",
-                  "camera " << cam.name << " has no background plate, which segmentation "
-                            "method \"background\" needs");
-      continue;
-    }
-    plates[c] = checkedRgb(plate, cam, "camera " + cam.name + " background plate");
-  }
+  const std::vector<Image> plates = readPlates(take, rig, config);
   nlohmann::json volume_json;
   const Eigen::AlignedBox3d volume = takeCaptureVolume(take, rig, config, plates, &volume_json);
   if (!opt.masks_dir.empty()) std::filesystem::create_directories(opt.masks_dir);
 
   ClipWriter writer(opt.out_path, std::filesystem::path(opt.take_dir).filename().string(),
                     take.info().fps);
-  struct Item {
-    uint32_t frame = 0;
-    std::unique_ptr<FrameOutput> out;
-    std::string error;  // set when the frame failed
-  };
-  nlohmann::json frames = nlohmann::json::array(), skipped = nlohmann::json::array();
-  FrameTimings sum;
-  size_t closed_frames = 0, single_component_frames = 0;
   const int threads = opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
   std::unique_ptr<Progress> progress;
   if (opt.progress) progress = std::make_unique<Progress>("reconstruct", end - first);
-
-  arena.execute([&] {
-    uint32_t next = first;
-    tbb::parallel_pipeline(
-        static_cast<size_t>(std::max(2, threads)),
-        tbb::make_filter<void, uint32_t>(tbb::filter_mode::serial_in_order,
-                                         [&](tbb::flow_control& fc) -> uint32_t {
-                                           if (next >= end) {
-                                             fc.stop();
-                                             return 0;
-                                           }
-                                           return next++;
-                                         }) &
-            tbb::make_filter<uint32_t, std::shared_ptr<Item>>(
-                tbb::filter_mode::parallel,
-                [&](uint32_t f) {
-                  auto item = std::make_shared<Item>();
-                  item->frame = f;
-                  try {
-                    const FrameInput in = readFrame(take, rig, config, plates, f);
-                    item->out = std::make_unique<FrameOutput>(
-                        reconstructFrame(rig, in, config, volume, skeleton));
-                    if (!opt.masks_dir.empty()) {
-                      char dir[32];
-                      std::snprintf(dir, sizeof dir, "frame_%06u", f);
-                      const auto d = std::filesystem::path(opt.masks_dir) / dir;
-                      std::filesystem::create_directories(d);
-                      for (size_t c = 0; c < rig.cameras.size(); ++c)
-                        writeMaskPng((d / (rig.cameras[c].name + ".png")).string(),
-                                     item->out->silhouettes[c]);
-                    }
-                  } catch (const Error& e) {
-                    // Takes' own errors already name frame and camera; ours do too.
-                    item->error = e.what();
-                    item->out.reset();
-                  } catch (const std::exception& e) {
-                    item->error = frameWhere(f) + ": " + e.what();
-                    item->out.reset();
-                  }
-                  return item;
-                }) &
-            tbb::make_filter<std::shared_ptr<Item>, void>(
-                tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Item> item) {
-                  if (progress) progress->tick();
-                  if (!item->error.empty()) {
-                    if (config.on_error == ReconstructConfig::OnError::kFail)
-                      throw Error(frameWhere(item->frame),
-                                  item->error + " (config on_error \"skip\" would skip it)");
-                    spdlog::warn("skipping {}: {}", frameWhere(item->frame), item->error);
-                    skipped.push_back({{"frame", item->frame}, {"error", item->error}});
-                    return;
-                  }
-                  const FrameReport& r = item->out->report;
-                  writer.append(item->out->clip_frame);
-                  frames.push_back(r.toJson());
-                  sum.segment_s += r.timings.segment_s;
-                  sum.carve_s += r.timings.carve_s;
-                  sum.surface_s += r.timings.surface_s;
-                  sum.colour_s += r.timings.colour_s;
-                  sum.skeleton_s += r.timings.skeleton_s;
-                  sum.encode_s += r.timings.encode_s;
-                  closed_frames += r.closed;
-                  single_component_frames += r.components == 1;
-                }));
-  });
+  const TakeContext ctx{take, rig, config, plates, volume, opt, skeleton};
+  TakeTally tally;
+  runFrames(ctx, first, end, threads, progress.get(), &writer, &tally);
   if (progress) progress->finish();
   MUGEN_CHECK(writer.framesWritten() > 0, opt.take_dir,
-              "no frame could be reconstructed (" << skipped.size() << " skipped)");
+              "no frame could be reconstructed (" << tally.skipped.size() << " skipped)");
   writer.finish();
-
-  const double n = static_cast<double>(writer.framesWritten());
-  nlohmann::json report = {
-      {"command", "reconstruct"},
-      {"take", opt.take_dir},
-      {"out", opt.out_path},
-      {"threads", threads},
-      {"voxel_size", config.carve.voxel_size},
-      {"capture_volume", boxJson(volume)},
-      {"capture_volume_source", volume_json["source"]},
-      {"cameras", rig.cameras.size()},
-      {"frames_requested", end - first},
-      {"frames_written", writer.framesWritten()},
-      {"frames_skipped", skipped.size()},
-      {"skipped", skipped},
-      {"frames_closed", closed_frames},
-      {"frames_single_component", single_component_frames},
-      {"mean_ms_per_frame",
-       {{"segment", sum.segment_s / n * 1e3},
-        {"carve", sum.carve_s / n * 1e3},
-        {"surface", sum.surface_s / n * 1e3},
-        {"colour", sum.colour_s / n * 1e3},
-        {"skeleton", sum.skeleton_s / n * 1e3},
-        {"encode", sum.encode_s / n * 1e3}}},
-      {"total_s", total.seconds()},
-      {"config", config.toJson()},
-      {"frames", frames}};
-  if (volume_json.contains("derived")) report["capture_volume_derived"] = volume_json["derived"];
-  const double footprint = pixelFootprint(rig, volume);
-  report["pixel_footprint_m"] = footprint;
-  if (footprint > config.carve.voxel_size) {
-    const std::string w = fmt::format(
-        "the voxel ({:.4f} m) is finer than the cameras' pixel footprint at the capture volume's "
-        "centre ({:.4f} m, median over the cameras): the footage supports voxels of about "
-        "{:.4f} m; finer ones carve the silhouettes' pixel staircase",
-        config.carve.voxel_size, footprint, footprint);
-    spdlog::warn("{}", w);
-    report["warnings"] = nlohmann::json::array({w});
-  }
-  return report;
+  return takeReport(ctx, volume_json, first, end, threads, writer, tally, total.seconds());
 }
 
 }  // namespace mugen::reconstruct
