@@ -161,42 +161,46 @@ class SilhouetteTest {
                       [&](size_t c) { views_[c].sums = SilhouetteSums(masks[c]); });
   }
 
-  // The cameras that may reject some point of the segment [a, b]: those where its image does not
-  // lie (with a pixel to spare, for the bilinear footprint and the lens's bending) in silhouette
-  // only. The others would say "inside" for every point of it.
-  uint64_t mayReject(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
-    uint64_t out = 0;
+  // One camera's view of the line p + s n: its camera-frame point is q0 + s dq.
+  struct Ray {
+    size_t camera;
+    Eigen::Vector3d q0, dq;
+  };
+
+  // The cameras that may reject some point of the segment p + s n, |s| <= reach, into rays[]
+  // (returns how many): those where the segment's image does not lie (with a pixel to spare,
+  // for the bilinear footprint and the lens's bending) in silhouette only. The others would say
+  // "inside" for every point of it.
+  size_t mayReject(const Eigen::Vector3d& p, const Eigen::Vector3d& n, double reach,
+                   Ray* rays) const {
+    size_t k = 0;
     for (size_t c = 0; c < views_.size(); ++c) {
       const View& v = views_[c];
+      const Ray ray{c, v.R * p + v.t, v.R * n};
       double ua, va, ub, vb;
-      if (!pixel(v, a, &ua, &va) || !pixel(v, b, &ub, &vb)) {
-        out |= uint64_t{1} << c;
-        continue;
+      if (pixel(v, ray.q0 - reach * ray.dq, &ua, &va) &&
+          pixel(v, ray.q0 + reach * ray.dq, &ub, &vb)) {
+        const long i0 = std::max(0L, static_cast<long>(std::floor(std::min(ua, ub))) - 1);
+        const long i1 = std::min<long>(v.width - 1, static_cast<long>(std::floor(std::max(ua, ub))) + 2);
+        const long j0 = std::max(0L, static_cast<long>(std::floor(std::min(va, vb))) - 1);
+        const long j1 = std::min<long>(v.height - 1, static_cast<long>(std::floor(std::max(va, vb))) + 2);
+        if (v.sums.count(i0, i1, j0, j1) == static_cast<uint64_t>(i1 - i0 + 1) * (j1 - j0 + 1))
+          continue;
       }
-      const long i0 = std::max(0L, static_cast<long>(std::floor(std::min(ua, ub))) - 1);
-      const long i1 = std::min<long>(v.width - 1, static_cast<long>(std::floor(std::max(ua, ub))) + 2);
-      const long j0 = std::max(0L, static_cast<long>(std::floor(std::min(va, vb))) - 1);
-      const long j1 = std::min<long>(v.height - 1, static_cast<long>(std::floor(std::max(va, vb))) + 2);
-      if (v.sums.count(i0, i1, j0, j1) != static_cast<uint64_t>(i1 - i0 + 1) * (j1 - j0 + 1))
-        out |= uint64_t{1} << c;
+      rays[k++] = ray;
     }
-    return out;
+    return k;
   }
 
-  // Whether no camera of `cameras` (a bit set) rejects p. *first: the camera to ask first,
+  // Whether no camera of rays[0, k) rejects the point at offset s. *first: the ray to ask first,
   // updated to the one that rejected.
-  bool inside(const Eigen::Vector3d& p, uint64_t cameras, size_t* first) const {
-    if ((cameras >> *first) & 1) {
-      if (rejects(views_[*first], p)) return false;
-      cameras &= ~(uint64_t{1} << *first);
-    }
-    for (; cameras; cameras &= cameras - 1) {
-      const size_t c = static_cast<size_t>(__builtin_ctzll(cameras));
-      if (rejects(views_[c], p)) {
-        *first = c;
+  bool inside(double s, const Ray* rays, size_t k, size_t* first) const {
+    if (*first < k && rejects(rays[*first], s)) return false;
+    for (size_t r = 0; r < k; ++r)
+      if (r != *first && rejects(rays[r], s)) {
+        *first = r;
         return false;
       }
-    }
     return true;
   }
 
@@ -212,9 +216,9 @@ class SilhouetteTest {
     SilhouetteSums sums;
   };
 
-  // Camera::project and Camera::inImage: the pixel, and whether the camera sees p.
-  static bool pixel(const View& v, const Eigen::Vector3d& p, double* u, double* w) {
-    const Eigen::Vector3d q = v.R * p + v.t;
+  // Camera::project and Camera::inImage from the camera-frame point q: the pixel, and whether
+  // the camera sees it.
+  static bool pixel(const View& v, const Eigen::Vector3d& q, double* u, double* w) {
     if (!(q.z() > 0)) return false;
     double x = q.x() / q.z(), y = q.y() / q.z();
     if (v.distorted) {
@@ -228,10 +232,11 @@ class SilhouetteTest {
     return *u >= 0 && *w >= 0 && *u < v.width && *w < v.height;
   }
 
-  // The interpolated mask below one half, where the camera sees p.
-  static bool rejects(const View& v, const Eigen::Vector3d& p) {
+  // The interpolated mask below one half, where the camera sees the ray's point at offset s.
+  bool rejects(const Ray& ray, double s) const {
+    const View& v = views_[ray.camera];
     double u, w;
-    return pixel(v, p, &u, &w) && interpolate(*v.mask, u, w) < 0.5;
+    return pixel(v, ray.q0 + s * ray.dq, &u, &w) && interpolate(*v.mask, u, w) < 0.5;
   }
 
   // The 0/1 mask bilinearly interpolated at pixel coordinates (pixel centres at integers).
@@ -257,18 +262,18 @@ size_t refineToSilhouettes(Mesh* mesh, const std::vector<Camera>& cameras, const
   std::vector<char> moved(mesh->positions.size(), 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh->positions.size(), 1024),
                     [&](const tbb::blocked_range<size_t>& r) {
-    size_t first = 0;  // neighbouring vertices tend to be rejected by the same camera
+    SilhouetteTest::Ray rays[64];
     for (size_t i = r.begin(); i < r.end(); ++i) {
       const Eigen::Vector3d p = mesh->positions[i].cast<double>();
       const Eigen::Vector3d n = mesh->normals[i].cast<double>().normalized();
       if (!n.allFinite()) continue;
       double in = -reach, out = reach;  // offsets along n: inside the hull at `in`, outside at `out`
-      const uint64_t cams = test.mayReject(p + in * n, p + out * n);
-      if (!test.inside(p + in * n, cams, &first) || test.inside(p + out * n, cams, &first))
-        continue;
-      for (int k = 0; k < steps; ++k) {
+      const size_t k = test.mayReject(p, n, reach, rays);
+      size_t first = 0;
+      if (!test.inside(in, rays, k, &first) || test.inside(out, rays, k, &first)) continue;
+      for (int step = 0; step < steps; ++step) {
         const double mid = 0.5 * (in + out);
-        (test.inside(p + mid * n, cams, &first) ? in : out) = mid;
+        (test.inside(mid, rays, k, &first) ? in : out) = mid;
       }
       mesh->positions[i] = (p + 0.5 * (in + out) * n).cast<float>();
       moved[i] = 1;
