@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -25,6 +28,33 @@ void checkRgb(const Image& img, const std::string& where, const char* what) {
   MUGEN_CHECK(img.width > 0 && img.height > 0 && img.data.size() == img.expectedSize(), where,
               what << " has " << img.data.size() << " bytes for " << img.width << "x"
                    << img.height << " RGB8 (" << img.expectedSize() << " expected)");
+}
+
+// The box-blurred plate, computed once: a take segments every frame against the same plates.
+// Entries are matched byte for byte (a few per rig), so a different plate never hits; the
+// cached image is shared and only read.
+cv::Mat blurredPlate(const Image& plate, const cv::Size& k) {
+  struct Entry {
+    cv::Size k;
+    std::vector<uint8_t> bytes;
+    cv::Mat blurred;
+  };
+  static std::mutex mutex;
+  static std::deque<std::shared_ptr<const Entry>> cache;
+  constexpr size_t kEntries = 16;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& e : cache)
+      if (e->k == k && e->bytes == plate.data) return e->blurred;
+  }
+  auto e = std::make_shared<Entry>();
+  e->k = k;
+  e->bytes = plate.data;
+  cv::blur(wrapRgb(plate), e->blurred, k);
+  const std::lock_guard<std::mutex> lock(mutex);
+  cache.push_back(e);
+  if (cache.size() > kEntries) cache.pop_front();
+  return e->blurred;
 }
 
 cv::Mat disc(int radius) {
@@ -215,7 +245,7 @@ Mask segment(const Image& image, const Image* plate, const SegmentParams& p,
     if (p.blur_px > 0) {
       const cv::Size k(2 * p.blur_px + 1, 2 * p.blur_px + 1);
       cv::blur(img, imgf, k);
-      cv::blur(bg, bgf, k);
+      bgf = blurredPlate(*plate, k);
     } else {
       imgf = img;
       bgf = bg;
