@@ -59,6 +59,7 @@ struct Studio {
       frame.images.push_back(img);
       frame.plates.push_back(plate);
     }
+    benchmark::DoNotOptimize(segmentFrame(rig, frame, ReconstructConfig{}));
   }
 };
 
@@ -105,6 +106,8 @@ struct Recorded {
       in.masks.resize(rig.cameras.size());
       frames.push_back(std::move(in));
     }
+    // A take's steady state: what is prepared once per take (the plates' blur) is ready.
+    benchmark::DoNotOptimize(segmentFrame(rig, frames[0], ReconstructConfig{}));
   }
 };
 
