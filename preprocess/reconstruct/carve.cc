@@ -9,10 +9,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "core/error.h"
+#include "preprocess/reconstruct/silhouette_sums.h"
 
 namespace mugen::reconstruct {
 namespace {
@@ -65,15 +67,7 @@ class View {
       }
     }
     r2max_ *= 1.21;
-    sat_.assign(static_cast<size_t>(w_ + 1) * (h_ + 1), 0);
-    for (int y = 0; y < h_; ++y) {
-      uint32_t row = 0;
-      for (int x = 0; x < w_; ++x) {
-        row += mask_[static_cast<size_t>(y) * w_ + x] != 0;
-        sat_[static_cast<size_t>(y + 1) * (w_ + 1) + x + 1] =
-            sat_[static_cast<size_t>(y) * (w_ + 1) + x + 1] + row;
-      }
-    }
+    sums_ = SilhouetteSums(mask);
   }
 
   // Normalized distorted coordinates -> pixel (OpenCV's model: k1 k2 p1 p2 k3).
@@ -153,9 +147,7 @@ class View {
     const long ci0 = std::max(0L, i0), ci1 = std::min<long>(w_ - 1, i1);
     const long cj0 = std::max(0L, j0), cj1 = std::min<long>(h_ - 1, j1);
     if (ci0 > ci1 || cj0 > cj1) return Footprint::kNotSeen;
-    const size_t stride = w_ + 1;
-    const uint32_t sum = sat_[(cj1 + 1) * stride + ci1 + 1] - sat_[cj0 * stride + ci1 + 1] -
-                         sat_[(cj1 + 1) * stride + ci0] + sat_[cj0 * stride + ci0];
+    const uint32_t sum = sums_.count(ci0, ci1, cj0, cj1);
     const uint64_t area = static_cast<uint64_t>(ci1 - ci0 + 1) * (cj1 - cj0 + 1);
     if (sum == 0) return inside ? Footprint::kEmpty : Footprint::kMixed;
     if (sum == area) return inside ? Footprint::kFull : Footprint::kPartialFull;
@@ -172,7 +164,7 @@ class View {
   Distortion d_;
   bool distorted_;
   double nx0_, nx1_, ny0_, ny1_, r2max_;
-  std::vector<uint32_t> sat_;
+  SilhouetteSums sums_;
 };
 
 struct Lattice {
@@ -202,10 +194,20 @@ std::vector<View> makeViews(const std::vector<Camera>& cameras, const std::vecto
               cameras.size() << " cameras but " << masks.size() << " silhouettes");
   MUGEN_CHECK(!cameras.empty() && cameras.size() <= 64, "carve",
               "needs 1 to 64 cameras, has " << cameras.size());
+  // Sizes checked in camera order first, so the error names the first bad camera.
+  for (size_t i = 0; i < cameras.size(); ++i)
+    MUGEN_CHECK(masks[i].width == cameras[i].width && masks[i].height == cameras[i].height,
+                "camera " + cameras[i].name,
+                "silhouette is " << masks[i].width << "x" << masks[i].height
+                                 << ", camera image is " << cameras[i].width << "x"
+                                 << cameras[i].height);
+  std::vector<std::optional<View>> made(cameras.size());
+  tbb::parallel_for(size_t{0}, cameras.size(), [&](size_t i) {
+    made[i].emplace(cameras[i], masks[i], "camera " + cameras[i].name);
+  });
   std::vector<View> views;
   views.reserve(cameras.size());
-  for (size_t i = 0; i < cameras.size(); ++i)
-    views.emplace_back(cameras[i], masks[i], "camera " + cameras[i].name);
+  for (auto& v : made) views.push_back(std::move(*v));
   return views;
 }
 

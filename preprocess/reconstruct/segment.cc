@@ -1,7 +1,10 @@
 #include "preprocess/reconstruct/segment.h"
 
+#include <algorithm>
 #include <cmath>
-#include <cstring>
+#include <deque>
+#include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -25,6 +28,33 @@ void checkRgb(const Image& img, const std::string& where, const char* what) {
   MUGEN_CHECK(img.width > 0 && img.height > 0 && img.data.size() == img.expectedSize(), where,
               what << " has " << img.data.size() << " bytes for " << img.width << "x"
                    << img.height << " RGB8 (" << img.expectedSize() << " expected)");
+}
+
+// The box-blurred plate, computed once: a take segments every frame against the same plates.
+// Entries are matched byte for byte (a few per rig), so a different plate never hits; the
+// cached image is shared and only read.
+cv::Mat blurredPlate(const Image& plate, const cv::Size& k) {
+  struct Entry {
+    cv::Size k;
+    std::vector<uint8_t> bytes;
+    cv::Mat blurred;
+  };
+  static std::mutex mutex;
+  static std::deque<std::shared_ptr<const Entry>> cache;
+  constexpr size_t kEntries = 16;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& e : cache)
+      if (e->k == k && e->bytes == plate.data) return e->blurred;
+  }
+  auto e = std::make_shared<Entry>();
+  e->k = k;
+  e->bytes = plate.data;
+  cv::blur(wrapRgb(plate), e->blurred, k);
+  const std::lock_guard<std::mutex> lock(mutex);
+  cache.push_back(e);
+  if (cache.size() > kEntries) cache.pop_front();
+  return e->blurred;
 }
 
 cv::Mat disc(int radius) {
@@ -96,7 +126,21 @@ bool differsFromPlate(const float I[3], const float B[3], const SegmentParams& p
 }
 
 void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
-  cv::Mat m = wrap(*mask);
+  // Everything happens within the foreground's bounding box grown by what the morphology can
+  // spread (and a pixel): beyond it the mask is background before and after, so working there
+  // gives the whole image's result for the box's area.
+  cv::Mat full = wrap(*mask);
+  int margin = 2;
+  for (const MorphologyStep& s : p.morphology) margin += std::max(0, s.px);
+  cv::Rect box = cv::boundingRect(full);
+  if (box.area() == 0) {
+    if (stats) stats->foreground_px = 0;
+    return;
+  }
+  box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
+        cv::Rect(0, 0, full.cols, full.rows);
+  const cv::Mat roi = full(box);
+  cv::Mat m = roi;
   for (const MorphologyStep& s : p.morphology) {
     if (s.px <= 0) continue;
     const cv::Mat k = disc(s.px);
@@ -142,6 +186,8 @@ void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
     for (int i = 1; i < n; ++i) {
       const int x = comp_stats.at<int>(i, cv::CC_STAT_LEFT), y = comp_stats.at<int>(i, cv::CC_STAT_TOP);
       const int w = comp_stats.at<int>(i, cv::CC_STAT_WIDTH), h = comp_stats.at<int>(i, cv::CC_STAT_HEIGHT);
+      // The box's edge: background there reaches the image's border through the background
+      // around the box (or is at the image's border itself).
       const bool touches_border = x == 0 || y == 0 || x + w == m.cols || y + h == m.rows;
       if (!touches_border && comp_stats.at<int>(i, cv::CC_STAT_AREA) <= p.fill_holes_px) {
         fill[i] = 1;
@@ -156,7 +202,7 @@ void cleanMask(Mask* mask, const SegmentParams& p, SegmentStats* stats) {
     }
   }
   // OpenCV wrote in place through the wrapper unless an operation reallocated.
-  if (m.data != mask->data.data()) std::memcpy(mask->data.data(), m.data, mask->data.size());
+  if (m.data != roi.data) m.copyTo(roi);
   if (stats) stats->foreground_px = mask->count();
 }
 
@@ -199,7 +245,7 @@ Mask segment(const Image& image, const Image* plate, const SegmentParams& p,
     if (p.blur_px > 0) {
       const cv::Size k(2 * p.blur_px + 1, 2 * p.blur_px + 1);
       cv::blur(img, imgf, k);
-      cv::blur(bg, bgf, k);
+      bgf = blurredPlate(*plate, k);
     } else {
       imgf = img;
       bgf = bg;
