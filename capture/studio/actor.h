@@ -58,7 +58,8 @@ class Actor {
   virtual PosedActor pose(const std::string& motion, double t_seconds) const = 0;
 };
 
-// "builtin" or a path to a .glb/.gltf file. Throws mugen::Error (file, why) on a bad file.
+// "builtin", "builtin:KEY=VALUE,..." (a varied built-in performer, builtin_style.h) or a path to
+// a .glb/.gltf file. Throws mugen::Error (file or key, why) on a bad file or spec.
 std::unique_ptr<Actor> loadActor(const std::string& spec, const ActorPlacement& placement);
 
 }  // namespace mugen::studio

@@ -1,6 +1,9 @@
 #include "capture/studio/builtin_actor.h"
 
 #include <cmath>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
 
 #include "capture/studio/animation.h"
 #include "capture/studio/builtin_body.h"
@@ -12,9 +15,34 @@
 namespace mugen::studio {
 namespace {
 
+// A varied body and its rest skin, built once per style and kept for the process.
+struct Dressed {
+  builtin::Body body;
+  builtin::RestSkin skin;
+};
+
+std::shared_ptr<const Dressed> dressed(const builtin::Style& style) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const Dressed>> cache;
+  const std::string key = builtin::styleJson(style).dump();
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& slot = cache[key];
+  if (!slot) {
+    auto d = std::make_shared<Dressed>();
+    d->body = builtin::makeBody(style);
+    d->skin = builtin::buildRestSkin(d->body);
+    slot = std::move(d);
+  }
+  return slot;
+}
+
 class BuiltinActor : public Actor {
  public:
-  explicit BuiltinActor(const ActorPlacement& placement) : skin_(builtin::restSkin()) {
+  BuiltinActor(const ActorPlacement& placement, const builtin::Style& style)
+      : dressed_(style.seed == 0 && builtin::styleJson(style) == builtin::styleJson({}) ? nullptr
+                                                                                        : dressed(style)),
+        body_(dressed_ ? dressed_->body : builtin::body()),
+        skin_(dressed_ ? dressed_->skin : builtin::restSkin()) {
     Eigen::AlignedBox3d bounds;
     for (const auto& v : skin_.mesh.positions) bounds.extend(v.cast<double>());
     world_from_actor_ = worldFromActor(placement, bounds, "builtin actor");
@@ -36,12 +64,12 @@ class BuiltinActor : public Actor {
       throw Error("builtin actor", "unknown motion '" + motion + "'; known motions: " + known);
     }
     MUGEN_CHECK(std::isfinite(t), "builtin actor", "motion time must be finite, got " << t);
-    return posed(found->at(loopTime(t, found->duration_s)));
+    return posed(found->at(loopTime(t, found->duration_s), body_));
   }
 
  private:
   PosedActor posed(const builtin::Pose& pose) const {
-    const builtin::Body& body = builtin::body();
+    const builtin::Body& body = body_;
     // Rest orientations are the identity, so a joint's global rotation is its parent's times
     // its own, and it sits where its rest offset from the parent, turned, puts it.
     std::vector<Eigen::Matrix3d> rot(builtin::kJointCount);
@@ -73,14 +101,16 @@ class BuiltinActor : public Actor {
     return out;
   }
 
+  std::shared_ptr<const Dressed> dressed_;  // null for the demo actor (body() and restSkin())
+  const builtin::Body& body_;
   const builtin::RestSkin& skin_;
   Eigen::Matrix4d world_from_actor_;
 };
 
 }  // namespace
 
-std::unique_ptr<Actor> makeBuiltinActor(const ActorPlacement& placement) {
-  return std::make_unique<BuiltinActor>(placement);
+std::unique_ptr<Actor> makeBuiltinActor(const ActorPlacement& placement, const builtin::Style& style) {
+  return std::make_unique<BuiltinActor>(placement, style);
 }
 
 }  // namespace mugen::studio

@@ -5,10 +5,13 @@
 #include <memory>
 
 #include "capture/studio/actor.h"
+#include "capture/studio/builtin_style.h"
 
 namespace mugen::studio {
 
-// The reference pose for placement is the rest A-pose (1.75 m tall, feet on the floor).
-std::unique_ptr<Actor> makeBuiltinActor(const ActorPlacement& placement);
+// The reference pose for placement is the rest A-pose (the demo actor: 1.75 m tall, feet on
+// the floor). A style other than the default is meshed once per process and style.
+std::unique_ptr<Actor> makeBuiltinActor(const ActorPlacement& placement,
+                                        const builtin::Style& style = {});
 
 }  // namespace mugen::studio

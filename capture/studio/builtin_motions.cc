@@ -11,8 +11,6 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
 constexpr double kDeg = M_PI / 180;
-constexpr double kThigh = 0.42;  // hip to knee in the rest pose, metres
-constexpr double kShin = 0.415;  // knee to ankle (the rest legs are straight)
 
 // Limbs hang along -Z: a rotation about -X... written out so each call reads as anatomy.
 Quaterniond rotX(double deg) { return Quaterniond(AngleAxisd(deg * kDeg, Vector3d::UnitX())); }
@@ -32,29 +30,33 @@ double smooth(double x) {
 // 0 -> 1 over [a, b], smoothly.
 double ramp(double t, double a, double b) { return smooth((t - a) / (b - a)); }
 
-// Legs folded so the pelvis drops by `depth` with the feet flat where they were (a two-bone
-// solve in the sagittal plane), and the trunk leaning forward to keep balance.
-void squat(Pose* p, double depth) {
-  const double reach = std::clamp(kThigh + kShin - depth, std::abs(kThigh - kShin) + 0.05, kThigh + kShin);
-  const double alpha = std::acos(std::clamp((kThigh * kThigh + reach * reach - kShin * kShin) / (2 * kThigh * reach), -1.0, 1.0));
-  const double beta = std::acos(std::clamp((kShin * kShin + reach * reach - kThigh * kThigh) / (2 * kShin * reach), -1.0, 1.0));
+// Legs folded so the pelvis drops by `depth` (for the demo actor's legs; scaled with the body's)
+// with the feet flat where they were (a two-bone solve in the sagittal plane), and the trunk
+// leaning forward to keep balance.
+void squat(Pose* p, double depth, const Body& body) {
+  const double thigh = body.thigh, shin = body.shin;
+  const double lean_deg = 50 * depth / 0.45;
+  depth *= body.leg_scale;
+  const double reach = std::clamp(thigh + shin - depth, std::abs(thigh - shin) + 0.05, thigh + shin);
+  const double alpha = std::acos(std::clamp((thigh * thigh + reach * reach - shin * shin) / (2 * thigh * reach), -1.0, 1.0));
+  const double beta = std::acos(std::clamp((shin * shin + reach * reach - thigh * thigh) / (2 * shin * reach), -1.0, 1.0));
   for (int hip : {kLHip, kRHip}) {
     p->rotation[hip] = flex(alpha / kDeg);
     p->rotation[hip + 1] = flex(-(alpha + beta) / kDeg);  // knee folds backwards
     p->rotation[hip + 2] = flex(beta / kDeg);             // foot back to flat
   }
   p->root_offset.z() -= depth;
-  p->rotation[kSpine] = lean(50 * depth / 0.45) * p->rotation[kSpine];
+  p->rotation[kSpine] = lean(lean_deg) * p->rotation[kSpine];
 }
 
 // Breathing and a slow shift of weight from foot to foot, feet planted.
-Pose idle(double t) {
+Pose idle(double t, const Body& body) {
   Pose p;
   const double breath = std::sin(2 * M_PI * t / 4.0 * 2);  // two breaths per loop
   const double shift = std::sin(2 * M_PI * t / 4.0);
   const double dx = 0.035 * shift;
   p.root_offset = Vector3d(dx, 0, -0.004 * std::abs(shift));
-  const double hip = std::asin(dx / (kThigh + kShin)) / kDeg;  // legs lean to keep the feet put
+  const double hip = std::asin(dx / (body.thigh + body.shin)) / kDeg;  // legs lean to keep the feet put
   for (int h : {kLHip, kRHip}) {
     p.rotation[h] = rotY(hip);
     p.rotation[h + 2] = rotY(-hip);
@@ -71,7 +73,7 @@ Pose idle(double t) {
 }
 
 // Marching in place: knees lifted high in turn, arms swinging against the legs.
-Pose walk(double t) {
+Pose walk(double t, const Body&) {
   Pose p;
   const double phase = 2 * M_PI * t / 1.0;
   const double s = std::sin(phase);
@@ -95,7 +97,7 @@ Pose walk(double t) {
 }
 
 // The right hand raised above the head waving side to side; the body leans away a little.
-Pose wave(double t) {
+Pose wave(double t, const Body&) {
   Pose p;
   const double up = ramp(t, 0.0, 0.35) * (1 - ramp(t, 1.75, 2.1));
   const double w = std::sin(2 * M_PI * 2.5 * (t - 0.35)) * ramp(t, 0.3, 0.5);
@@ -112,7 +114,7 @@ Pose wave(double t) {
 }
 
 // Crouch, spring up with the arms thrown overhead, fly, land soft, stand.
-Pose jump(double t) {
+Pose jump(double t, const Body& body) {
   Pose p;
   const double t_off = 0.55, t_land = 1.0;
   double depth = 0;
@@ -120,7 +122,7 @@ Pose jump(double t) {
   else if (t < t_off) depth = 0.22 * (1 - ramp(t, 0.4, t_off));
   else if (t < t_land) depth = 0;
   else depth = 0.2 * ramp(t, t_land, 1.15) * (1 - ramp(t, 1.2, 1.6));
-  squat(&p, depth);
+  squat(&p, depth, body);
   double arms = 0;  // 0 hanging back, 1 overhead
   if (t < 0.4) arms = -0.35 * ramp(t, 0.0, 0.4);
   else if (t < t_land) arms = -0.35 + 1.35 * ramp(t, 0.4, 0.65);
@@ -144,10 +146,10 @@ Pose jump(double t) {
 }
 
 // Down into a deep squat with the arms reaching forward, hold, and back up.
-Pose crouch(double t) {
+Pose crouch(double t, const Body& body) {
   Pose p;
   const double down = ramp(t, 0.0, 1.0) * (1 - ramp(t, 1.8, 2.8));
-  squat(&p, 0.45 * down);
+  squat(&p, 0.45 * down, body);
   for (int side = 0; side < 2; ++side) {
     const int sh = side == 0 ? kLShoulder : kRShoulder;
     p.rotation[sh] = flex(80 * down) * abduct(side, -12);

@@ -21,7 +21,8 @@ struct Pose {
 struct Motion {
   std::string name;
   double duration_s = 0;
-  Pose (*at)(double t) = nullptr;  // t in [0, duration)
+  // t in [0, duration); the body's leg lengths keep the feet planted in squats.
+  Pose (*at)(double t, const Body& body) = nullptr;
 };
 
 // idle, walk, wave, jump, crouch.

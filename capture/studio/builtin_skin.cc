@@ -93,13 +93,14 @@ Mesh meshLevelSet(const Body& b) {
   for (const Triangle& t : m.triangles)
     volume += m.positions[t[0]].cast<double>().dot(
                   m.positions[t[1]].cast<double>().cross(m.positions[t[2]].cast<double>())) / 6;
-  MUGEN_CHECK(volume > 0.03 && volume < 0.2, "builtin actor",
+  MUGEN_CHECK(volume > 0.03 && volume < 0.3, "builtin actor",
               "meshing the body gave volume " << volume << " m^3 (expected about 0.07, outward)");
   return m;
 }
 
-RestSkin buildRestSkin() {
-  const Body& b = body();
+}  // namespace
+
+RestSkin buildRestSkin(const Body& b) {
   RestSkin out;
   out.mesh = meshLevelSet(b);
   Mesh& m = out.mesh;
@@ -135,9 +136,9 @@ RestSkin buildRestSkin() {
         joint_d[s.joint] = std::min(joint_d[s.joint], std::max(d, 0.0));
       }
       // Hair covers the top and back of the head (the face looks along -Y).
-      if (region == Region::kSkin && p.z() > 1.585 && (p.z() > 1.685 || p.y() > 0.02))
+      if (region == Region::kSkin && p.z() > b.hair_low && (p.z() > b.hair_high || p.y() > b.hair_back))
         region = Region::kHair;
-      m.colors[v] = regionColor(region);
+      m.colors[v] = b.palette[static_cast<int>(region)];
 
       std::array<std::pair<double, int>, kJointCount> w;
       for (int j = 0; j < kJointCount; ++j)
@@ -153,10 +154,8 @@ RestSkin buildRestSkin() {
   return out;
 }
 
-}  // namespace
-
 const RestSkin& restSkin() {
-  static const RestSkin skin = buildRestSkin();
+  static const RestSkin skin = buildRestSkin(body());
   return skin;
 }
 

@@ -89,7 +89,9 @@ void addSimRecordOptions(CLI::App& record) {
   RecordArgs& a = recordArgs();
   a.record = &record;
   auto* g = record.add_option_group("virtual studio (--backend sim)");
-  g->add_option("--actor", a.sim.actor, "builtin, or a glTF 2.0 file (.glb/.gltf)")
+  g->add_option("--actor", a.sim.actor,
+                "builtin, builtin:seed=N[,KEY=VALUE...] (a varied performer, docs/actors.md), "
+                "or a glTF 2.0 file (.glb/.gltf)")
       ->capture_default_str();
   g->add_option("--motion", a.sim.motion, "motion name (see `mugen-capture motions`)");
   g->add_option("--fps", a.sim.fps, "frame sets per second")->capture_default_str();
@@ -149,7 +151,8 @@ void addStudioCommands(CLI::App& app) {
   static std::string motions_actor = "builtin";
   static std::string motions_report;
   auto* motions = app.add_subcommand("motions", "list an actor's motions and their durations");
-  motions->add_option("--actor", motions_actor, "builtin, or a glTF 2.0 file (.glb/.gltf)")
+  motions->add_option("--actor", motions_actor,
+                      "builtin, builtin:seed=N[,KEY=VALUE...], or a glTF 2.0 file (.glb/.gltf)")
       ->capture_default_str();
   motions->add_option("--report", motions_report, "write the list here as JSON");
   motions->callback([] {
