@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "capture/studio/actor.h"
+#include "capture/studio/builtin_cast.h"
 #include "capture/studio/rig_builder.h"
 #include "capture/studio/sim_record.h"
 #include "core/cli.h"
@@ -148,6 +149,7 @@ void addStandaloneRecordCommand(CLI::App& app) {
 }
 
 void addStudioCommands(CLI::App& app) {
+  addCastCommand(app);
   static std::string motions_actor = "builtin";
   static std::string motions_report;
   auto* motions = app.add_subcommand("motions", "list an actor's motions and their durations");

@@ -1,5 +1,6 @@
 // The virtual studio's subcommands of mugen-capture:
 //   motions   lists an actor's motions and durations
+//   cast      lists seeded built-in performers and renders their picture sheet
 //   make-rig  writes a ring rig (the studio's config/rig-studio*.json come from it)
 //   record --backend sim ...  records a take (the options below, added to capture's `record`)
 #pragma once

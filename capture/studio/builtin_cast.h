@@ -1,0 +1,12 @@
+// `mugen-capture cast`: the seeded built-in performers, listed and rendered into a picture sheet.
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace mugen::studio {
+
+void addCastCommand(CLI::App& app);
+
+}  // namespace mugen::studio
