@@ -133,13 +133,17 @@ void addExtras(Body& b, const Style& st) {
       add.ellipsoid(V(sx * m.h(0.065), m.h(0.01), m.z(1.735)), V(0.048, 0.048, 0.045) * p.height,
                     kHead, Region::kHair);
   }
-  const double waist = m.h(0.165 * p.hips * p.girth);
-  if (st.clothes == Clothes::kSkirt) {
-    add.cone(V(0, 0, m.z(1.0)), V(0, 0, m.z(st.hem)), waist + m.h(0.01), waist + m.h(0.10), 0.68,
-             kPelvis, Region::kTrousers);
-  } else if (st.clothes == Clothes::kCoat) {
-    add.cone(V(0, 0, m.z(1.02)), V(0, 0, m.z(st.hem)), waist + m.h(0.02), waist + m.h(0.09), 0.72,
-             kPelvis, Region::kCoat);
+  // A skirt or a coat's tails: one cone around each leg, riding its hip so that the leg stays
+  // inside when it swings; their union is one bell at rest, joined between the legs.
+  if (st.clothes == Clothes::kSkirt || st.clothes == Clothes::kCoat) {
+    const bool coat = st.clothes == Clothes::kCoat;
+    const double hx = m.h(0.095 * p.hips), waist = m.h(0.165 * p.hips * p.girth);
+    const double ra = waist - hx + m.h(coat ? 0.03 : 0.02), rb = ra + m.h(coat ? 0.08 : 0.09);
+    for (int side = 0; side < 2; ++side) {
+      const double sx = side == 0 ? 1 : -1;
+      add.cone(V(sx * hx, 0, m.z(coat ? 1.02 : 1.0)), V(sx * (hx + m.h(0.02)), 0, m.z(st.hem)), ra, rb, 1.3,
+               side == 0 ? kLHip : kRHip, coat ? Region::kCoat : Region::kTrousers);
+    }
   }
   if (st.accessory == Accessory::kHat) {
     add.ellipsoid(V(0, m.h(-0.005), m.z(1.71)), V(0.088, 0.102, 0.075) * p.height, kHead,
@@ -147,8 +151,8 @@ void addExtras(Body& b, const Style& st) {
     add.cone(V(0, m.h(-0.01), m.z(1.675)), V(0, m.h(-0.01), m.z(1.695)), m.h(0.15), m.h(0.15), 1.0,
              kHead, Region::kAccessory);
   } else if (st.accessory == Accessory::kBag) {  // a backpack
-    add.ellipsoid(V(0, m.h(0.105 * p.girth + fitOf(st).trunk + 0.045), m.z(1.22)),
-                  V(0.13, 0.055, 0.16) * p.height, kChest, Region::kAccessory);
+    add.ellipsoid(V(0, m.h(0.105 * p.girth + fitOf(st).trunk + 0.045), m.z(1.20)),
+                  V(0.11, 0.055, 0.15) * p.height, kChest, Region::kAccessory);
   }
 }
 
@@ -174,7 +178,7 @@ Body makeBody(const Style& st) {
   add.ellipsoid(V(0, 0, m.z(1.32)), V(0.17 * p.shoulders * g + f.trunk, 0.105 * g + f.trunk, 0.16) * p.height,
                 kChest, top);
   add.capsule(V(-m.h(0.17 * p.shoulders), 0, m.z(1.415)), V(m.h(0.17 * p.shoulders), 0, m.z(1.415)),
-              m.h(0.06 * l + f.trunk), m.h(0.06 * l + f.trunk), kChest, top);
+              m.h(0.06 * l), m.h(0.06 * l), kChest, top);
   add.ellipsoid(V(0, 0, m.z(1.13)), V(0.145 * g + f.trunk, 0.095 * g + f.trunk, 0.14) * p.height, kSpine, top);
   add.ellipsoid(V(0, 0, m.z(0.95)), V(0.165 * p.hips * g + f.trunk, 0.105 * g + f.trunk, 0.11) * p.height,
                 kPelvis, lower);

@@ -24,8 +24,9 @@ constexpr double kWeightCutoff = 0.07;  // metres; bones farther than this have 
 Mesh meshLevelSet(const Body& b) {
   Eigen::AlignedBox3d box;
   for (const Shape& s : b.shapes) {
-    const Eigen::Vector3d r = s.kind == Shape::Kind::kEllipsoid ? s.b
-                                                                : Eigen::Vector3d::Constant(std::max(s.ra, s.rb));
+    const Eigen::Vector3d r = s.kind == Shape::Kind::kEllipsoid
+                                  ? s.b
+                                  : Eigen::Vector3d::Constant(std::max(s.ra, s.rb) * std::max(1.0, s.squash));
     const Eigen::Vector3d c0 = s.kind == Shape::Kind::kEllipsoid ? s.a : s.a.cwiseMin(s.b);
     const Eigen::Vector3d c1 = s.kind == Shape::Kind::kEllipsoid ? s.a : s.a.cwiseMax(s.b);
     box.extend(c0 - r);
