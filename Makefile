@@ -15,7 +15,7 @@ else
 XRUN =
 endif
 
-.PHONY: all deps configure build test demo sanitize bench clean fuzz fuzz-build fuzz-corpus
+.PHONY: all deps configure build test demo cast-survey sanitize bench clean fuzz fuzz-build fuzz-corpus
 
 all: build
 
@@ -33,6 +33,11 @@ test: build
 
 demo: build
 	@./tools/demo.sh $(BUILD) out/demo
+
+# The seeded cast (docs/actors.md) through the studio and scored against its ground truth
+# (docs/skeletons.md, "The cast"); MUGEN_CAST_SEEDS, MUGEN_CAST_FRAMES, MUGEN_CAST_LINK choose.
+cast-survey: build
+	@./tools/cast_survey.sh $(BUILD) out/cast
 
 # The unit tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Test suites whose
 # names end in Integration are whole-pipeline runs and are left to `make test`. At -O1 GCC 12

@@ -36,20 +36,6 @@ cv::Mat projectMeshMask(const Mesh& mesh, const Camera& cam) {
   return mask;
 }
 
-double maskIoU(const cv::Mat& a, const cv::Mat& b) {
-  CV_Assert(a.size() == b.size() && a.type() == CV_8UC1 && b.type() == CV_8UC1);
-  size_t inter = 0, uni = 0;
-  for (int y = 0; y < a.rows; ++y) {
-    const uint8_t* pa = a.ptr<uint8_t>(y);
-    const uint8_t* pb = b.ptr<uint8_t>(y);
-    for (int x = 0; x < a.cols; ++x) {
-      inter += pa[x] && pb[x];
-      uni += pa[x] || pb[x];
-    }
-  }
-  return uni == 0 ? 1.0 : double(inter) / uni;
-}
-
 namespace {
 
 TEST(StudioSilhouette, RasterisesPixelCentres) {

@@ -20,6 +20,7 @@
 #include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/pipeline.h"
 #include "tests/preprocess/reconstruct/surface_distance.h"
+#include "tests/preprocess/reconstruct/truth_views.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
@@ -55,20 +56,6 @@ double mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-// Where a camera sees the true surface: its depth map of the ground truth at full resolution.
-struct GroundTruthViews {
-  std::vector<DepthMap> depths;
-  const std::vector<Camera>& cameras;
-  GroundTruthViews(const Mesh& gt, const std::vector<Camera>& cams) : cameras(cams) {
-    for (const Camera& c : cams) depths.push_back(renderDepth(gt, c, 1.0));
-  }
-  bool seen(const Eigen::Vector3d& p) const {
-    for (size_t c = 0; c < cameras.size(); ++c)
-      if (visibleIn(depths[c], cameras[c], p, 0.005)) return true;
-    return false;
-  }
-};
-
 TEST(ReconstructStudioIntegration, SoldierWalkAgainstTheGroundTruthSurface) {
   MUGEN_REQUIRE_SHARED(soldier, "gltf/Soldier.glb");
   test::TempDir dir;
@@ -92,7 +79,7 @@ TEST(ReconstructStudioIntegration, SoldierWalkAgainstTheGroundTruthSurface) {
     EXPECT_EQ(f.mesh.connectedComponents(), 1) << "frame " << i;
     const Mesh gt = readPly(take.groundTruthMeshPath(f.source_frame));
     const test::NearestSurface rec_surface(f.mesh, 0.02), gt_surface(gt, 0.02);
-    const GroundTruthViews views(gt, take.rig().cameras);
+    const test::GroundTruthViews views(gt, take.rig().cameras);
     for (const auto& p : test::sampleSurface(gt, 20000)) {
       const double d = rec_surface.query(p).distance;
       gt_to_rec_all.push_back(d);
@@ -163,7 +150,7 @@ TEST(ReconstructStudioIntegration, BuiltinActorColoursMatchTheGroundTruth) {
   ASSERT_EQ(lit.triangles, gt.triangles) << "the lit ground truth is another surface";
   const test::NearestSurface gt_surface(gt, 0.02);
   const auto& cams = take.rig().cameras;
-  const GroundTruthViews views(gt, cams);
+  const test::GroundTruthViews views(gt, cams);
   std::vector<Image> images;
   for (size_t c = 0; c < cams.size(); ++c) {
     const Image img = *take.readImage(f.source_frame, c);
