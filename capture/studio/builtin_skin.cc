@@ -24,8 +24,9 @@ constexpr double kWeightCutoff = 0.07;  // metres; bones farther than this have 
 Mesh meshLevelSet(const Body& b) {
   Eigen::AlignedBox3d box;
   for (const Shape& s : b.shapes) {
-    const Eigen::Vector3d r = s.kind == Shape::Kind::kEllipsoid ? s.b
-                                                                : Eigen::Vector3d::Constant(std::max(s.ra, s.rb));
+    const Eigen::Vector3d r = s.kind == Shape::Kind::kEllipsoid
+                                  ? s.b
+                                  : Eigen::Vector3d::Constant(std::max(s.ra, s.rb) * std::max(1.0, s.squash));
     const Eigen::Vector3d c0 = s.kind == Shape::Kind::kEllipsoid ? s.a : s.a.cwiseMin(s.b);
     const Eigen::Vector3d c1 = s.kind == Shape::Kind::kEllipsoid ? s.a : s.a.cwiseMax(s.b);
     box.extend(c0 - r);
@@ -93,13 +94,14 @@ Mesh meshLevelSet(const Body& b) {
   for (const Triangle& t : m.triangles)
     volume += m.positions[t[0]].cast<double>().dot(
                   m.positions[t[1]].cast<double>().cross(m.positions[t[2]].cast<double>())) / 6;
-  MUGEN_CHECK(volume > 0.03 && volume < 0.2, "builtin actor",
+  MUGEN_CHECK(volume > 0.03 && volume < 0.3, "builtin actor",
               "meshing the body gave volume " << volume << " m^3 (expected about 0.07, outward)");
   return m;
 }
 
-RestSkin buildRestSkin() {
-  const Body& b = body();
+}  // namespace
+
+RestSkin buildRestSkin(const Body& b) {
   RestSkin out;
   out.mesh = meshLevelSet(b);
   Mesh& m = out.mesh;
@@ -135,9 +137,9 @@ RestSkin buildRestSkin() {
         joint_d[s.joint] = std::min(joint_d[s.joint], std::max(d, 0.0));
       }
       // Hair covers the top and back of the head (the face looks along -Y).
-      if (region == Region::kSkin && p.z() > 1.585 && (p.z() > 1.685 || p.y() > 0.02))
+      if (region == Region::kSkin && p.z() > b.hair_low && (p.z() > b.hair_high || p.y() > b.hair_back))
         region = Region::kHair;
-      m.colors[v] = regionColor(region);
+      m.colors[v] = b.palette[static_cast<int>(region)];
 
       std::array<std::pair<double, int>, kJointCount> w;
       for (int j = 0; j < kJointCount; ++j)
@@ -153,10 +155,8 @@ RestSkin buildRestSkin() {
   return out;
 }
 
-}  // namespace
-
 const RestSkin& restSkin() {
-  static const RestSkin skin = buildRestSkin();
+  static const RestSkin skin = buildRestSkin(body());
   return skin;
 }
 
