@@ -194,3 +194,78 @@ TEST(LinkGraph, ExitsAreAddedUntilEveryWaitIsShortEnough) {
 
 }  // namespace
 }  // namespace mugen::link
+
+namespace mugen::link {
+namespace {
+
+// Two 60-frame clips joined in their middles only: without more, frames 0-19 and 41-59 of each
+// can never be shown after the start. Coverage adds the entry landing earliest and the exit
+// leaving latest of each clip (the cheaper of equals), not the others.
+TEST(LinkGraph, CoverageAddsTheEarliestEntryAndTheLatestExitOfEachClip) {
+  std::vector<GraphClip> clips;
+  for (const char* n : {"a", "b"}) clips.push_back(GraphClip{n, "", 60, 30});
+  std::vector<TransitionCandidate> cands = {candidate(0, 40, 1, 20, 0.01), candidate(1, 40, 0, 20, 0.01),
+                                            candidate(0, 30, 1, 2, 0.03),  candidate(0, 31, 1, 2, 0.02),
+                                            candidate(0, 35, 1, 9, 0.01),  candidate(1, 30, 0, 5, 0.02),
+                                            candidate(0, 57, 1, 30, 0.02), candidate(0, 50, 1, 30, 0.01),
+                                            candidate(1, 58, 0, 25, 0.03), candidate(1, 45, 0, 30, 0.01)};
+  std::vector<char> keep(cands.size(), 0);
+  keep[0] = keep[1] = 1;
+  const std::vector<uint32_t> lengths(cands.size(), 8);
+  const CoverageResult r = coverClips(clips, cands, lengths, &keep);
+  EXPECT_EQ(r.entries_added, 2u);
+  EXPECT_EQ(r.exits_added, 2u);
+  EXPECT_EQ(keep, (std::vector<char>{1, 1, 0, 1, 0, 1, 1, 0, 1, 0}));
+  // Every frame from each clip's earliest entry to its latest exit is now in the component.
+  std::vector<TransitionCandidate> kept;
+  for (size_t i = 0; i < cands.size(); ++i)
+    if (keep[i]) kept.push_back(cands[i]);
+  MotionGraph g = assembleGraph(clips, kept);
+  pruneToLargestScc(g);
+  int count = 0;
+  const auto comp = frameComponents(g, &count);
+  for (uint32_t f = 0; f < 60; ++f) {
+    EXPECT_EQ(comp[0][f] == comp[0][30], f >= 5 && f <= 57) << "a " << f;
+    EXPECT_EQ(comp[1][f] == comp[0][30], f >= 2 && f <= 58) << "b " << f;
+  }
+  // Nothing more to add: a second pass changes nothing.
+  EXPECT_EQ(coverClips(clips, cands, lengths, &keep).entries_added, 0u);
+}
+
+// A request made as a transition begins waits for its in-between frames and then the landing
+// frame's wait. Exits every 16 frames keep every frame's own wait within 27 frames, but a request
+// made as a 10-frame transition into frame 5 begins waits 10 + 22: an exit is added near frame 5.
+TEST(LinkGraph, ExitsAreAddedForRequestsMadeInsideATransition) {
+  std::vector<GraphClip> clips;
+  for (const char* n : {"a", "b"}) clips.push_back(GraphClip{n, "", 60, 30});
+  std::vector<TransitionCandidate> cands;
+  for (uint32_t f : {16u, 32u, 48u}) {
+    cands.push_back(candidate(0, f, 1, 5, 0.01));
+    cands.push_back(candidate(1, f, 0, 5, 0.01));
+  }
+  for (uint32_t f = 2; f < 58; f += 2) {
+    if (f % 16 == 0) continue;
+    cands.push_back(candidate(0, f, 1, 5, 0.02));
+    cands.push_back(candidate(1, f, 0, 5, 0.02));
+  }
+  const std::vector<uint32_t> lengths(cands.size(), 10);
+  std::vector<char> keep(cands.size(), 0);
+  for (int i = 0; i < 6; ++i) keep[i] = 1;
+  const ExitDensityResult r = densifyExits(clips, cands, lengths, 0.9, &keep, true);  // 27 frames
+  EXPECT_EQ(r.waits_over, 0u);
+  EXPECT_EQ(r.landing_waits_over, 0u);
+  EXPECT_LE(r.worst_landing_wait_frames, 27);
+  EXPECT_EQ(r.added, 2u);
+  std::vector<TransitionCandidate> kept;
+  for (size_t i = 0; i < cands.size(); ++i)
+    if (keep[i]) kept.push_back(cands[i]);
+  MotionGraph g = assembleGraph(clips, kept);
+  for (auto& t : g.transitions) t.length = 10;
+  pruneToLargestScc(g);
+  computeWaits(g);
+  EXPECT_LE(g.wait[0][5][1], 17);
+  EXPECT_LE(g.wait[1][5][0], 17);
+}
+
+}  // namespace
+}  // namespace mugen::link
