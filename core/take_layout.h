@@ -1,6 +1,7 @@
 // The take's byte layouts (docs/formats.md, "Take"): frame-file header, record header and the
-// write-ahead index, with the take's paths. Shared by the writer, the reader and recovery; not
-// part of core's public interface (core/take.h is).
+// write-ahead index, with the take's paths. Shared by the writer, the reader and recovery, and
+// read by the follower of a growing take (preprocess/reconstruct/follow.cc) for the index's
+// sizes; the rest of the project uses core/take.h.
 #pragma once
 
 #include <cstdint>

@@ -16,7 +16,8 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
-#include "core/take_masks.h"
+#include "core/take_layout.h"
+#include "preprocess/reconstruct/take_input.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -24,9 +25,6 @@ using nlohmann::json;
 namespace mugen::reconstruct {
 
 namespace {
-
-constexpr uint64_t kWalHeader = 16;
-uint64_t walEntryBytes(size_t cameras) { return 20 + 8 * cameras; }
 
 double nowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -53,8 +51,8 @@ class GrowingTake {
   uint32_t committed(size_t cameras) const {
     std::error_code ec;
     const uint64_t size = fs::file_size(fs::path(dir_) / "frames" / "index.wal", ec);
-    if (ec || size < kWalHeader) return 0;
-    return static_cast<uint32_t>((size - kWalHeader) / walEntryBytes(cameras));
+    if (ec || size < take_detail::kWalHeaderSize) return 0;
+    return static_cast<uint32_t>((size - take_detail::kWalHeaderSize) / take_detail::walEntrySize(cameras));
   }
 
   // A finished-take view of the first `sets` frame sets.
@@ -62,7 +60,7 @@ class GrowingTake {
     if (!made_) makeLinks();
     const size_t cams = info.at("cameras").size();
     const std::vector<uint8_t> wal = readFileBytes((fs::path(dir_) / "frames" / "index.wal").string());
-    const uint64_t bytes = kWalHeader + sets * walEntryBytes(cams);
+    const uint64_t bytes = take_detail::kWalHeaderSize + sets * take_detail::walEntrySize(cams);
     MUGEN_CHECK(wal.size() >= bytes, dir_ + "/frames/index.wal", "shorter than its " << sets << " committed sets");
     writeFileAtomic((fs::path(snap_) / "frames" / "index.wal").string(),
                     std::string_view(reinterpret_cast<const char*>(wal.data()), bytes));
@@ -91,71 +89,6 @@ class GrowingTake {
   bool made_ = false;
 };
 
-// What reconstructTake reads once per take (the rig in the take's camera order, the cameras'
-// segmentation, the plates) and per frame, for a reader of the committed prefix.
-Rig alignedRig(const TakeReader& take) {
-  const std::string where = take.dir() + "/rig.json";
-  Rig out;
-  out.name = take.rig().name;
-  out.capture_volume = take.rig().capture_volume;
-  for (const TakeCamera& tc : take.info().cameras) {
-    const Camera* cam = take.rig().find(tc.name);
-    MUGEN_CHECK(cam, where + " camera " + tc.name, "recorded in the take but not in its rig");
-    MUGEN_CHECK(cam->width == tc.width && cam->height == tc.height, where + " camera " + tc.name,
-                "rig says " << cam->width << "x" << cam->height << ", the take recorded " << tc.width << "x"
-                            << tc.height);
-    out.cameras.push_back(*cam);
-  }
-  return out;
-}
-
-Image checkedRgb(const std::optional<Image>& img, const Camera& cam, const std::string& where) {
-  MUGEN_CHECK(img.has_value(), where, "image missing from the frame set");
-  MUGEN_CHECK(img->width == cam.width && img->height == cam.height && img->data.size() == img->expectedSize(), where,
-              "image is " << img->width << "x" << img->height << ", the rig's camera is " << cam.width << "x"
-                          << cam.height);
-  return img->format == PixelFormat::kRgb8 ? *img : toRgb8(*img);
-}
-
-std::vector<Image> takePlates(const TakeReader& take, const Rig& rig, ReconstructConfig* config) {
-  std::vector<Image> plates(rig.cameras.size());
-  for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const std::string& name = rig.cameras[c].name;
-    SegmentParams sp = config->segmentFor(name);
-    const bool masks = take.info().cameras[c].masks;
-    if (masks && !sp.method_given) {
-      sp.method = SegmentParams::Method::kMask;
-      config->camera_segment[name] = sp;
-    }
-    MUGEN_CHECK(masks || sp.method != SegmentParams::Method::kMask, take.dir() + "/take.json",
-                "camera " << name << ": segmentation method \"mask\" but the take has no masks for it");
-    const auto plate = take.background(c);
-    if (!plate) {
-      MUGEN_CHECK(sp.method != SegmentParams::Method::kBackground, take.dir() + "/background/" + name + ".png",
-                  "camera " << name << " has no background plate, which segmentation method \"background\" needs");
-      continue;
-    }
-    plates[c] = checkedRgb(plate, rig.cameras[c], "camera " + name + " background plate");
-  }
-  return plates;
-}
-
-FrameInput readInput(const TakeReader& take, const Rig& rig, const ReconstructConfig& config,
-                     const std::vector<Image>& plates, uint32_t f) {
-  FrameInput in;
-  in.frame = f;
-  in.timestamp = f / take.info().fps;
-  const auto set = take.readSet(f);
-  for (size_t c = 0; c < set.size(); ++c)
-    in.images.push_back(checkedRgb(set[c], rig.cameras[c], "frame " + std::to_string(f) + " camera " + rig.cameras[c].name));
-  in.plates = plates;
-  in.masks.resize(set.size());
-  for (size_t c = 0; c < set.size(); ++c)
-    if (config.segmentFor(rig.cameras[c].name).method == SegmentParams::Method::kMask)
-      in.masks[c] = *readTakeMask(take, c, f);
-  return in;
-}
-
 // The follower's state across batches.
 struct Follow {
   Rig rig;
@@ -180,7 +113,7 @@ void reconstructBatch(const TakeReader& take, uint32_t end, const SkeletonHook& 
       const uint32_t frame = f->done + k;
       try {
         outs[k] = std::make_unique<FrameOutput>(
-            reconstructFrame(f->rig, readInput(take, f->rig, f->config, f->plates, frame), f->config, f->volume, skeleton));
+            reconstructFrame(f->rig, readFrame(take, f->rig, f->config, f->plates, frame), f->config, f->volume, skeleton));
       } catch (const std::exception& e) {
         errors[k] = e.what();
       }
@@ -215,8 +148,9 @@ void startFollow(const TakeReader& take, const ReconstructOptions& opt, const Re
     MUGEN_CHECK(*opt.voxel_size > 0, "--voxel-size", "must be positive, is " << *opt.voxel_size);
     f->config.carve.voxel_size = *opt.voxel_size;
   }
-  f->rig = alignedRig(take);
-  f->plates = takePlates(take, f->rig, &f->config);
+  f->rig = alignRig(take);
+  useTakeMasks(take, f->rig, &f->config);
+  f->plates = readPlates(take, f->rig, f->config);
   MUGEN_CHECK(f->config.carve.capture_volume || f->rig.capture_volume, opt.take_dir,
               "--follow needs a capture volume in the config or the take's rig (deriving one needs the whole take)");
   f->volume = captureVolume(f->rig, f->config);

@@ -6,6 +6,8 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
 #include <filesystem>
 #include <memory>
 
@@ -13,95 +15,20 @@
 #include "core/progress.h"
 #include "core/report.h"
 #include "core/take.h"
-#include "core/take_masks.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/segment.h"
 #include "preprocess/reconstruct/segment_fusion.h"
 #include "preprocess/reconstruct/surface.h"
+#include "preprocess/reconstruct/take_input.h"
 #include "preprocess/reconstruct/volume.h"
 
 namespace mugen::reconstruct {
 namespace {
 
-std::string frameWhere(uint32_t frame) { return "frame " + std::to_string(frame); }
-std::string cameraWhere(uint32_t frame, const std::string& cam) {
-  return frameWhere(frame) + " camera " + cam;
-}
-
-// The take's cameras in the take's order, each with its calibration from the rig; every
-// disagreement between the two is an error naming the camera. Rig cameras the take did not
-// record are left out.
-Rig alignRig(const TakeReader& take) {
-  const Rig& rig = take.rig();
-  const TakeInfo& info = take.info();
-  const std::string where = take.dir() + "/rig.json";
-  MUGEN_CHECK(!info.cameras.empty(), take.dir() + "/take.json", "the take lists no cameras");
-  Rig out;
-  out.name = rig.name;
-  out.capture_volume = rig.capture_volume;
-  for (const TakeCamera& tc : info.cameras) {
-    const Camera* cam = rig.find(tc.name);
-    MUGEN_CHECK(cam, where + " camera " + tc.name, "recorded in the take but not in its rig");
-    MUGEN_CHECK(cam->width == tc.width && cam->height == tc.height, where + " camera " + tc.name,
-                "rig says " << cam->width << "x" << cam->height << ", the take recorded "
-                            << tc.width << "x" << tc.height);
-    out.cameras.push_back(*cam);
-  }
-  return out;
-}
-
-Image checkedRgb(const std::optional<Image>& img, const Camera& cam, const std::string& where) {
-  MUGEN_CHECK(img.has_value(), where, "image missing from the frame set");
-  MUGEN_CHECK(img->width == cam.width && img->height == cam.height, where,
-              "image is " << img->width << "x" << img->height << ", the rig's camera is "
-                          << cam.width << "x" << cam.height);
-  MUGEN_CHECK(img->data.size() == img->expectedSize(), where,
-              "image has " << img->data.size() << " bytes, " << img->expectedSize()
-                           << " expected for " << pixelFormatName(img->format));
-  return img->format == PixelFormat::kRgb8 ? *img : toRgb8(*img);
-}
-
 nlohmann::json boxJson(const Eigen::AlignedBox3d& b) {
   return {{"min", {b.min().x(), b.min().y(), b.min().z()}},
           {"max", {b.max().x(), b.max().y(), b.max().z()}}};
-}
-
-// Cameras whose take holds masks use them (method "mask") unless the config names a method for
-// them; a camera the config sends to "mask" must have them.
-void useTakeMasks(const TakeReader& take, const Rig& rig, ReconstructConfig* config) {
-  for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const std::string& name = rig.cameras[c].name;
-    SegmentParams sp = config->segmentFor(name);
-    const bool has = take.info().cameras[c].masks;
-    if (has && !sp.method_given) {
-      sp.method = SegmentParams::Method::kMask;
-      config->camera_segment[name] = sp;
-    }
-    MUGEN_CHECK(has || sp.method != SegmentParams::Method::kMask, take.dir() + "/take.json",
-                "camera " << name << ": segmentation method \"mask\" but the take has no masks "
-                                     "for it (import --camera NAME=...,mask=PATTERN brings them)");
-  }
-}
-
-// Frame f's images (RGB8), the take's plates and, for the cameras segmented by mask, its masks.
-FrameInput readFrame(const TakeReader& take, const Rig& rig, const ReconstructConfig& config,
-                     const std::vector<Image>& plates, uint32_t f) {
-  FrameInput in;
-  in.frame = f;
-  in.timestamp = f / take.info().fps;
-  const auto set = take.readSet(f);
-  MUGEN_CHECK(set.size() == rig.cameras.size(), frameWhere(f),
-              "frame set has " << set.size() << " images for " << rig.cameras.size()
-                               << " cameras");
-  for (size_t c = 0; c < set.size(); ++c)
-    in.images.push_back(checkedRgb(set[c], rig.cameras[c], cameraWhere(f, rig.cameras[c].name)));
-  in.plates = plates;
-  in.masks.resize(set.size());
-  for (size_t c = 0; c < set.size(); ++c)
-    if (config.segmentFor(rig.cameras[c].name).method == SegmentParams::Method::kMask)
-      in.masks[c] = *readTakeMask(take, c, f);
-  return in;
 }
 
 }  // namespace
@@ -310,27 +237,6 @@ FrameOutput reconstructFrame(const Rig& rig, const FrameInput& in, const Reconst
 
 namespace {
 
-// The take's background plates (RGB8), read once; a camera whose method needs one and has none
-// fails here.
-std::vector<Image> readPlates(const TakeReader& take, const Rig& rig,
-                              const ReconstructConfig& config) {
-  std::vector<Image> plates(rig.cameras.size());
-  for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const Camera& cam = rig.cameras[c];
-    const auto plate = take.background(c);
-    const bool needed =
-        config.segmentFor(cam.name).method == SegmentParams::Method::kBackground;
-    if (!plate) {
-      MUGEN_CHECK(!needed, take.dir() + "/background/" + cam.name + ".png",
-                  "camera " << cam.name << " has no background plate, which segmentation "
-                            "method \"background\" needs");
-      continue;
-    }
-    plates[c] = checkedRgb(plate, cam, "camera " + cam.name + " background plate");
-  }
-  return plates;
-}
-
 // What the frames of a take add up to, in take order.
 struct TakeTally {
   nlohmann::json frames = nlohmann::json::array(), skipped = nlohmann::json::array();
@@ -410,16 +316,21 @@ void collectItem(const TakeContext& ctx, const FrameItem& item, ClipWriter* writ
 }
 
 // Frames [first, end) through a TBB pipeline: read and reconstruct in parallel, collect in order.
+// An error in the serial stage is kept and rethrown after the pipeline has drained, rather than
+// thrown through it: a throw would cancel the pipeline's task group, and with it the parallel
+// loops inside the frames still in flight, which would then run on half-built data.
 void runFrames(const TakeContext& ctx, uint32_t first, uint32_t end, int threads,
                Progress* progress, ClipWriter* writer, TakeTally* tally) {
   tbb::task_arena arena(threads);
+  std::exception_ptr failure;
+  std::atomic<bool> stop{false};
   arena.execute([&] {
     uint32_t next = first;
     tbb::parallel_pipeline(
         static_cast<size_t>(std::max(2, threads)),
         tbb::make_filter<void, uint32_t>(tbb::filter_mode::serial_in_order,
                                          [&](tbb::flow_control& fc) -> uint32_t {
-                                           if (next >= end) {
+                                           if (next >= end || stop.load()) {
                                              fc.stop();
                                              return 0;
                                            }
@@ -430,10 +341,17 @@ void runFrames(const TakeContext& ctx, uint32_t first, uint32_t end, int threads
                 [&](uint32_t f) { return reconstructItem(ctx, f); }) &
             tbb::make_filter<std::shared_ptr<FrameItem>, void>(
                 tbb::filter_mode::serial_in_order, [&](std::shared_ptr<FrameItem> item) {
-                  if (progress) progress->tick();
-                  collectItem(ctx, *item, writer, tally);
+                  if (failure) return;
+                  try {
+                    if (progress) progress->tick();
+                    collectItem(ctx, *item, writer, tally);
+                  } catch (...) {
+                    failure = std::current_exception();
+                    stop = true;
+                  }
                 }));
   });
+  if (failure) std::rethrow_exception(failure);
 }
 
 nlohmann::json takeReport(const TakeContext& ctx, const nlohmann::json& volume_json,
