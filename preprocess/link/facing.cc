@@ -2,7 +2,6 @@
 
 #include <tbb/parallel_for.h>
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -46,7 +45,7 @@ double margin(const Decision& d) {
 // turn of it takes the other basin (one more than 30 degrees off, the other within); one with
 // neither basin within 30 degrees is marked inconsistent (the caller drops it): the poses of one frame pair can happen to fit better half a
 // turn round, the takes' facing cannot change from frame pair to frame pair.
-void applyConsensus(const MotionGraph& graph, std::vector<Decision>& dec, double voter_cost) {
+void applyConsensus(const MotionGraph& graph, std::vector<Decision>& dec) {
   std::map<std::pair<int, int>, std::vector<size_t>> groups;
   for (size_t t = 0; t < graph.transitions.size(); ++t) {
     if (!dec[t].basins.near.matched) continue;
@@ -59,11 +58,8 @@ void applyConsensus(const MotionGraph& graph, std::vector<Decision>& dec, double
       const SkeletonMatch& m = basin ? dec[t].basins.opposite : dec[t].basins.near;
       return graph.transitions[t].from_clip == pair.first ? m.yaw : -m.yaw;
     };
-    const auto votes = [&](size_t t) { return voter_cost <= 0 || graph.transitions[t].cost <= voter_cost; };
-    const bool any_voter = std::any_of(members.begin(), members.end(), votes);
     double cx = 0, cy = 0;
     for (size_t t : members) {
-      if (any_voter && !votes(t)) continue;
       const double r = relative(t, dec[t].chosen), w = margin(dec[t]);
       cx += w * std::cos(r);
       cy += w * std::sin(r);
@@ -115,7 +111,7 @@ nlohmann::json resolveHalfTurns(MotionGraph& graph, const std::string& graph_dir
     for (int k = 0; k < 2; ++k) d.surface[k] = transition::surfaceDistance(ma, mb, m[k]->yaw, m[k]->translation, options.surface);
     d.chosen = d.surface[1].score < d.surface[0].score ? 1 : 0;
   });
-  applyConsensus(graph, dec, options.voter_cost);
+  applyConsensus(graph, dec);
   nlohmann::json out = nlohmann::json::array();
   for (size_t t = 0; t < graph.transitions.size(); ++t) {
     Transition& tr = graph.transitions[t];

@@ -20,9 +20,6 @@ namespace mugen::link {
 
 struct FacingOptions {
   bool use_surfaces = true;  // false: the lower skeleton cost decides
-  // > 0: only a clip pair's transitions of at most this cost vote on its facing (when it has
-  // any), so that exits over the threshold, of poses far apart, follow the near joins.
-  double voter_cost = 0;
   transition::SurfaceDistanceOptions surface;
 };
 

@@ -286,40 +286,6 @@ std::vector<std::vector<char>> largestComponent(const MotionGraph& g) {
   return in;
 }
 
-// Per frame, the in-between frames of the longest transition landing on it (0: none).
-std::vector<std::vector<uint32_t>> longestLanding(const MotionGraph& g) {
-  std::vector<std::vector<uint32_t>> out(g.clips.size());
-  for (size_t c = 0; c < g.clips.size(); ++c) out[c].assign(g.clips[c].frames, 0);
-  for (const Transition& t : g.transitions) out[t.to_clip][t.to_frame] = std::max(out[t.to_clip][t.to_frame], t.length);
-  return out;
-}
-
-// Maps the clips of a pruned graph to the original list and back (-1: dropped).
-void clipMaps(const std::vector<GraphClip>& clips, const MotionGraph& g, std::vector<int>* original,
-              std::vector<int>* pruned) {
-  original->assign(g.clips.size(), -1);
-  pruned->assign(clips.size(), -1);
-  for (size_t c = 0; c < g.clips.size(); ++c)
-    for (size_t o = 0; o < clips.size(); ++o)
-      if (clips[o].name == g.clips[c].name) (*original)[c] = static_cast<int>(o), (*pruned)[o] = static_cast<int>(c);
-}
-
-// The kept candidates as a graph with their planned lengths, pruned to its largest component.
-MotionGraph keptGraph(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
-                      const std::vector<uint32_t>& lengths, const std::vector<char>& keep) {
-  std::vector<TransitionCandidate> kept;
-  std::vector<uint32_t> kept_len;
-  for (size_t i = 0; i < candidates.size(); ++i)
-    if (keep[i]) {
-      kept.push_back(candidates[i]);
-      kept_len.push_back(lengths[i]);
-    }
-  MotionGraph g = assembleGraph(clips, kept);
-  for (size_t t = 0; t < g.transitions.size(); ++t) g.transitions[t].length = kept_len[t];
-  pruneToLargestScc(g);
-  return g;
-}
-
 }  // namespace
 
 WaitSummary summariseWaits(const MotionGraph& g) {
@@ -343,8 +309,7 @@ WaitSummary summariseWaits(const MotionGraph& g) {
 }
 
 ExitDensityResult densifyExits(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
-                               const std::vector<uint32_t>& lengths, double max_wait_s, std::vector<char>* keep,
-                               bool from_transition_starts) {
+                               const std::vector<uint32_t>& lengths, double max_wait_s, std::vector<char>* keep) {
   MUGEN_CHECK(lengths.size() == candidates.size() && keep->size() == candidates.size(), "exit density",
               "internal: " << lengths.size() << " lengths and " << keep->size() << " marks for " << candidates.size()
                            << " candidates");
@@ -353,48 +318,48 @@ ExitDensityResult densifyExits(const std::vector<GraphClip>& clips, const std::v
   ExitDensityResult r;
   std::set<std::tuple<int, uint32_t, int>> hopeless;  // (clip, frame, clip wanted), original indices
   for (;;) {
-    MotionGraph g = keptGraph(clips, candidates, lengths, *keep);
+    std::vector<TransitionCandidate> kept;
+    std::vector<uint32_t> kept_len;
+    for (size_t i = 0; i < candidates.size(); ++i)
+      if ((*keep)[i]) {
+        kept.push_back(candidates[i]);
+        kept_len.push_back(lengths[i]);
+      }
+    MotionGraph g = assembleGraph(clips, kept);
+    for (size_t t = 0; t < g.transitions.size(); ++t) g.transitions[t].length = kept_len[t];
+    pruneToLargestScc(g);
     if (g.clips.empty()) return r;
     computeWaits(g);
-    std::vector<int> original, pruned;
-    clipMaps(clips, g, &original, &pruned);
+    std::vector<int> original(g.clips.size()), pruned(clips.size(), -1);
+    for (size_t c = 0; c < g.clips.size(); ++c)
+      for (size_t o = 0; o < clips.size(); ++o)
+        if (clips[o].name == g.clips[c].name) original[c] = static_cast<int>(o), pruned[o] = static_cast<int>(c);
     const auto in = largestComponent(g);
     // The waits over the limit, longest first (ties in frame order).
     struct Over {
       int wait, c, d;
       uint32_t f;
     };
-    // A request made inside a transition waits for the rest of it, then the landing frame's
-    // wait: the landing frames of the longest transitions into them must wait that much less.
-    const std::vector<std::vector<uint32_t>> landing = longestLanding(g);
     std::vector<Over> over;
-    r.waits_over = 0;
-    r.landing_waits_over = 0;
-    r.worst_landing_wait_frames = 0;
     for (size_t c = 0; c < g.clips.size(); ++c) {
       const int limit = static_cast<int>(std::floor(max_wait_s * g.clips[c].fps + 1e-9));
       for (uint32_t f = 0; f < g.clips[c].frames; ++f) {
         if (!in[c][f]) continue;
-        for (size_t d = 0; d < g.clips.size(); ++d) {
-          if (d == c || g.wait[c][f][d] < 0) continue;
-          const int wait = g.wait[c][f][d], through = wait + static_cast<int>(landing[c][f]);
-          r.waits_over += wait > limit;
-          r.landing_waits_over += landing[c][f] > 0 && through > limit;
-          if (landing[c][f] > 0) r.worst_landing_wait_frames = std::max(r.worst_landing_wait_frames, through);
-          const int counted = from_transition_starts ? through : wait;
-          if (counted > limit) over.push_back({counted, static_cast<int>(c), static_cast<int>(d), f});
-        }
+        for (size_t d = 0; d < g.clips.size(); ++d)
+          if (d != c && g.wait[c][f][d] > limit)
+            over.push_back({g.wait[c][f][d], static_cast<int>(c), static_cast<int>(d), f});
       }
     }
     std::stable_sort(over.begin(), over.end(), [](const Over& x, const Over& y) { return x.wait > y.wait; });
     const WaitSummary ws = summariseWaits(g);
     r.worst_wait_frames = ws.worst_frames;
     r.median_wait_frames = ws.median_frames;
+    r.waits_over = over.size();
     int pick = -1;
     for (const Over& o : over) {
       if (hopeless.count({original[o.c], o.f, original[o.d]})) continue;
       // The candidate leaving clip o.c at or after frame o.f that gets clip o.d playing soonest.
-      int64_t best = g.wait[o.c][o.f][o.d];
+      int64_t best = o.wait;
       for (size_t i = 0; i < candidates.size(); ++i) {
         const TransitionCandidate& k = candidates[i];
         if ((*keep)[i] || k.from_clip != original[o.c] || k.from_frame < o.f) continue;
@@ -415,107 +380,6 @@ ExitDensityResult densifyExits(const std::vector<GraphClip>& clips, const std::v
     (*keep)[pick] = 1;
     ++r.added;
   }
-}
-
-}  // namespace mugen::link
-
-namespace mugen::link {
-
-namespace {
-
-// The earliest entries and latest exits that widen each clip's stretch in the largest component;
-// returns how many were added.
-size_t extendComponent(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
-                       const std::vector<uint32_t>& lengths, std::vector<char>* keep, CoverageResult* r) {
-  size_t total = 0;
-  for (;;) {
-    const MotionGraph g = keptGraph(clips, candidates, lengths, *keep);
-    if (g.clips.empty()) return total;
-    std::vector<int> original, pruned;
-    clipMaps(clips, g, &original, &pruned);
-    const auto in = largestComponent(g);
-    // Per clip of the component, its first and last frame in it.
-    std::vector<int64_t> first(clips.size(), -1), last(clips.size(), -1);
-    for (size_t c = 0; c < g.clips.size(); ++c)
-      for (uint32_t f = 0; f < g.clips[c].frames; ++f)
-        if (in[c][f]) {
-          if (first[original[c]] < 0) first[original[c]] = f;
-          last[original[c]] = f;
-        }
-    auto inComponent = [&](int clip, uint32_t f) { return pruned[clip] >= 0 && in[pruned[clip]][f]; };
-    std::vector<int> entry(clips.size(), -1), exit(clips.size(), -1);
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      const TransitionCandidate& k = candidates[i];
-      if ((*keep)[i] || k.from_clip == k.to_clip) continue;
-      const int a = k.from_clip, b = k.to_clip;
-      if (first[b] >= 0 && k.to_frame < first[b] && inComponent(a, k.from_frame)) {
-        const int e = entry[b];
-        if (e < 0 || k.to_frame < candidates[e].to_frame ||
-            (k.to_frame == candidates[e].to_frame && k.cost < candidates[e].cost))
-          entry[b] = static_cast<int>(i);
-      }
-      if (last[a] >= 0 && k.from_frame > last[a] && inComponent(b, k.to_frame)) {
-        const int e = exit[a];
-        if (e < 0 || k.from_frame > candidates[e].from_frame ||
-            (k.from_frame == candidates[e].from_frame && k.cost < candidates[e].cost))
-          exit[a] = static_cast<int>(i);
-      }
-    }
-    size_t added = 0;
-    for (size_t c = 0; c < clips.size(); ++c) {
-      if (entry[c] >= 0) (*keep)[entry[c]] = 1, ++r->entries_added, ++added;
-      if (exit[c] >= 0) (*keep)[exit[c]] = 1, ++r->exits_added, ++added;
-    }
-    if (!added) return total;
-    total += added;
-  }
-}
-
-// How far a candidate is from leaving its source at the end and entering its target at the
-// start, as shares of the two clips (0: last frame to first frame).
-double throughScore(const std::vector<GraphClip>& clips, const TransitionCandidate& k) {
-  const double a = std::max<uint32_t>(1, clips[k.from_clip].frames - 1);
-  const double b = std::max<uint32_t>(1, clips[k.to_clip].frames - 1);
-  return (1.0 - k.from_frame / a) + k.to_frame / b;
-}
-
-}  // namespace
-
-CoverageResult coverClips(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
-                          const std::vector<uint32_t>& lengths, std::vector<char>* keep) {
-  MUGEN_CHECK(lengths.size() == candidates.size() && keep->size() == candidates.size(), "clip coverage",
-              "internal: " << lengths.size() << " lengths and " << keep->size() << " marks for " << candidates.size()
-                           << " candidates");
-  CoverageResult r;
-  extendComponent(clips, candidates, lengths, keep, &r);
-  // An entry early in a clip helps a player that stays in clips only if its source frame lies
-  // late in its own clip (a player leaves a clip after a while, not at the frame it entered).
-  // So per clip, the way in and the way out from the end of one clip to the start of the other
-  // (the least throughScore, ties: the cheaper), within the component.
-  const MotionGraph g = keptGraph(clips, candidates, lengths, *keep);
-  if (g.clips.empty()) return r;
-  std::vector<int> original, pruned;
-  clipMaps(clips, g, &original, &pruned);
-  const auto in = largestComponent(g);
-  auto inComponent = [&](int clip, uint32_t f) { return pruned[clip] >= 0 && in[pruned[clip]][f]; };
-  std::vector<int> entry(clips.size(), -1), exit(clips.size(), -1);
-  auto better = [&](int i, int e) {
-    if (e < 0) return true;
-    const double si = throughScore(clips, candidates[i]), se = throughScore(clips, candidates[e]);
-    return si < se || (si == se && candidates[i].cost < candidates[e].cost);
-  };
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    const TransitionCandidate& k = candidates[i];
-    if (k.from_clip == k.to_clip || !inComponent(k.from_clip, k.from_frame) || !inComponent(k.to_clip, k.to_frame))
-      continue;
-    if (better(static_cast<int>(i), entry[k.to_clip])) entry[k.to_clip] = static_cast<int>(i);
-    if (better(static_cast<int>(i), exit[k.from_clip])) exit[k.from_clip] = static_cast<int>(i);
-  }
-  for (size_t c = 0; c < clips.size(); ++c) {
-    if (entry[c] >= 0 && !(*keep)[entry[c]]) (*keep)[entry[c]] = 1, ++r.entries_added;
-    if (exit[c] >= 0 && !(*keep)[exit[c]]) (*keep)[exit[c]] = 1, ++r.exits_added;
-  }
-  return r;
 }
 
 }  // namespace mugen::link

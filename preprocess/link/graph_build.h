@@ -46,36 +46,16 @@ std::vector<char> selectTransitionMask(const std::vector<TransitionCandidate>& c
 // Exits dense enough for a visitor: a request at any frame of the largest strongly connected
 // component should see the requested clip playing within max_wait_s. While some frame waits
 // longer for some clip (the longest wait first), the candidate that shortens that wait the most
-// is added (ties: the cheaper); a wait that no candidate shortens is left as it is. With
-// from_transition_starts, a frame where a transition lands counts that transition's in-between
-// frames on top of its own wait (a request made as the transition begins waits for both). Waits count
+// is added (ties: the cheaper); a wait that no candidate shortens is left as it is. Waits count
 // each transition with its planned length (lengths[i] in-between frames of candidate i).
 struct ExitDensityResult {
   size_t added = 0;
   int worst_wait_frames = 0;   // after densifying, over the component's frames and every other clip
   double median_wait_frames = 0;
   size_t waits_over = 0;       // (frame, clip) pairs still over max_wait_s
-  // A request made inside a transition waits for the rest of it, then the landing frame's wait:
-  // those waits from the first in-between frame of the longest transition into each frame.
-  int worst_landing_wait_frames = 0;
-  size_t landing_waits_over = 0;
 };
-// `from_transition_starts`: also the waits of requests made as a transition begins (see above).
 ExitDensityResult densifyExits(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
-                               const std::vector<uint32_t>& lengths, double max_wait_s, std::vector<char>* keep,
-                               bool from_transition_starts = false);
-
-// Clips shown whole: a clip's frames before its first way in and after its last way out cannot be
-// shown (after the start of playback), however the player chooses. While some clip of the largest
-// strongly connected component has a candidate from the component landing before its first frame
-// in it, or one leaving after its last into the component, the one landing earliest (leaving
-// latest; ties: the cheaper) is added. Lengths as for densifyExits.
-struct CoverageResult {
-  size_t entries_added = 0;
-  size_t exits_added = 0;
-};
-CoverageResult coverClips(const std::vector<GraphClip>& clips, const std::vector<TransitionCandidate>& candidates,
-                          const std::vector<uint32_t>& lengths, std::vector<char>* keep);
+                               const std::vector<uint32_t>& lengths, double max_wait_s, std::vector<char>* keep);
 
 // Waits of the component's frames (every clip but the frame's own): median and worst, in frames.
 // `graph` must have its waits computed.

@@ -200,9 +200,7 @@ struct Selection {
   std::vector<TransitionCandidate> selected;
   double speed = 0;  // the clips' 99th-percentile skeleton-point speed (pacing's yardstick)
   size_t kept_cheapest = 0;
-  CoverageResult coverage;
   ExitDensityResult density;
-  size_t far_added = 0;  // of density.added: exits over the threshold (up to the exit threshold)
   double seconds_pace = 0, seconds_density = 0;
 };
 
@@ -210,35 +208,17 @@ Selection selectTransitions(const LinkOptions& opt, const SearchResult& result, 
   Selection s;
   Stopwatch sw_pace;
   s.speed = clipPointSpeedQuantile(in.clips, 0.99, opt.pacing.sample_rate);
-  // Candidates: the local minima; each frame's cheapest window under the threshold; then, for
-  // waits that those cannot shorten, the same up to the exit threshold.
   std::vector<TransitionCandidate> candidates = result.transitions;
-  const bool more = opt.max_wait_s > 0 || opt.cover_clips;
-  const double T = opt.search.threshold, T_exit = std::max(T, opt.search.exit_threshold);
-  if (more)
-    for (auto& c : frameMinima(result, in.clips, opt.search, T))
+  if (opt.max_wait_s > 0)
+    for (auto& c : rowMinima(result, in.clips, opt.search))
       if (agreesWithPairFacing(c, result.transitions)) candidates.push_back(std::move(c));
-  const size_t near_candidates = candidates.size();
-  if (opt.max_wait_s > 0 && T_exit > T)
-    for (auto& c : frameMinima(result, in.clips, opt.search, T_exit))
-      if (c.cost > T && agreesWithPairFacing(c, result.transitions)) candidates.push_back(std::move(c));
   const std::vector<uint32_t> planned = plannedLengths(in.clips, candidates, s.speed, opt.pacing);
   s.seconds_pace = sw_pace.seconds();
   Stopwatch sw_density;
   std::vector<char> keep = selectTransitionMask(result.transitions, opt.selection);
   s.kept_cheapest = std::count(keep.begin(), keep.end(), 1);
-  keep.resize(near_candidates, 0);
-  std::vector<TransitionCandidate> near(candidates.begin(), candidates.begin() + near_candidates);
-  const std::vector<uint32_t> near_planned(planned.begin(), planned.begin() + near_candidates);
-  if (opt.cover_clips) s.coverage = coverClips(in.graph_clips, near, near_planned, &keep);
-  if (opt.max_wait_s > 0) s.density = densifyExits(in.graph_clips, near, near_planned, opt.max_wait_s, &keep, true);
   keep.resize(candidates.size(), 0);
-  if (opt.max_wait_s > 0 && candidates.size() > near_candidates) {
-    const size_t before = s.density.added;
-    s.density = densifyExits(in.graph_clips, candidates, planned, opt.max_wait_s, &keep, true);
-    s.far_added = s.density.added;
-    s.density.added += before;
-  }
+  if (opt.max_wait_s > 0) s.density = densifyExits(in.graph_clips, candidates, planned, opt.max_wait_s, &keep);
   for (size_t i = 0; i < keep.size(); ++i)
     if (keep[i]) s.selected.push_back(candidates[i]);
   std::stable_sort(s.selected.begin(), s.selected.end(), [](const TransitionCandidate& a, const TransitionCandidate& b) {
@@ -246,10 +226,8 @@ Selection selectTransitions(const LinkOptions& opt, const SearchResult& result, 
            std::tie(b.from_clip, b.to_clip, b.from_frame, b.to_frame);
   });
   s.seconds_density = sw_density.seconds();
-  spdlog::info("link: {} of the {} transitions kept ({} the cheapest per clip pair, {} entries and {} exits to show "
-               "clips whole, {} more for waits under {} s)",
-               s.selected.size(), result.transitions.size(), s.kept_cheapest, s.coverage.entries_added,
-               s.coverage.exits_added, s.density.added, opt.max_wait_s);
+  spdlog::info("link: {} of the {} transitions kept ({} the cheapest per clip pair, {} more for waits under {} s)",
+               s.selected.size(), result.transitions.size(), s.kept_cheapest, s.density.added, opt.max_wait_s);
   return s;
 }
 
@@ -317,14 +295,12 @@ nlohmann::json clipsReport(const LinkOptions& opt, const LinkInput& in) {
 
 nlohmann::json parametersReport(const LinkOptions& opt) {
   return {{"window", opt.search.window}, {"threshold_m", opt.search.threshold},
-          {"exit_threshold_m", opt.search.exit_threshold},
           {"sample_rate", opt.search.match.sample_rate}, {"coarse_steps", opt.search.match.coarse_steps},
           {"prune", opt.search.prune},
           {"transitions_per_pair", opt.selection.per_pair},
           {"transition_spacing", opt.selection.spacing},
           {"min_jump_s", opt.search.min_jump_s},
           {"max_wait_s", opt.max_wait_s},
-          {"cover_clips", opt.cover_clips},
           {"min_transition_frames", opt.pacing.min_frames},
           {"max_transition_frames", opt.pacing.max_frames}};
 }
@@ -338,9 +314,7 @@ void waitsReport(const MotionGraph& planned_graph, const WaitSummary& ws, const 
   for (const auto& [len, n] : lengths) hist[std::to_string(len)] = n;
   report["waits"] = {{"median_frames", ws.median_frames}, {"worst_frames", ws.worst_frames},
                      {"median_s", round3(ws.median_frames / fps)}, {"worst_s", round3(ws.worst_frames / fps)},
-                     {"frame_clip_pairs", ws.count}, {"planned_pairs_over_max_wait", sel.density.waits_over},
-                     {"worst_from_transition_start_s", round3(sel.density.worst_landing_wait_frames / fps)},
-                     {"pairs_over_max_wait_from_transition_start", sel.density.landing_waits_over}};
+                     {"frame_clip_pairs", ws.count}, {"planned_pairs_over_max_wait", sel.density.waits_over}};
   report["pacing"] = {{"clip_skeleton_speed_p99_m_per_frame", round3(sel.speed * 1000) / 1000},
                       {"transition_frames", hist}};
 }
@@ -388,9 +362,7 @@ LinkPlan planLink(const LinkOptions& opt, bool cuts, const SearchFn& search) {
   Stopwatch sw_facing;
   std::map<std::string, const ClipSkeletons*> by_name;
   for (const auto& c : in.clips) by_name[c.name] = &c;
-  FacingOptions facing_options = opt.facing;
-  facing_options.voter_cost = opt.search.threshold;  // exits over it follow the near joins
-  const nlohmann::json facing = resolveHalfTurns(graph, out.string(), by_name, opt.search.match, facing_options);
+  const nlohmann::json facing = resolveHalfTurns(graph, out.string(), by_name, opt.search.match, opt.facing);
   const double seconds_facing = sw_facing.seconds();
   const size_t dropped_facing = dropWrongFacing(graph, facing);
   for (Transition& t : graph.transitions) {
@@ -425,9 +397,7 @@ LinkPlan planLink(const LinkOptions& opt, bool cuts, const SearchFn& search) {
                       {"transitions_found", result.transitions.size()},
                       {"transitions_kept", sel.selected.size()},
                       {"transitions_kept_cheapest", sel.kept_cheapest},
-                      {"transitions_added_for_coverage", sel.coverage.entries_added + sel.coverage.exits_added},
                       {"transitions_added_for_waits", sel.density.added},
-                      {"transitions_added_for_waits_over_threshold", sel.far_added},
                       {"transitions_dropped_facing", dropped_facing}};
   waitsReport(planned_graph, waits, sel, report);
   report["facing"] = facingSummary(facing, graph);
@@ -487,11 +457,6 @@ void addLinkCommand(CLI::App& app) {
   sub->add_option("--threshold", opt->search.threshold,
                   "metres: a window joins when its mean distance per skeleton point is at most this")
       ->capture_default_str();
-  sub->add_option("--exit-threshold", opt->search.exit_threshold,
-                  "metres: exits a visitor's wait needs and no window under --threshold gives may join windows up to "
-                  "this (0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
   sub->add_option("--sample-rate", opt->search.match.sample_rate,
                   "R of the resampling: a part of n thinned points keeps ceil(n/R)+1")
       ->capture_default_str();
@@ -511,8 +476,6 @@ void addLinkCommand(CLI::App& app) {
                   "seconds: exits are added until every frame sees every clip playing within this (0: none added)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  sub->add_flag("--no-cover", [opt](int64_t) { opt->cover_clips = false; },
-                "add no entries and exits to let every clip be shown from its first matchable frame to its last");
   sub->add_flag("--facing-from-skeletons", [opt](int64_t) { opt->facing.use_surfaces = false; },
                 "choose front or back by the skeleton cost alone, not by comparing the surfaces");
   sub->add_flag("--exact", [opt](int64_t) { opt->search.prune = false; },

@@ -23,20 +23,11 @@ namespace mugen::link {
 struct LinkOptions {
   std::vector<std::string> clips;
   std::string out;
-  // Exits a visitor's wait needs may join windows up to 12 cm where none under the threshold
-  // leaves a stretch (mid-jump, deep crouch; docs/linking.md).
-  SearchParams search = [] {
-    SearchParams p;
-    p.exit_threshold = 0.12;
-    return p;
-  }();
+  SearchParams search;
   TransitionSelection selection;
   // Exits added until every frame sees every clip playing within this many seconds
   // (densifyExits; 0: none added).
   double max_wait_s = 0.9;
-  // Entries and exits added so that every clip can be shown from its earliest way in to its
-  // latest way out (coverClips).
-  bool cover_clips = true;
   PacingOptions pacing;  // each transition's length from its poses' distance
   FacingOptions facing;  // front or back from the surfaces
   bool heatmaps = true;

@@ -18,7 +18,6 @@ enum PairState : uint8_t { kBound = 0, kExact = 2 };
 
 struct Resolved {
   int window, min_pairs, self_jump, radius;
-  float exact_up_to;  // windows up to this are matched exactly (the threshold, or the exits')
 };
 
 Resolved resolve(const SearchParams& p) {
@@ -27,10 +26,7 @@ Resolved resolve(const SearchParams& p) {
               "the threshold must be a positive length in metres, not " << p.threshold);
   MUGEN_CHECK(p.min_jump_s >= 0 && std::isfinite(p.min_jump_s), "link --min-jump",
               "the shortest self-transition must be a non-negative number of seconds, not " << p.min_jump_s);
-  MUGEN_CHECK(p.exit_threshold >= 0 && std::isfinite(p.exit_threshold), "link --exit-threshold",
-              "the threshold for exits must be a non-negative length in metres, not " << p.exit_threshold);
   Resolved r;
-  r.exact_up_to = static_cast<float>(std::max(p.threshold, p.exit_threshold));
   r.window = p.window;
   r.min_pairs = p.min_pairs < 0 ? p.window + 1 : std::max(1, p.min_pairs);
   r.self_jump = p.min_self_jump < 0 ? 2 * p.window : p.min_self_jump;
@@ -84,54 +80,44 @@ size_t searchWorkUnits(const std::vector<ClipSkeletons>& clips) {
   return f + diagonals;
 }
 
-namespace {
-
-// The frames of every clip numbered consecutively, each resampled and centred once.
-struct Frames {
-  std::vector<int> offset;   // first global frame of each clip, and the total last
-  std::vector<int> clip_of;  // clip of each global frame
-  std::vector<MatchSkeleton> prep;
-  std::vector<CylinderBound::Source> located;  // pruning: each frame's points for the bound
-  std::vector<int> points;                     // resampled points per frame
-};
-
-// Step 1: every frame resampled and centred once.
-Frames prepareFrames(const std::vector<ClipSkeletons>& clips, const SearchParams& params) {
+SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const SearchParams& params,
+                               const ProgressFn& progress) {
+  const Resolved R = resolve(params);
+  const float T = static_cast<float>(params.threshold);
   const int C = static_cast<int>(clips.size());
-  Frames fr;
-  fr.offset.assign(C + 1, 0);
-  for (int c = 0; c < C; ++c) fr.offset[c + 1] = fr.offset[c] + static_cast<int>(clips[c].frames.size());
-  const int F = fr.offset[C];
-  fr.clip_of.resize(F);
+  SearchResult res;
+  res.clip_count = C;
+  std::vector<int> offset(C + 1, 0);
+  for (int c = 0; c < C; ++c) offset[c + 1] = offset[c] + static_cast<int>(clips[c].frames.size());
+  const int F = offset[C];
+  std::vector<int> clip_of(F);
   for (int c = 0; c < C; ++c)
-    for (int f = fr.offset[c]; f < fr.offset[c + 1]; ++f) fr.clip_of[f] = c;
-  fr.prep.resize(F);
-  fr.located.resize(params.prune ? F : 0);
+    for (int f = offset[c]; f < offset[c + 1]; ++f) clip_of[f] = c;
+  res.stats.frames = F;
+
+  // 1. Every frame resampled and centred once.
+  Stopwatch sw;
+  std::vector<MatchSkeleton> prep(F);
+  std::vector<CylinderBound::Source> located(params.prune ? F : 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, F), [&](const tbb::blocked_range<int>& rg) {
     for (int g = rg.begin(); g < rg.end(); ++g) {
-      const int c = fr.clip_of[g];
-      fr.prep[g] = prepareForMatch(clips[c].frames[g - fr.offset[c]], params.match);
-      if (params.prune) fr.located[g] = CylinderBound::locate(fr.prep[g]);
+      prep[g] = prepareForMatch(clips[clip_of[g]].frames[g - offset[clip_of[g]]], params.match);
+      if (params.prune) located[g] = CylinderBound::locate(prep[g]);
     }
   });
-  fr.points.resize(F);
-  for (int g = 0; g < F; ++g) fr.points[g] = fr.prep[g].size;
-  return fr;
-}
+  std::vector<int> points(F);
+  for (int g = 0; g < F; ++g) points[g] = prep[g].size;
+  res.stats.seconds_prepare = sw.seconds();
 
-// Every ordered clip pair's matrices, empty (no match yet); `state` per pair alike.
-void initPairs(SearchResult& res, std::vector<std::vector<uint8_t>>& state, const Frames& fr,
-               const std::vector<ClipSkeletons>& clips, const SearchParams& params, const Resolved& R) {
-  const int C = res.clip_count;
   res.pairs.resize(static_cast<size_t>(C) * C);
-  state.resize(res.pairs.size());
+  std::vector<std::vector<uint8_t>> state(res.pairs.size());
   for (int a = 0; a < C; ++a)
     for (int b = 0; b < C; ++b) {
       PairResult& p = res.pairs[a * C + b];
       p.from_clip = a;
       p.to_clip = b;
-      p.rows = fr.offset[a + 1] - fr.offset[a];
-      p.cols = fr.offset[b + 1] - fr.offset[b];
+      p.rows = offset[a + 1] - offset[a];
+      p.cols = offset[b + 1] - offset[b];
       p.self_jump = a == b ? selfJump(R, params, clips[a]) : -1;
       const size_t n = static_cast<size_t>(p.rows) * p.cols;
       p.pair_cost.assign(n, kNoMatch);
@@ -140,29 +126,25 @@ void initPairs(SearchResult& res, std::vector<std::vector<uint8_t>>& state, cons
       state[a * C + b].assign(n, kBound);
       res.stats.frame_pairs += n;
     }
-}
 
-// Step 2: the lower bound for every matchable pair (or, unpruned, the exact similarity), one
-// target frame per task so that its bound table is built once and read by every source frame.
-void boundPairs(SearchResult& res, std::vector<std::vector<uint8_t>>& state, const Frames& fr,
-                const SearchParams& params, const ProgressFn& progress) {
-  const int C = res.clip_count;
-  const int F = static_cast<int>(fr.prep.size());
+  // 2. The lower bound for every matchable pair (or, unpruned, the exact similarity), one target
+  // frame per task so that its bound table is built once and read by every source frame.
+  Stopwatch sw_bound;
   tbb::parallel_for(tbb::blocked_range<int>(0, F, 1), [&](const tbb::blocked_range<int>& rg) {
     CylinderBound cb;
     for (int gj = rg.begin(); gj < rg.end(); ++gj) {
-      if (!fr.prep[gj].valid) continue;
-      const int b = fr.clip_of[gj], j = gj - fr.offset[b];
-      if (params.prune) cb.build(fr.prep[gj]);
+      if (!prep[gj].valid) continue;
+      const int b = clip_of[gj], j = gj - offset[b];
+      if (params.prune) cb.build(prep[gj]);
       for (int gi = 0; gi < F; ++gi) {
-        if (!matchable(fr.prep[gi], fr.prep[gj])) continue;
-        const int a = fr.clip_of[gi], i = gi - fr.offset[a];
+        if (!matchable(prep[gi], prep[gj])) continue;
+        const int a = clip_of[gi], i = gi - offset[a];
         PairResult& p = res.pairs[a * C + b];
         const size_t k = static_cast<size_t>(i) * p.cols + j;
         if (params.prune) {
-          p.pair_cost[k] = static_cast<float>(cb.bound(fr.located[gi]) / fr.prep[gi].size);
+          p.pair_cost[k] = static_cast<float>(cb.bound(located[gi]) / prep[gi].size);
         } else {
-          p.pair_cost[k] = static_cast<float>(matchSkeletons(fr.prep[gi], fr.prep[gj], params.match).meanCost());
+          p.pair_cost[k] = static_cast<float>(matchSkeletons(prep[gi], prep[gj], params.match).meanCost());
           state[a * C + b][k] = kExact;
         }
       }
@@ -171,60 +153,57 @@ void boundPairs(SearchResult& res, std::vector<std::vector<uint8_t>>& state, con
   });
   for (const auto& p : res.pairs)
     for (float v : p.pair_cost) res.stats.matchable_pairs += std::isfinite(v) ? 1 : 0;
-}
+  res.stats.seconds_bound = sw_bound.seconds();
 
-// Step 3 on one diagonal (offset d) of pair pi: window by window, while a window can still pass
-// with what is known, match exactly the last of its pairs still at its bound (the one the most
-// windows still to come share). A window is left either over the threshold (and stays so: exact
-// values are never below their bounds) or with every pair exact. Walking pair by pair instead,
-// matching each pair that some window could still need, matches nearly every pair: the window
-// that starts at a pair has only bounds in it then, and bounds of about half the exact cost
-// rarely exceed the threshold alone.
-void walkDiagonal(PairResult& p, std::vector<uint8_t>& st, int d, const Frames& fr, const SearchParams& params,
-                  const Resolved& R) {
-  const float T = R.exact_up_to;
-  const int* pts = fr.points.data() + fr.offset[p.from_clip];
-  const int i0 = std::max(0, -d), j0 = i0 + d;
-  const int L = std::min(p.rows - i0, p.cols - j0);
-  bool unused;
-  for (int w = 0; w < L; ++w) {
-    if (p.excluded(i0 + w, j0 + w)) continue;
-    while (windowCost(p, st, pts, i0 + w, j0 + w, R, &unused) <= T) {
-      int pick = -1;
-      for (int t = std::min(L - 1, w + R.window); t >= std::max(0, w - R.window); --t) {
-        const size_t k = static_cast<size_t>(i0 + t) * p.cols + (j0 + t);
-        if (std::isfinite(p.pair_cost[k]) && st[k] != kExact) {
-          pick = t;
-          break;
-        }
-      }
-      if (pick < 0) break;
-      const int i = i0 + pick, j = j0 + pick;
-      const size_t k = static_cast<size_t>(i) * p.cols + j;
-      const int gi = fr.offset[p.from_clip] + i, gj = fr.offset[p.to_clip] + j;
-      p.pair_cost[k] = static_cast<float>(matchSkeletons(fr.prep[gi], fr.prep[gj], params.match).meanCost());
-      st[k] = kExact;
-    }
-  }
-}
-
-// Step 3: exact similarities where a window could still pass. Every window lies on one diagonal
-// of its clip pair's matrix, so each diagonal is walked on its own with the values known so far
-// (exact where computed, the bound elsewhere). The walk's order is fixed, so the result does not
-// depend on the thread count.
-void exactPairs(SearchResult& res, std::vector<std::vector<uint8_t>>& state, const Frames& fr,
-                const SearchParams& params, const Resolved& R, const ProgressFn& progress) {
+  // 3. Exact similarities where a window could still pass. Every window lies on one diagonal of
+  // its clip pair's matrix, so each diagonal is walked on its own, window by window, with the
+  // values known so far (exact where computed, the bound elsewhere). Exact values are never below
+  // the bound, so a window over the threshold stays over it, and a window that ends under it had
+  // all of its pairs matched exactly. The walk's order is fixed, so the result does not depend on
+  // the thread count.
+  Stopwatch sw_exact;
   if (params.prune) {
     struct Diagonal {
       int pair, d;
     };
     std::vector<Diagonal> diagonals;
-    for (int pi = 0; pi < static_cast<int>(res.pairs.size()); ++pi)
+    for (int pi = 0; pi < C * C; ++pi)
       for (int d = -(res.pairs[pi].rows - 1); d < res.pairs[pi].cols; ++d) diagonals.push_back({pi, d});
     tbb::parallel_for(tbb::blocked_range<size_t>(0, diagonals.size(), 16), [&](const tbb::blocked_range<size_t>& rg) {
       for (size_t di = rg.begin(); di < rg.end(); ++di) {
-        const int pi = diagonals[di].pair;
-        walkDiagonal(res.pairs[pi], state[pi], diagonals[di].d, fr, params, R);
+        const int pi = diagonals[di].pair, d = diagonals[di].d;
+        PairResult& p = res.pairs[pi];
+        auto& st = state[pi];
+        const int* pts = points.data() + offset[p.from_clip];
+        const int i0 = std::max(0, -d), j0 = i0 + d;
+        const int L = std::min(p.rows - i0, p.cols - j0);
+        // Window by window along the diagonal: while a window can still pass with what is known,
+        // match exactly the last of its pairs still at its bound (the one the most windows still
+        // to come share). A window is left either over the threshold (and stays so: exact values
+        // are never below their bounds) or with every pair exact. Walking pair by pair instead,
+        // matching each pair that some window could still need, matches nearly every pair: the
+        // window that starts at a pair has only bounds in it then, and bounds of about half the
+        // exact cost rarely exceed the threshold alone.
+        bool unused;
+        for (int w = 0; w < L; ++w) {
+          if (p.excluded(i0 + w, j0 + w)) continue;
+          while (windowCost(p, st, pts, i0 + w, j0 + w, R, &unused) <= T) {
+            int pick = -1;
+            for (int t = std::min(L - 1, w + R.window); t >= std::max(0, w - R.window); --t) {
+              const size_t k = static_cast<size_t>(i0 + t) * p.cols + (j0 + t);
+              if (std::isfinite(p.pair_cost[k]) && st[k] != kExact) {
+                pick = t;
+                break;
+              }
+            }
+            if (pick < 0) break;
+            const int i = i0 + pick, j = j0 + pick;
+            const size_t k = static_cast<size_t>(i) * p.cols + j;
+            const int gi = offset[p.from_clip] + i, gj = offset[p.to_clip] + j;
+            p.pair_cost[k] = static_cast<float>(matchSkeletons(prep[gi], prep[gj], params.match).meanCost());
+            st[k] = kExact;
+          }
+        }
       }
       if (progress) progress(rg.size());
     });
@@ -235,92 +214,55 @@ void exactPairs(SearchResult& res, std::vector<std::vector<uint8_t>>& state, con
   }
   for (const auto& st : state)
     for (uint8_t s : st) res.stats.exact_pairs += s == kExact ? 1 : 0;
-}
-
-// Whether window (i, j) is a local minimum of its pair's window cost within the radius (ties go
-// to the earlier pair, so that exactly one of equal neighbours survives).
-bool localMinimum(const PairResult& p, int i, int j, int radius) {
-  const float w = p.windowAt(i, j);
-  for (int di = -radius; di <= radius; ++di)
-    for (int dj = -radius; dj <= radius; ++dj) {
-      const int a = i + di, b = j + dj;
-      if ((di == 0 && dj == 0) || a < 0 || b < 0 || a >= p.rows || b >= p.cols) continue;
-      const float v = p.windowAt(a, b);
-      if (v < w || (v == w && (a < i || (a == i && b < j)))) return false;
-    }
-  return true;
-}
-
-// Step 4 for one pair: window costs, transitionable frames, and the local minima (returned).
-std::vector<TransitionCandidate> selectWindows(PairResult& p, const std::vector<uint8_t>& state, const Frames& fr,
-                                               const SearchParams& params, const Resolved& R) {
-  const float T = static_cast<float>(params.threshold);
-  const int* pts = fr.points.data() + fr.offset[p.from_clip];
-  for (int i = 0; i < p.rows; ++i)
-    for (int j = 0; j < p.cols; ++j) {
-      const size_t k = static_cast<size_t>(i) * p.cols + j;
-      if (p.excluded(i, j)) continue;
-      bool all_exact;
-      p.window[k] = windowCost(p, state, pts, i, j, R, &all_exact);
-      p.exact[k] = all_exact ? 1 : 0;
-    }
-  for (size_t k = 0; k < p.window.size(); ++k)
-    MUGEN_CHECK(!(p.window[k] <= R.exact_up_to) || p.exact[k], "transition search",
-                "internal: a window under the threshold is not exact");
-  std::vector<TransitionCandidate> found;
-  p.transitionable.assign(p.rows, 0);
-  for (int i = 0; i < p.rows; ++i)
-    for (int j = 0; j < p.cols; ++j) {
-      const size_t k = static_cast<size_t>(i) * p.cols + j;
-      const float w = p.window[k];
-      if (!(w <= T)) continue;
-      p.transitionable[i] = 1;
-      if (!localMinimum(p, i, j, R.radius)) continue;
-      TransitionCandidate t;
-      t.from_clip = p.from_clip;
-      t.from_frame = static_cast<uint32_t>(i);
-      t.to_clip = p.to_clip;
-      t.to_frame = static_cast<uint32_t>(j);
-      t.cost = w;
-      t.match = matchSkeletons(fr.prep[fr.offset[p.from_clip] + i], fr.prep[fr.offset[p.to_clip] + j], params.match);
-      found.push_back(t);
-    }
-  p.transitionable_count = static_cast<int>(std::count(p.transitionable.begin(), p.transitionable.end(), 1));
-  return found;
-}
-
-}  // namespace
-
-SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const SearchParams& params,
-                               const ProgressFn& progress) {
-  const Resolved R = resolve(params);
-  const int C = static_cast<int>(clips.size());
-  SearchResult res;
-  res.clip_count = C;
-
-  // 1. Every frame resampled and centred once.
-  Stopwatch sw;
-  const Frames fr = prepareFrames(clips, params);
-  res.stats.frames = fr.prep.size();
-  res.stats.seconds_prepare = sw.seconds();
-  std::vector<std::vector<uint8_t>> state;
-  initPairs(res, state, fr, clips, params, R);
-
-  // 2. The lower bound for every matchable pair.
-  Stopwatch sw_bound;
-  boundPairs(res, state, fr, params, progress);
-  res.stats.seconds_bound = sw_bound.seconds();
-
-  // 3. Exact similarities where a window could still pass.
-  Stopwatch sw_exact;
-  exactPairs(res, state, fr, params, R, progress);
   res.stats.seconds_exact = sw_exact.seconds();
 
   // 4. Window costs, transitionable frames, and the local minima that become transitions.
   Stopwatch sw_select;
   std::vector<std::vector<TransitionCandidate>> found(C * C);
   tbb::parallel_for(tbb::blocked_range<int>(0, C * C, 1), [&](const tbb::blocked_range<int>& rg) {
-    for (int pi = rg.begin(); pi < rg.end(); ++pi) found[pi] = selectWindows(res.pairs[pi], state[pi], fr, params, R);
+    for (int pi = rg.begin(); pi < rg.end(); ++pi) {
+      PairResult& p = res.pairs[pi];
+      const int* pts = points.data() + offset[p.from_clip];
+      for (int i = 0; i < p.rows; ++i)
+        for (int j = 0; j < p.cols; ++j) {
+          const size_t k = static_cast<size_t>(i) * p.cols + j;
+          if (p.excluded(i, j)) continue;
+          bool all_exact;
+          p.window[k] = windowCost(p, state[pi], pts, i, j, R, &all_exact);
+          p.exact[k] = all_exact ? 1 : 0;
+        }
+      p.transitionable.assign(p.rows, 0);
+      for (int i = 0; i < p.rows; ++i)
+        for (int j = 0; j < p.cols; ++j) {
+          const size_t k = static_cast<size_t>(i) * p.cols + j;
+          const float w = p.window[k];
+          if (!(w <= T)) continue;
+          MUGEN_CHECK(p.exact[k], "transition search", "internal: a window under the threshold is not exact");
+          p.transitionable[i] = 1;
+          bool minimum = true;
+          for (int di = -R.radius; di <= R.radius && minimum; ++di)
+            for (int dj = -R.radius; dj <= R.radius; ++dj) {
+              const int a = i + di, b = j + dj;
+              if ((di == 0 && dj == 0) || a < 0 || b < 0 || a >= p.rows || b >= p.cols) continue;
+              const float v = p.window[static_cast<size_t>(a) * p.cols + b];
+              // Ties go to the earlier pair so that exactly one of equal neighbours survives.
+              if (v < w || (v == w && (a < i || (a == i && b < j)))) {
+                minimum = false;
+                break;
+              }
+            }
+          if (!minimum) continue;
+          TransitionCandidate t;
+          t.from_clip = p.from_clip;
+          t.from_frame = static_cast<uint32_t>(i);
+          t.to_clip = p.to_clip;
+          t.to_frame = static_cast<uint32_t>(j);
+          t.cost = w;
+          t.match = matchSkeletons(prep[offset[p.from_clip] + i], prep[offset[p.to_clip] + j], params.match);
+          found[pi].push_back(t);
+        }
+      p.transitionable_count = static_cast<int>(std::count(p.transitionable.begin(), p.transitionable.end(), 1));
+    }
   });
   for (int pi = 0; pi < C * C; ++pi)
     for (auto& t : found[pi]) {
@@ -328,51 +270,39 @@ SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const Se
       res.transitions.push_back(std::move(t));
     }
   for (const auto& p : res.pairs)
-    for (size_t k = 0; k < p.window.size(); ++k) {
-      if (!std::isfinite(p.window[k])) continue;
-      ++res.stats.windows;
-      if (!p.exact[k]) ++res.stats.windows_by_bound;
-    }
+    for (int i = 0; i < p.rows; ++i)
+      for (int j = 0; j < p.cols; ++j) {
+        const size_t k = static_cast<size_t>(i) * p.cols + j;
+        if (!std::isfinite(p.window[k])) continue;
+        ++res.stats.windows;
+        if (!p.exact[k]) ++res.stats.windows_by_bound;
+      }
   res.stats.seconds_select = sw_select.seconds();
   return res;
 }
 
-std::vector<TransitionCandidate> frameMinima(const SearchResult& res, const std::vector<ClipSkeletons>& clips,
-                                             const SearchParams& params, double threshold) {
-  const float T = static_cast<float>(threshold);
-  MUGEN_CHECK(T <= resolve(params).exact_up_to, "exit candidates",
-              "internal: windows up to " << threshold << " m were not all matched exactly");
+std::vector<TransitionCandidate> rowMinima(const SearchResult& res, const std::vector<ClipSkeletons>& clips,
+                                           const SearchParams& params) {
+  const float T = static_cast<float>(params.threshold);
   std::vector<TransitionCandidate> out;
   for (const PairResult& p : res.pairs) {
-    // 1: a transition already; 2: taken here.
-    std::vector<uint8_t> taken(static_cast<size_t>(p.rows) * p.cols, 0);
+    std::vector<uint8_t> is_transition(static_cast<size_t>(p.rows) * p.cols, 0);
     for (int t : p.transitions)
-      taken[static_cast<size_t>(res.transitions[t].from_frame) * p.cols + res.transitions[t].to_frame] = 1;
-    auto usable = [&](int i, int j) { return !p.excluded(i, j) && p.windowAt(i, j) <= T; };
-    std::vector<std::pair<int, int>> picks;
-    for (int i = 0; i < p.rows; ++i) {  // each source frame's cheapest target frame (an exit)
+      is_transition[static_cast<size_t>(res.transitions[t].from_frame) * p.cols + res.transitions[t].to_frame] = 1;
+    for (int i = 0; i < p.rows; ++i) {
       int best = -1;
-      for (int j = 0; j < p.cols; ++j)
-        if (usable(i, j) && (best < 0 || p.windowAt(i, j) < p.windowAt(i, best))) best = j;
-      if (best >= 0) picks.push_back({i, best});
-    }
-    for (int j = 0; j < p.cols; ++j) {  // each target frame's cheapest source frame (an entry)
-      int best = -1;
-      for (int i = 0; i < p.rows; ++i)
-        if (usable(i, j) && (best < 0 || p.windowAt(i, j) < p.windowAt(best, j))) best = i;
-      if (best >= 0) picks.push_back({best, j});
-    }
-    std::sort(picks.begin(), picks.end());
-    for (const auto& [i, j] : picks) {
-      uint8_t& mark = taken[static_cast<size_t>(i) * p.cols + j];
-      if (mark) continue;
-      mark = 2;
+      for (int j = 0; j < p.cols; ++j) {
+        const float w = p.windowAt(i, j);
+        if (p.excluded(i, j) || !(w <= T)) continue;
+        if (best < 0 || w < p.windowAt(i, best)) best = j;
+      }
+      if (best < 0 || is_transition[static_cast<size_t>(i) * p.cols + best]) continue;
       TransitionCandidate c;
       c.from_clip = p.from_clip;
       c.from_frame = static_cast<uint32_t>(i);
       c.to_clip = p.to_clip;
-      c.to_frame = static_cast<uint32_t>(j);
-      c.cost = p.windowAt(i, j);
+      c.to_frame = static_cast<uint32_t>(best);
+      c.cost = p.windowAt(i, best);
       out.push_back(c);
     }
   }

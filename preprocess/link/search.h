@@ -35,9 +35,6 @@ struct ClipSkeletons {
 struct SearchParams {
   int window = 2;           // N: the window is 2N+1 frame pairs (truncated at clip ends)
   double threshold = 0.07;  // metres: mean distance per source point over the window (docs/linking.md)
-  // Metres: windows up to this are matched exactly too (0: up to the threshold only), for exits
-  // that only a visitor's wait needs (frameMinima); transitions and the table stay at the threshold.
-  double exit_threshold = 0;
   // A window needs its centre pair matchable and at least this many matchable pairs; -1: N+1
   // (which a window truncated by a clip end still has).
   int min_pairs = -1;
@@ -108,13 +105,11 @@ size_t searchWorkUnits(const std::vector<ClipSkeletons>& clips);
 SearchResult searchTransitions(const std::vector<ClipSkeletons>& clips, const SearchParams& params,
                                const ProgressFn& progress = {});
 
-// Further exits and entries (densifyExits, coverClips): per ordered clip pair, the cheapest
-// window under the threshold of each source frame (an exit from it) and of each target frame (an
-// entry into it), where that pair is not already one of the transitions (local minima), each
-// once. Sorted like the transitions; the centre pair matched as theirs.
-// `threshold`: the windows considered (at most the threshold the search matched exactly to).
-std::vector<TransitionCandidate> frameMinima(const SearchResult& result, const std::vector<ClipSkeletons>& clips,
-                                             const SearchParams& params, double threshold);
+// Further exits for a visitor (densifyExits): per ordered clip pair and source frame, the target
+// frame of the cheapest window under the threshold, where that pair is not already one of the
+// transitions (local minima). Sorted like the transitions; the centre pair matched as theirs.
+std::vector<TransitionCandidate> rowMinima(const SearchResult& result, const std::vector<ClipSkeletons>& clips,
+                                           const SearchParams& params);
 
 // The brute-force baseline for one window (benchmarks, tests): every pair matched anew with
 // yaw steps of `step` radians and no refinement; returns the window cost in metres per point, or

@@ -194,7 +194,7 @@ int Player::chooseRandom(const std::vector<int>& options, bool cont) {
   return options.front();  // not reached: a valid plan lies ahead whenever the frame is alive
 }
 
-// Fresh frames the candidate shows (the rest of this segment and the target's up to its last way out),
+// Fresh frames the candidate shows (the rest of this segment and the start of the target's),
 // the time since its clip and the transition were last seen, its weight, and the share of
 // captured frames it keeps: all favour it. A self-transition counts its clip as just seen.
 double Player::planScore(int t, uint32_t segment_frames) const {
@@ -207,14 +207,9 @@ double Player::planScore(int t, uint32_t segment_frames) const {
   };
   double fresh_frames = 0;
   for (uint32_t g = current_.frame + 1; g <= tr.from_frame; ++g) fresh_frames += fresh(c, g);
-  // The target's fresh frames up to its last way out to another clip (at least its first
-  // segment): an entry early in a clip can show all of it, one late only its end.
   const auto& alive = paths_.alive[d];
-  const int64_t last_out = last_other_exit_[d][tr.to_frame];
-  const uint64_t ahead = d == c ? segment_frames
-                                : std::max<uint64_t>(segment_frames, last_out < 0 ? 0 : last_out - tr.to_frame + 1);
-  for (uint64_t g = tr.to_frame; g < tr.to_frame + ahead && g < alive.size() && alive[g]; ++g)
-    fresh_frames += fresh(d, static_cast<uint32_t>(g));
+  for (uint32_t g = tr.to_frame; g < tr.to_frame + segment_frames && g < alive.size() && alive[g]; ++g)
+    fresh_frames += fresh(d, g);
   const double fps = graph_.clips[c].fps;
   auto recency = [&](uint64_t shown, double tau_s) {
     if (shown == 0) return 1.0;

@@ -19,9 +19,7 @@
 #include "core/fileio.h"
 #include "core/graph.h"
 #include "core/graph_paths.h"
-#include "runtime/player/experience.h"
 #include "runtime/player/player.h"
-#include "runtime/player/wait_survey.h"
 #include "tests/support/test_support.h"
 
 namespace mugen {
@@ -237,30 +235,6 @@ TEST_F(PipelineIntegration, InteractiveWaitsMatchTheGraphOnTheRealGraph) {
     while (p.current().clip != target) p.advance();
     EXPECT_EQ(static_cast<int32_t>(p.step() - start), expected) << g.clips[target].name;
   }
-}
-
-// The linker's entries and exits let the director show every clip nearly whole, and its exits
-// answer a visitor within a second wherever playback is: ten minutes of random mode on the
-// real graph, then 100 requests at random moments (docs/linking.md, docs/runtime.md).
-TEST_F(PipelineIntegration, RandomModeShowsEveryClipAndRequestsAreAnsweredWithinASecond) {
-  const MotionGraph g = MotionGraph::load(out("graph/graph.json"));
-  runtime::PlayerOptions opt;
-  opt.mode = runtime::PlayMode::kRandom;
-  opt.start_clip = "idle";
-  opt.seed = 5;
-  runtime::Player p(g, opt);
-  runtime::Experience x(g);
-  x.add(p.current(), nullptr);
-  for (int i = 1; i < 30 * 600; ++i) x.add(p.advance(), nullptr);
-  const nlohmann::json r = x.report();
-  for (const auto& [clip, share] : r["clip_frames_shown_share"].items()) EXPECT_GE(share.get<double>(), 0.9) << clip;
-  opt.mode = runtime::PlayMode::kInteractive;
-  const runtime::WaitSurvey s = runtime::surveyRequestWaits(g, opt, runtime::WaitSurveyOptions{});
-  std::printf("clip shares %s; waits over %zu requests: median %.3f s, worst %.3f s\n",
-              r["clip_frames_shown_share"].dump().c_str(), s.waits_s.size(), s.median_s, s.worst_s);
-  EXPECT_EQ(s.waits_s.size(), 100u);
-  EXPECT_EQ(s.mismatches, 0u);
-  EXPECT_LE(s.worst_s, 1.0);
 }
 
 }  // namespace
