@@ -163,7 +163,8 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
     EXPECT_TRUE(r.value("ok", false)) << req.dump() << " -> " << r.dump();
     return r;
   };
-  for (const auto& c : call({{"cmd", "cameras"}})["cameras"]) ASSERT_TRUE(c["connected"].get<bool>()) << c.dump();
+  const nlohmann::json cameras = call({{"cmd", "cameras"}});  // kept: the loop reads into it
+  for (const auto& c : cameras["cameras"]) ASSERT_TRUE(c["connected"].get<bool>()) << c.dump();
   call({{"cmd", "background"}, {"frames", 5}});
   show_sphere = true;
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the fakes' pictures change
