@@ -105,9 +105,19 @@ TEST(ClusterSubmitIntegration, ResumeSendsOnlyTheCancelledTask) {
   TempDir dir;
   ASSERT_EQ(recordTake("walk", 12, dir.str("walk")), "");
   ASSERT_EQ(localReconstruct(dir.str("walk"), dir.str("local/walk.clip")), "");
+  // The nodes run the program through a wrapper that holds chunk 0:3 while a hold file exists, so
+  // task 0 is still running when it is cancelled however fast the machine is.
+  const std::string hold = dir.str("hold"), wrapper = dir.str("hold-chunk-0.sh");
+  {
+    std::ofstream(hold) << "held\n";
+    std::ofstream w(wrapper);
+    w << "#!/bin/bash\nfor a in \"$@\"; do\n  if [ \"$a\" = 0:3 ]; then while [ -e '" << hold
+      << "' ]; do sleep 0.1; done; fi\ndone\nexec '" << preprocessBin() << "' \"$@\"\n";
+  }
+  fs::permissions(wrapper, fs::perms::owner_exec, fs::perm_options::add);
   std::string log;
   ASSERT_EQ(runCommand(preprocessBin() + " submit " + dir.str("walk") + " --out " + dir.str("run") + " --voxel-size " +
-                           kVoxel + " --frames-per-task 3 --cpus-per-task 1 --no-link",
+                           kVoxel + " --frames-per-task 3 --cpus-per-task 1 --no-link --binary " + wrapper,
                        &log),
             0)
       << log;
@@ -127,6 +137,7 @@ TEST(ClusterSubmitIntegration, ResumeSendsOnlyTheCancelledTask) {
   }
   EXPECT_NE(q.find(job + "_0|CANCELLED"), std::string::npos) << q;
   EXPECT_FALSE(fs::exists(dir.str("run/chunks/walk/000000-000003.clip.chunk.json")));
+  fs::remove(hold);
   ASSERT_EQ(runCommand(preprocessBin() + " submit --resume " + dir.str("run") + " --wait --poll 0.5 --report " +
                            dir.str("resume.json"),
                        &log),
