@@ -10,7 +10,8 @@
 // every set).
 // Environment: MUGEN_BENCH_SECONDS (60), MUGEN_BENCH_WIDTH (1024), MUGEN_BENCH_HEIGHT (768),
 // MUGEN_BENCH_CAMERAS (8), MUGEN_BENCH_SYNC (hardware = trigger order, or software),
-// MUGEN_BENCH_DIR (where the take goes; default the temporary folder, i.e. the real disk).
+// MUGEN_BENCH_DIR (where the take goes; default the temporary folder, i.e. the real disk),
+// MUGEN_BENCH_KEEP=1 (keep the take and the daemon's log there, to inspect missing sets).
 // Runs itself inside a private network namespace (unshare -n). The host is shared: the load
 // average before and after is reported with the numbers.
 #include <benchmark/benchmark.h>
@@ -193,7 +194,10 @@ void BM_CaptureFakeGigE(benchmark::State& state) {
     std::cout << "per camera dropped/missing:" << per_camera << "\n";
     state.counters["write_MBps"] = bytes / wall / 1e6;
     state.SetIterationTime(wall);
-    fs::remove_all(dir);
+    if (std::getenv("MUGEN_BENCH_KEEP"))
+      std::cout << "kept " << dir.string() << "\n";
+    else
+      fs::remove_all(dir);
   }
 }
 BENCHMARK(BM_CaptureFakeGigE)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
