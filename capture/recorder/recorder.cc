@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 
 #include "capture/camera/open_camera.h"
@@ -252,14 +253,28 @@ void Recorder::tickLoop() {
   if (config_.realtime) raiseThisThread(10);
   const double period = 1.0 / config_.fps;
   uint64_t g = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period) + 1;
+  // No camera fired for this long after the provisional set 0 (none connected, or every
+  // trigger thread stalled): the take starts at the tick thread's tick.
+  const auto give_up = static_cast<uint64_t>(std::ceil(kPatienceS * config_.fps));
   while (waitTick(running_, tick_origin_, period, &g)) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (sync_ && g >= take_first_tick_)
+      if (sync_ && !take_first_fixed_ && g >= take_first_tick_ + give_up) fixFirstTickLocked(g);
+      if (sync_ && take_first_fixed_ && g >= take_first_tick_)
         sync_->addTrigger(static_cast<uint32_t>(g - take_first_tick_), tick_origin_ + g * period);
     }
     ++g;
   }
+}
+
+void Recorder::fixFirstTickLocked(uint64_t g) {
+  if (g != take_first_tick_) {
+    spdlog::info("take: set 0 is {} ticks after the planned one (no trigger was fired before it)",
+                 g - take_first_tick_);
+    take_first_tick_ = g;
+    sync_->restartTriggers(tick_origin_ + static_cast<double>(g) / config_.fps);
+  }
+  take_first_fixed_ = true;
 }
 
 void Recorder::cameraTriggerLoop(size_t i) {
@@ -268,13 +283,19 @@ void Recorder::cameraTriggerLoop(size_t i) {
   const double period = 1.0 / config_.fps;
   Slot& s = *slots_[i];
   uint64_t g = static_cast<uint64_t>((steadySeconds() - tick_origin_) / period) + 1;
-  while (waitTick(running_, tick_origin_, period, &g)) {
+  for (uint64_t want = g; waitTick(running_, tick_origin_, period, &g); want = ++g) {
     if (s.connected && config_.cameras[i].trigger == Trigger::kSoftware) {
       // Registered before firing: a fast camera's frame can arrive before the call returns.
       {
         std::lock_guard<std::mutex> sl(mutex_);
-        if (sync_ && g >= take_first_tick_)
+        if (sync_ && !take_first_fixed_ && g >= take_first_tick_) fixFirstTickLocked(g);
+        if (sync_ && take_first_fixed_ && g >= take_first_tick_) {
+          // Ticks of the take this thread was too late for (stalled, e.g. in a slow trigger
+          // round trip): those sets lack the camera, and the sync counts them as dropped.
+          for (uint64_t t = std::max(want, take_first_tick_); t < g; ++t)
+            sync_->skipCameraTrigger(i, static_cast<uint32_t>(t - take_first_tick_));
           sync_->addCameraTrigger(i, static_cast<uint32_t>(g - take_first_tick_), steadySeconds());
+        }
       }
       std::lock_guard<std::mutex> lock(s.mutex);
       if (s.cam) {
@@ -285,7 +306,6 @@ void Recorder::cameraTriggerLoop(size_t i) {
         }
       }
     }
-    ++g;
   }
 }
 
@@ -437,9 +457,11 @@ void Recorder::endTakeLocked(const std::string& status, const std::string& error
       uint64_t lost = sync->dropped(i);
       if (lost) {
         const auto& why = sync->dropReasons(i);
-        spdlog::warn("take {}: camera {}: {} frames fit no set ({} outside every window, {} after their set "
-                     "was final, {} a second frame for a set)",
-                     take_dir_, config_.cameras[i].name, lost, why.unplaced, why.late, why.duplicate);
+        spdlog::warn("take {}: camera {}: {} frames lost ({} outside every window, {} after their set "
+                     "was final, {} a second frame for a set, {} never triggered: its trigger thread was "
+                     "stalled past the tick)",
+                     take_dir_, config_.cameras[i].name, lost, why.unplaced, why.late, why.duplicate,
+                     why.untriggered);
       }
       std::lock_guard<std::mutex> lock(slots_[i]->mutex);
       if (slots_[i]->cam && i < at_start.size()) {
@@ -508,8 +530,12 @@ void Recorder::startTake(const std::string& dir, uint32_t max_sets) {
     sync_ = std::make_unique<FrameSync>(slots_.size(), config_.sync, config_.fps, config_.tolerance(), kPatienceS);
     for (size_t i = 0; i < slots_.size(); ++i)
       if (config_.cameras[i].trigger == Trigger::kSoftware) sync_->expectCameraTriggers(i);
-    // Set 0 is the next tick but one, so no camera thread is already past it.
-    take_first_tick_ = static_cast<uint64_t>((take_start_s_ - tick_origin_) * config_.fps) + 2;
+    // Set 0 is at the earliest the next tick but one, taken from the clock under the lock the
+    // trigger threads register under, so no camera thread is already past it however long
+    // this thread waited for the lock. It becomes final when a trigger is fired for it or a
+    // later tick (see take_first_tick_).
+    take_first_tick_ = static_cast<uint64_t>((steadySeconds() - tick_origin_) * config_.fps) + 2;
+    take_first_fixed_ = !ticking_;  // ticking: some camera is software-triggered
     if (ticking_) {
       // Known now, before the tick thread gets to it: a frame that comes first is measured
       // against set 0's time instead of opening a grid of its own.

@@ -106,7 +106,13 @@ class Recorder {
   bool ticking_ = false;  // some camera is software-triggered: tickLoop fires the sets' ticks
   std::vector<std::thread> camera_trigger_threads_;
   double tick_origin_ = 0;
-  uint64_t take_first_tick_ = 0;  // guarded by mutex_
+  // The take's set 0 (guarded by mutex_). Until a camera's trigger is fired for a tick at or
+  // after it, it is provisional: the first tick actually fired for becomes set 0, so a take
+  // never begins with sets no camera was asked for (trigger threads stalled past them).
+  uint64_t take_first_tick_ = 0;
+  bool take_first_fixed_ = true;
+  // Fixes set 0 at tick g (with mutex_ held and a take on).
+  void fixFirstTickLocked(uint64_t g);
 
   // Lock order: write_mutex_, mutex_, queue_mutex_, take_mutex_. Grab threads take only
   // mutex_, the assembler mutex_ and queue_mutex_; only the writer holds write_mutex_ while it

@@ -16,6 +16,9 @@ FrameSync::FrameSync(size_t cameras, SyncMode mode, double fps, double tolerance
       patience_(patience_s),
       cam_triggers_(cameras),
       expects_triggers_(cameras, false),
+      first_fired_(cameras),
+      skipped_(cameras),
+      skips_passed_(cameras, 0),
       first_id_(cameras),
       last_raw_(cameras),
       unwrapped_(cameras, 0),
@@ -34,6 +37,24 @@ void FrameSync::addTrigger(uint32_t index, double time_s) { triggers_[index] = t
 void FrameSync::addCameraTrigger(size_t camera, uint32_t index, double time_s) {
   MUGEN_CHECK(camera < n_, "sync", "camera index " << camera << " out of range");
   cam_triggers_[camera][index] = time_s;
+  if (!first_fired_[camera]) first_fired_[camera] = index;
+}
+
+void FrameSync::skipCameraTrigger(size_t camera, uint32_t index) {
+  MUGEN_CHECK(camera < n_, "sync", "camera index " << camera << " out of range");
+  if (closed_ || (last_ && index > *last_)) return;
+  if (mode_ == SyncMode::kHardware) {
+    auto& s = skipped_[camera];
+    if (!s.empty() && s.back() >= index) return;  // ticks are skipped in order, each once
+    s.push_back(index);
+  }
+  ++dropped_[camera];
+  ++reasons_[camera].untriggered;
+}
+
+void FrameSync::restartTriggers(double time_s) {
+  triggers_.clear();
+  triggers_[0] = time_s;
 }
 
 void FrameSync::expectCameraTriggers(size_t camera) {
@@ -91,7 +112,7 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
     last_raw_[c] = f.frame_id;
     unwrapped_[c] = id;
     if (!first_id_[c] && expects_triggers_[c]) {
-      const uint64_t answered = own.begin()->first;
+      const uint64_t answered = *first_fired_[c];
       if (id < answered) return std::nullopt;
       first_id_[c] = id - answered;
     }
@@ -101,7 +122,22 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
       first_id_[c] = id - static_cast<uint64_t>(steps);
     }
     if (id < *first_id_[c]) return std::nullopt;
-    const uint64_t k = id - *first_id_[c];
+    uint64_t k = id - *first_id_[c];
+    if (expects_triggers_[c]) {
+      // The camera's n-th frame of the take answers its n-th fired trigger: step over the
+      // triggers its thread never fired (the counter did not advance for them). Skips behind
+      // a placed frame are folded into a count, as later frames come after them too.
+      auto& skipped = skipped_[c];
+      k += skips_passed_[c];
+      size_t passed = 0;
+      while (passed < skipped.size() && skipped[passed] <= k) {
+        if (skipped[passed] > *first_fired_[c]) ++k;
+        ++passed;
+      }
+      skips_passed_[c] += std::count_if(skipped.begin(), skipped.begin() + passed,
+                                        [&](uint32_t s) { return s > *first_fired_[c]; });
+      skipped.erase(skipped.begin(), skipped.begin() + passed);
+    }
     if (k > UINT32_MAX) return std::nullopt;
     return static_cast<uint32_t>(k);
   }
@@ -112,8 +148,10 @@ std::optional<uint32_t> FrameSync::place(size_t c, const CameraFrame& f) {
   }
   const bool triggered = !triggers_.empty() || !own.empty();
   if (!triggered && !grid_origin_) grid_origin_ = f.host_time_s;
+  // A camera that answers only its own triggers is measured against the first it was fired
+  // (set 0's, or a later one where its trigger thread was stalled past set 0).
   const double first_trigger =
-      !own.empty() && own.begin()->first == 0 ? own.begin()->second
+      !own.empty() && (own.begin()->first == 0 || expects_triggers_[c]) ? own.begin()->second
       : !triggers_.empty() && triggers_.begin()->first == 0 ? triggers_.begin()->second : -1;
   // Frames that answer a trigger from before the take began are not the take's.
   if (first_trigger >= 0 && f.host_time_s < first_trigger) {

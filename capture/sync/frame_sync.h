@@ -47,6 +47,13 @@ class FrameSync {
   // The camera answers only this take's software triggers: a frame that comes before its first
   // trigger is registered answers an earlier one and is not the take's (never placed by grid).
   void expectCameraTriggers(size_t camera);
+  // The camera's trigger for set `index` was never fired (its trigger thread was stalled past
+  // that tick): the set lacks the camera, counted as dropped ("untriggered"). In hardware mode
+  // the camera's device counter did not advance for it, so its later frames map past the set.
+  void skipCameraTrigger(size_t camera, uint32_t index);
+  // Set 0 moved to a later tick (the take begins at the first tick a trigger was fired for):
+  // the tick schedule so far is forgotten and set 0's nominal time is `time_s`.
+  void restartTriggers(double time_s);
   // Free-running cameras (no triggers): the take starts at `time_s`, the moment the frames
   // began to be pushed. Frames from before it are not the take's. Set 0 is the first moment a
   // camera delivers at least a quarter period later, and a frame that came from another camera
@@ -66,9 +73,9 @@ class FrameSync {
 
   uint64_t dropped(size_t camera) const { return dropped_[camera]; }
   // Why frames were dropped, per camera: outside every set's window, after their set was
-  // final, or a second frame for one set.
+  // final, a second frame for one set, or never triggered (the trigger thread was stalled).
   struct DropReasons {
-    uint64_t unplaced = 0, late = 0, duplicate = 0;
+    uint64_t unplaced = 0, late = 0, duplicate = 0, untriggered = 0;
   };
   const DropReasons& dropReasons(size_t camera) const { return reasons_[camera]; }
   uint32_t nextIndex() const { return next_emit_; }
@@ -86,6 +93,9 @@ class FrameSync {
   std::map<uint32_t, double> triggers_;
   std::vector<std::map<uint32_t, double>> cam_triggers_;
   std::vector<bool> expects_triggers_;
+  std::vector<std::optional<uint32_t>> first_fired_;   // per camera, its first trigger of the take
+  std::vector<std::vector<uint32_t>> skipped_;         // per camera, ascending: triggers not fired
+  std::vector<uint64_t> skips_passed_;  // per camera, skipped triggers behind its placed frames
   std::optional<double> grid_origin_;
   double grid_correction_ = 0;  // how far the free-running grid has moved early since its start
   std::vector<std::optional<uint64_t>> first_id_;

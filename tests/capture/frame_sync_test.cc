@@ -124,6 +124,45 @@ TEST(FrameSync, FramesBeforeACamerasFirstTriggerAreNotTheTakes) {
   }
 }
 
+// A trigger thread stalled past some ticks never fired them: the camera's device counter did
+// not advance, so in trigger order its next frames answer the later triggers. The skipped sets
+// lack the camera, counted as dropped (untriggered), and its later frames keep their sets.
+TEST(FrameSync, SkippedSoftwareTriggersLeaveTheirSetsAndKeepLaterFramesInPlace) {
+  const double p = 1.0 / 30;
+  for (const SyncMode mode : {SyncMode::kSoftware, SyncMode::kHardware}) {
+    FrameSync sync(2, mode, 30, 0.7 * p, 0.3);
+    sync.expectCameraTriggers(0);
+    sync.expectCameraTriggers(1);
+    uint64_t id1 = 7;
+    // Camera 1 missed set 0 (the take's first tick) and sets 3 and 4.
+    for (uint32_t k = 0; k < 8; ++k) {
+      sync.addTrigger(k, 10 + k * p);  // the tick thread's
+      sync.addCameraTrigger(0, k, 10 + k * p);
+      sync.push(0, frame(100 + k, 10 + k * p + 0.002, static_cast<uint8_t>(k)));
+      if (k == 0 || k == 3 || k == 4) {
+        sync.skipCameraTrigger(1, k);
+        continue;
+      }
+      sync.addCameraTrigger(1, k, 10 + k * p + 0.001);
+      sync.push(1, frame(++id1, 10 + k * p + 0.004, static_cast<uint8_t>(k)));
+    }
+    auto sets = sync.poll(11);
+    ASSERT_EQ(sets.size(), 8u) << static_cast<int>(mode);
+    for (uint32_t k = 0; k < 8; ++k) {
+      EXPECT_EQ(tagOf(sets[k], 0), k) << static_cast<int>(mode);
+      if (k == 0 || k == 3 || k == 4) {
+        EXPECT_FALSE(sets[k].frames[1]) << k << " mode " << static_cast<int>(mode);
+      } else {
+        ASSERT_TRUE(sets[k].frames[1]) << k << " mode " << static_cast<int>(mode);
+        EXPECT_EQ(tagOf(sets[k], 1), k) << static_cast<int>(mode);
+      }
+    }
+    EXPECT_EQ(sync.dropped(0), 0u);
+    EXPECT_EQ(sync.dropped(1), 3u);
+    EXPECT_EQ(sync.dropReasons(1).untriggered, 3u);
+  }
+}
+
 // Free-running (or externally triggered) cameras deliver the frames of one moment a fraction of
 // a millisecond apart. A take that starts between them must not begin one camera at set 1 (seen
 // in the daemon test, about one run in forty): the take's first set holds every camera's frame

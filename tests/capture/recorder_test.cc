@@ -1,14 +1,18 @@
 // The recorder with cameras injected through its CameraOpener (no Aravis, no network): what
 // status shows per camera (frame rate, drops, temperature, reconnects), free disk and minutes
-// left, a camera that disconnects and returns while the others go on, and a write queue that
-// overflows being recorded as missing sets rather than lost silently.
+// left, a camera that disconnects and returns while the others go on, a write queue that
+// overflows being recorded as missing sets rather than lost silently, and software triggers
+// whose threads stall (at the take's start and in its middle) without empty or shifted sets.
 #include "capture/recorder/recorder.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstring>
+#include <deque>
+#include <mutex>
 #include <thread>
 
 #include "core/error.h"
@@ -95,6 +99,145 @@ StudioConfig stubStudio(const std::string& takes, int cameras) {
 }
 
 nlohmann::json camStatus(Recorder& rec, size_t i) { return rec.status()["cameras"][i]; }
+
+// Holds the software triggers of chosen cameras: each such trigger call waits inside the call
+// until the test opens the gate (a trigger round trip to a starved camera). With arm_on_stats,
+// a camera is held from the moment the recorder reads its statistics, which startTake does
+// last for each camera before it plans the take's first tick: the trigger threads are then
+// held in triggers from before the take, whatever the timing.
+struct TriggerGate {
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<bool> hold = std::vector<bool>(8, false);
+  bool arm_on_stats = false;
+  int waiting = 0;
+  void close(size_t cam) {
+    std::lock_guard<std::mutex> l(m);
+    hold[cam] = true;
+  }
+  void armOnStats() {
+    std::lock_guard<std::mutex> l(m);
+    arm_on_stats = true;
+  }
+  void statsRead(size_t cam) {
+    std::lock_guard<std::mutex> l(m);
+    if (arm_on_stats) hold[cam] = true;
+  }
+  void open() {
+    {
+      std::lock_guard<std::mutex> l(m);
+      hold.assign(hold.size(), false);
+      arm_on_stats = false;
+    }
+    cv.notify_all();
+  }
+  bool waitHeld(int n, double timeout_s) {
+    std::unique_lock<std::mutex> l(m);
+    return cv.wait_for(l, std::chrono::duration<double>(timeout_s), [&] { return waiting >= n; });
+  }
+  void pass(size_t cam) {
+    std::unique_lock<std::mutex> l(m);
+    if (!hold[cam]) return;
+    ++waiting;
+    cv.notify_all();
+    cv.wait(l, [&] { return !hold[cam]; });
+    --waiting;
+  }
+};
+
+// One frame per software trigger, its device counter advancing by one per trigger (as a GigE
+// camera's block id does) and the moment the trigger reached it stamped in its first 8 bytes;
+// the frame is delivered once the trigger call returns.
+class TriggeredStub final : public CameraSource {
+ public:
+  TriggeredStub(std::string name, size_t index, TriggerGate* gate) : name_(std::move(name)), index_(index), gate_(gate) {}
+  const std::string& name() const override { return name_; }
+  std::string serial() const override { return "trig-" + name_; }
+  int width() const override { return 32; }
+  int height() const override { return 24; }
+  PixelFormat format() const override { return PixelFormat::kMono8; }
+  void start() override {}
+  void stop() override {}
+  void softwareTrigger() override {
+    // The command reaches the camera at once; what the gate holds is its acknowledgement.
+    const double t = steadySeconds();
+    gate_->pass(index_);
+    std::lock_guard<std::mutex> l(m_);
+    fired_.push_back(t);
+    cv_.notify_all();
+  }
+  bool softwareTriggered() const override { return true; }
+  std::optional<CameraFrame> grab(double timeout_s) override {
+    std::unique_lock<std::mutex> l(m_);
+    if (!cv_.wait_for(l, std::chrono::duration<double>(timeout_s), [&] { return !fired_.empty(); })) return std::nullopt;
+    const double t = fired_.front();
+    fired_.pop_front();
+    CameraFrame f;
+    f.frame_id = ++k_;
+    f.host_time_s = t + 0.002;
+    f.image.width = 32;
+    f.image.height = 24;
+    f.image.format = PixelFormat::kMono8;
+    f.image.data.assign(32 * 24, 0);
+    std::memcpy(f.image.data.data(), &t, sizeof t);
+    return f;
+  }
+  CameraStats stats() override {
+    gate_->statsRead(index_);
+    return {};
+  }
+
+ private:
+  std::string name_;
+  size_t index_;
+  TriggerGate* gate_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<double> fired_;
+  uint64_t k_ = 0;
+};
+
+StudioConfig triggeredStudio(const std::string& takes, int cameras) {
+  StudioConfig c = stubStudio(takes, cameras);
+  c.sync = SyncMode::kHardware;  // trigger order, by the device counters
+  for (auto& cc : c.cameras) {
+    cc.trigger = Trigger::kSoftware;
+    cc.width = 32;
+    cc.height = 24;
+  }
+  return c;
+}
+
+double triggerStamp(const Image& img) {
+  double t = 0;
+  std::memcpy(&t, img.data.data(), sizeof t);
+  return t;
+}
+
+// Every set holds a frame of some camera, the frames of one set answer triggers of one tick,
+// and each camera's missing frames are all counted as dropped (with a reason in the log).
+void expectSetsAlignedAndAccounted(const TakeReader& r) {
+  ASSERT_GT(r.frameCount(), 10u);
+  std::vector<uint64_t> missing(r.cameraCount(), 0);
+  for (uint32_t k = 0; k < r.frameCount(); ++k) {
+    const auto set = r.readSet(k);
+    std::optional<double> first;
+    for (size_t c = 0; c < set.size(); ++c) {
+      if (!set[c]) {
+        ++missing[c];
+        continue;
+      }
+      const double t = triggerStamp(*set[c]);
+      if (!first) first = t;
+      EXPECT_NEAR(t, *first, 0.5 / 30) << "set " << k << " camera " << c << ": frames of different ticks";
+    }
+    EXPECT_TRUE(first) << "set " << k << " has no frame of any camera";
+  }
+  for (size_t c = 0; c < r.cameraCount(); ++c) {
+    EXPECT_EQ(r.info().cameras[c].incomplete, missing[c]) << r.info().cameras[c].name;
+    EXPECT_GE(r.info().cameras[c].dropped, missing[c]) << r.info().cameras[c].name << ": a set lost silently";
+  }
+}
 
 }  // namespace
 
@@ -200,4 +343,53 @@ TEST(Recorder, FullWriteQueueRecordsSetsAsMissingAndCountsTheFrames) {
     EXPECT_EQ(c.frames_recorded, 0u);
     EXPECT_GE(c.dropped, r.frameCount() - 2) << c.name;  // every frame that came is counted
   }
+}
+
+TEST(Recorder, TakeBeginsAtTheFirstTickATriggerWasFiredForWhenTriggerThreadsStallAtTheStart) {
+  test::TempDir tmp;
+  TriggerGate gate;
+  Recorder rec(triggeredStudio(tmp.str("takes"), 3), Rig{}, [&](const StudioConfig& s, size_t i) {
+    return std::make_unique<TriggeredStub>(s.cameras[i].name, i, &gate);
+  });
+  rec.start(true);
+  ASSERT_TRUE(rec.waitStreaming(5, 5));
+  // Every trigger thread is held inside a trigger from before the take, and stays there past
+  // the take's planned first ticks.
+  gate.armOnStats();
+  rec.startTake(tmp.str("take"), 0);
+  ASSERT_TRUE(gate.waitHeld(3, 5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  gate.open();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const auto info = rec.stopTake();
+  rec.shutdown();
+  ASSERT_TRUE(info);
+  TakeReader r(tmp.str("take"));
+  expectSetsAlignedAndAccounted(r);
+  const auto set0 = r.readSet(0);
+  EXPECT_TRUE(std::any_of(set0.begin(), set0.end(), [](const auto& f) { return f.has_value(); }))
+      << "the take begins with a set no camera was asked for";
+}
+
+TEST(Recorder, CameraWhoseTriggerThreadStallsMidTakeKeepsItsLaterFramesInTheirSets) {
+  test::TempDir tmp;
+  TriggerGate gate;
+  Recorder rec(triggeredStudio(tmp.str("takes"), 3), Rig{}, [&](const StudioConfig& s, size_t i) {
+    return std::make_unique<TriggeredStub>(s.cameras[i].name, i, &gate);
+  });
+  rec.start(true);
+  ASSERT_TRUE(rec.waitStreaming(5, 5));
+  rec.startTake(tmp.str("take"), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  gate.close(1);  // camera 1's trigger thread misses about 6 ticks
+  ASSERT_TRUE(gate.waitHeld(1, 5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  gate.open();
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  const auto info = rec.stopTake();
+  rec.shutdown();
+  ASSERT_TRUE(info);
+  TakeReader r(tmp.str("take"));
+  expectSetsAlignedAndAccounted(r);
+  EXPECT_GE(r.info().cameras[1].incomplete, 4u);  // the ticks it missed
 }
