@@ -385,9 +385,17 @@ void Recorder::assembleLoop() {
   if (config_.realtime) raiseThisThread(5);
   while (running_) {
     sleepFor(0.005);
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!sync_) continue;
-    auto sets = sync_->poll(steadySeconds());
+    // The sync's lock is held only while polling: handing sets to the encoder waits for its
+    // workers' lock, and a worker (ordinary priority) preempted while holding it would stall
+    // the trigger and grab threads behind the sync's lock for as long as a busy host keeps it
+    // off the processor (seen at load 25: every camera's trigger skipping 2-3 ticks at once).
+    std::lock_guard<std::mutex> el(enqueue_mutex_);
+    std::vector<FrameSet> sets;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!sync_) continue;
+      sets = sync_->poll(steadySeconds());
+    }
     enqueueLocked(sets);
   }
 }
@@ -433,6 +441,7 @@ void Recorder::endTakeLocked(const std::string& status, const std::string& error
   if (!writer_) return;
   std::unique_ptr<FrameSync> sync;
   {
+    std::lock_guard<std::mutex> el(enqueue_mutex_);
     std::lock_guard<std::mutex> lock(mutex_);
     sync = std::move(sync_);
     // Whatever is still queued belongs to this take but will not be written (an error ended it,
@@ -590,11 +599,13 @@ std::optional<TakeInfo> Recorder::stopTake() {
   std::lock_guard<std::mutex> wl(write_mutex_);
   std::vector<std::shared_ptr<PendingSet>> sets;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (sync_) {
-      auto rest = sync_->flush();
-      enqueueLocked(rest);
+    std::lock_guard<std::mutex> el(enqueue_mutex_);
+    std::vector<FrameSet> rest;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (sync_) rest = sync_->flush();
     }
+    enqueueLocked(rest);
     std::lock_guard<std::mutex> q(queue_mutex_);
     for (auto& s : queue_) sets.push_back(std::move(s));
     queue_.clear();

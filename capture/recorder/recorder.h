@@ -91,7 +91,8 @@ class Recorder {
   void cameraTriggerLoop(size_t i);
   void assembleLoop();
   void writerLoop();
-  // Hands sets to the writer; called with mutex_ held so sets enter the queue in index order.
+  // Hands sets to the writer; called with enqueue_mutex_ held so sets enter the queue in index
+  // order (not mutex_: the encoder is never waited for under the sync's lock).
   void enqueueLocked(std::vector<FrameSet>& sets);
   void endTakeLocked(const std::string& status, const std::string& error);
   void writeSets(std::vector<std::shared_ptr<PendingSet>>& sets);
@@ -114,10 +115,12 @@ class Recorder {
   // Fixes set 0 at tick g (with mutex_ held and a take on).
   void fixFirstTickLocked(uint64_t g);
 
-  // Lock order: write_mutex_, mutex_, queue_mutex_, take_mutex_. Grab threads take only
-  // mutex_, the assembler mutex_ and queue_mutex_; only the writer holds write_mutex_ while it
-  // writes, and status() never takes it, so a slow disk holds up neither cameras nor clients.
+  // Lock order: write_mutex_, enqueue_mutex_, mutex_, queue_mutex_, take_mutex_. Grab and
+  // trigger threads take only mutex_, the assembler enqueue_mutex_ with mutex_ (to poll) and
+  // then queue_mutex_ and the encoder's; only the writer holds write_mutex_ while it writes,
+  // and status() never takes it, so a slow disk holds up neither cameras nor clients.
   mutable std::mutex write_mutex_;  // guards writer_ and the take state below it
+  std::mutex enqueue_mutex_;        // held while sets go from the sync to the write queue
   mutable std::mutex mutex_;        // guards sync_ and take_first_tick_
   std::unique_ptr<FrameSync> sync_;
   std::unique_ptr<TakeWriter> writer_;
