@@ -34,6 +34,8 @@ nlohmann::json toJson(const SkeletonStats& s) {
           {"broken_loops", s.graph.broken_loops},
           {"continued_limbs", s.graph.continued_limbs},
           {"sharpened_corners", s.graph.sharpened_corners},
+          {"pruned_extra_ends", s.graph.pruned_extra_ends},
+          {"fused", s.graph.fused},
           {"thin_ms", s.thin_ms},
           {"graph_ms", s.graph_ms}};
 }

@@ -54,6 +54,8 @@ struct SkeletonOptions {
     o.graph.sharpen_corners = false;
     o.graph.one_end_per_foot = false;
     o.graph.short_limb_ratio = 0;
+    o.graph.max_ends = 0;
+    o.graph.fused_below_ends = 0;
     o.performer_only = false;
     return o;
   }

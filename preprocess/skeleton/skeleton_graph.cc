@@ -346,6 +346,45 @@ bool breakThinnestCycle(Graph& g, GraphStats& stats) {
   return true;
 }
 
+// See GraphOptions::max_ends. Prunes the shortest spur, other than the one ending highest (the
+// head) and the two ending lowest (the feet), while the graph has more than max_ends ends; what
+// a prune leaves is simplified again. Returns the spurs pruned.
+int pruneExtraEnds(Graph& g, const GraphOptions& o, GraphStats& stats) {
+  int pruned = 0;
+  while (true) {
+    const auto deg = g.degrees();
+    std::vector<int> ends;
+    for (int n = 0; n < int(g.nodes.size()); ++n)
+      if (g.nodes[n].alive && deg[n] == 1) ends.push_back(n);
+    if (int(ends.size()) <= o.max_ends) break;
+    // Highest first, then lowest two; ties by index, so the order depends on the graph only.
+    std::sort(ends.begin(), ends.end(), [&](int a, int b) {
+      const float za = g.nodes[a].pos.z(), zb = g.nodes[b].pos.z();
+      return za != zb ? za > zb : a < b;
+    });
+    std::vector<uint8_t> kept(g.nodes.size(), 0);
+    kept[ends.front()] = 1;
+    kept[ends[ends.size() - 1]] = kept[ends[ends.size() - 2]] = 1;
+    int best = -1;
+    float best_len = std::numeric_limits<float>::infinity();
+    for (int i = 0; i < int(g.edges.size()); ++i) {
+      const GEdge& e = g.edges[i];
+      if (!e.alive || e.a == e.b || (deg[e.a] == 1) == (deg[e.b] == 1)) continue;
+      const int tip = deg[e.a] == 1 ? e.a : e.b, junction = tip == e.a ? e.b : e.a;
+      if (kept[tip] || deg[junction] < 3) continue;
+      const float len = g.length(e);
+      if (len < best_len) best = i, best_len = len;
+    }
+    if (best < 0) break;
+    GEdge& e = g.edges[best];
+    e.alive = false;
+    g.nodes[deg[e.a] == 1 ? e.a : e.b].alive = false;
+    ++pruned;
+    simplify(g, o, stats);
+  }
+  return pruned;
+}
+
 std::vector<Eigen::Vector3f> smooth(std::vector<Eigen::Vector3f> pts, int passes) {
   for (int p = 0; p < passes && pts.size() > 2; ++p) {
     std::vector<Eigen::Vector3f> next = pts;
@@ -643,6 +682,7 @@ Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, G
   simplify(g, options, stats);
   if (options.break_loops)
     while (breakThinnestCycle(g, stats)) simplify(g, options, stats);
+  if (options.max_ends > 0) stats.pruned_extra_ends = pruneExtraEnds(g, options, stats);
   if (options.continue_limbs)
     continueLimbs(g, field, options, float(thinned.skeleton.voxel_size), stats);
   if (options.sharpen_corners)
@@ -677,6 +717,8 @@ Skeleton buildSkeleton(const ThinResult& thinned, const GraphOptions& options, G
   stats.components = skeletonComponents(s);
   stats.loops = skeletonLoops(s);
   s.valid = !s.nodes.empty();
+  stats.fused = s.valid && stats.components == 1 && stats.loops == 0 &&
+                s.endpointCount() < options.fused_below_ends;
   if (out) *out = stats;
   return s;
 }

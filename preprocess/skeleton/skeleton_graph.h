@@ -70,6 +70,14 @@ struct GraphOptions {
   // ends at the part's tip (an ankle or a wrist: the foot's curve runs under the ankle-to-toe
   // line, and its corner would be under the heel).
   bool sharpen_corners = true;
+  // A human body has five ends (head, hands, feet). Where the tree still has more after the
+  // rules above (long hair, a ponytail, a bag, a skirt's hem), the shortest spur that does not
+  // end highest (the head) or lowest but one (the feet) is pruned, until max_ends are left.
+  // 0: off.
+  int max_ends = 5;
+  // A tree with fewer ends than this has a limb fused with the body (arms against the torso,
+  // legs joined by a skirt): GraphStats::fused is set. 0: never.
+  int fused_below_ends = 5;
   double corner_min_turn_deg = 60;
   double corner_span_ratio = 3.0;
   double corner_gap_ratio = 0.5;
@@ -81,6 +89,9 @@ struct GraphStats {
   int pruned_spurs = 0, merged_junctions = 0, dropped_loops = 0, broken_loops = 0;
   int continued_limbs = 0;  // limb parts continued through a fused region (continue_limbs)
   int sharpened_corners = 0;  // folded joints restored to their corner (sharpen_corners)
+  int pruned_extra_ends = 0;  // spurs pruned beyond the human's five ends (max_ends)
+  // One tree with fewer than fused_below_ends ends: limbs fused with the body in this frame.
+  bool fused = false;
   int components = 0;  // connected components of the final graph
   int loops = 0;       // independent cycles: parts - nodes + components
 };

@@ -54,6 +54,7 @@ sk::SkeletonOptions surveyOptions() {
   env("MUGEN_SKELETON_CORNER_TURN", o.graph.corner_min_turn_deg);
   if (std::getenv("MUGEN_SKELETON_NO_SHARPEN")) o.graph.sharpen_corners = false;
   if (std::getenv("MUGEN_SKELETON_FEET_FORK")) o.graph.one_end_per_foot = false;
+  if (const char* v = std::getenv("MUGEN_SKELETON_MAX_ENDS")) o.graph.max_ends = std::atoi(v);
   return o;
 }
 
@@ -81,6 +82,7 @@ void surveyClip(benchmark::State& state, const std::string& name, const std::str
   state.counters["frames_covered"] = c.frames_covered;
   state.counters["max_cm"] = 100 * c.max_distance;
   state.counters["ms_per_frame"] = c.thin_ms / frames;
+  state.counters["fused"] = c.fused;
 }
 
 }  // namespace

@@ -135,6 +135,7 @@ inline TruthGaps truthGaps(const Mesh& mesh, const std::vector<test::TruthJoint>
 struct ClipScore {
   std::string name;
   int frames = 0, human = 0;
+  int fused = 0;  // frames whose skeleton is flagged fused
   std::map<int, int> parts;  // part count -> frames
   int modal_parts = 0, modal_frames = 0;
   int stable_steps = 0;  // consecutive frame pairs with equal part counts
@@ -199,6 +200,7 @@ inline ClipScore scoreClip(const std::string& name, const std::string& clip_path
     ++c.frames;
     c.frame_scores.push_back(fs);
     c.human += fs.human_topology;
+    c.fused += stats.graph.fused;
     ++c.parts[fs.parts];
     if (last_parts >= 0) c.stable_steps += fs.parts == last_parts;
     last_parts = fs.parts;
@@ -213,9 +215,10 @@ inline ClipScore scoreClip(const std::string& name, const std::string& clip_path
       std::string cov;
       for (const auto& [bone, frac] : fs.coverage)
         if (frac < 0.8) cov += " " + bone + "=" + std::to_string(int(frac * 100)) + "%";
-      std::printf("  %s frame %u: %d parts, %d endpoints, max %.1f cm (bone to %s, %.0f %% along "
+      std::printf("  %s frame %u: %d parts, %d endpoints%s, max %.1f cm (bone to %s, %.0f %% along "
                   "its part);%s%s\n",
-                  name.c_str(), i, fs.parts, fs.endpoints, fs.max_distance * 100,
+                  name.c_str(), i, fs.parts, fs.endpoints, stats.graph.fused ? " (fused)" : "",
+                  fs.max_distance * 100,
                   fs.max_bone.c_str(), fs.max_along * 100, fs.why.c_str(), cov.c_str());
     }
   }
