@@ -54,8 +54,9 @@ nlohmann::json exportSkeletons(const ExportSkeletonOptions& o) {
     }
     char name[64];
     std::snprintf(name, sizeof name, "frame_%06d", i);
-    const nlohmann::json j =
+    nlohmann::json j =
         frameSkeletonJson(frame.skeleton, uint32_t(i), frame.source_frame, frame.timestamp);
+    if (o.recompute) j["fused"] = stats.graph.fused;
     writeJsonAtomic((fs::path(o.out) / (std::string(name) + ".skeleton.json")).string(), j);
     if (o.pictures)
       writeSkeletonPicture((fs::path(o.out) / (std::string(name) + ".png")).string(), frame.mesh,

@@ -44,25 +44,24 @@ void expectTheBodysEnds(const Skeleton& s) {
   }
 }
 
-// A ponytail hanging down the back from the back of the head, and a bag hanging from the hip:
-// both branches are long against the body's thickness where they join, so only the count of a
-// human's ends tells them from limbs.
-TEST(SkeletonExtraEnds, PonytailAndBagArePrunedToTheBodysFiveEnds) {
+// A coat's tail hanging behind the legs from the back of the hips to below the knees: a branch
+// longer than the short-limb rule's five radii of the hips, so only the count of a human's ends
+// tells it from a limb.
+TEST(SkeletonExtraEnds, ACoatsTailIsPrunedToTheBodysFiveEnds) {
   VoxelVolume v = test::mannequin(kVoxel);
-  capsule(v, {0, 0.09, 1.66}, {0, 0.17, 1.25}, 0.03);       // ponytail
-  capsule(v, {-0.14, 0.0, 1.05}, {-0.26, 0.12, 0.72}, 0.05);  // bag
+  capsule(v, {0, 0.10, 1.02}, {0, 0.24, 0.42}, 0.035);
   const ThinResult thinned = thinForSkeleton(v, {}, "synthetic");
   GraphOptions unpruned;
   unpruned.max_ends = 0;
   const Skeleton before = buildSkeleton(thinned, unpruned);
-  EXPECT_EQ(ends(before).size(), 7u) << "the ponytail and the bag do not both survive the rules";
+  EXPECT_EQ(ends(before).size(), 6u) << "the tail does not survive the other rules";
+  EXPECT_TRUE(endNear(before, {0, 0.24f, 0.42f}, 0.1f)) << "no end at the tail";
   GraphStats stats;
   const Skeleton after = buildSkeleton(thinned, GraphOptions{}, &stats);
   expectTheBodysEnds(after);
-  EXPECT_EQ(stats.pruned_extra_ends, 2);
+  EXPECT_EQ(stats.pruned_extra_ends, 1);
   EXPECT_FALSE(stats.fused);
-  EXPECT_FALSE(endNear(after, {0, 0.17f, 1.25f}, 0.1f)) << "the ponytail survived";
-  EXPECT_FALSE(endNear(after, {-0.26f, 0.12f, 0.72f}, 0.1f)) << "the bag survived";
+  EXPECT_FALSE(endNear(after, {0, 0.24f, 0.42f}, 0.1f)) << "the tail survived";
 }
 
 // Whether the frame is flagged fused with `options`.
@@ -101,12 +100,14 @@ TEST(SkeletonExtraEnds, LegsJoinedByALongSkirtAreFlaggedFused) {
 TEST(SkeletonExtraEnds, ArmsFusedWithTheTorsoAreFlaggedFused) {
   const Eigen::Vector3d lo(-0.45, -0.4, 0.0);
   VoxelVolume v(91, 81, 186, kVoxel, lo);
-  capsule(v, {0, 0, 0.95}, {0, 0, 1.35}, 0.14);  // trunk
-  capsule(v, {0, 0, 1.42}, {0, 0, 1.56}, 0.05);  // neck
-  capsule(v, {0, 0, 1.62}, {0, 0, 1.70}, 0.09);  // head
+  capsule(v, {0, 0, 0.95}, {0, 0, 1.35}, 0.14);     // trunk
+  capsule(v, {0, 0, 1.42}, {0, 0, 1.56}, 0.05);     // neck
+  capsule(v, {0, 0, 1.62}, {0, 0, 1.70}, 0.09);     // head
+  capsule(v, {-0.2, 0, 1.42}, {0.2, 0, 1.42}, 0.06);  // shoulders
   for (double side : {-1.0, 1.0}) {
-    capsule(v, {side * 0.2, 0, 1.42}, {side * 0.31, 0, 0.85}, 0.05);     // arm
-    capsule(v, {side * 0.09, 0, 0.95}, {side * 0.16, 0, 0.08}, 0.07);  // leg
+    capsule(v, {side * 0.2, 0, 1.42}, {side * 0.26, 0, 1.15}, 0.05);  // upper arm
+    capsule(v, {side * 0.26, 0, 1.15}, {side * 0.31, 0, 0.85}, 0.04);  // forearm
+    capsule(v, {side * 0.09, 0, 0.95}, {side * 0.09, 0, 0.08}, 0.07);  // leg
   }
   EXPECT_EQ(ends(skeletonFromVolume(v, {}, nullptr, "synthetic")).size(), 5u);
   EXPECT_FALSE(fused(v));

@@ -51,6 +51,8 @@ TEST(SkeletonCommand, RecomputesAndWritesJsonAndPictures) {
     const auto j = readJsonFile(dir.str("out/frame_00000" + std::to_string(i) + ".skeleton.json"));
     EXPECT_EQ(j.at("endpoints"), 5);
     EXPECT_EQ(j.at("components"), 1);
+    EXPECT_EQ(j.at("fused"), false);  // the mannequin's five ends
+    EXPECT_EQ(report.at("frames")[i].at("fused"), false);
     const Skeleton s = skeletonFromJson(j.at("skeleton"), "exported");
     EXPECT_EQ(int(s.parts.size()), j.at("parts").get<int>());
     const cv::Mat png = cv::imread(dir.str("out/frame_00000" + std::to_string(i) + ".png"));

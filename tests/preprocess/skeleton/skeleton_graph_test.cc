@@ -379,6 +379,7 @@ TEST(SkeletonGraph, ShortSpurEndingLowIsPrunedTheHeadKept) {
   const ThinResult thinned = thinForSkeleton(v, {}, "synthetic");
   GraphOptions length_only;
   length_only.short_limb_ratio = 0;
+  length_only.max_ends = 0;  // which would prune the flap too, as the sixth end
   const Skeleton before = buildSkeleton(thinned, length_only);
   const Skeleton after = buildSkeleton(thinned, GraphOptions{});
   expectConsistent(after);

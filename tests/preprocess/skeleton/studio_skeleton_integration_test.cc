@@ -275,5 +275,30 @@ TEST(SkeletonStudioIntegration, SquattingThighsNeedCamerasAtKneeHeight) {
       << "the knee-height cameras cover a thigh less";
 }
 
+// A seeded performer in a skirt (seed 20 of the cast, docs/actors.md: long hair, bare legs
+// below the hem), standing idle, through rig-studio8 at 1 cm: the skirt joins the legs in the
+// hull and the frame is flagged fused; the demo actor's frame at the same time is not.
+TEST(SkeletonStudioIntegration, SkirtJoiningTheLegsIsFlaggedFused) {
+  if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
+  mugen::test::TempDir dir;
+  for (const std::string actor : {"builtin:seed=20", "builtin"}) {
+    const std::string name = actor == "builtin" ? "demo" : "skirt";
+    recordAndReconstruct(dir, name, "--actor " + actor + " --motion idle --start 1.0", 1, 1.0,
+                         0.01);
+    if (HasFatalFailure()) return;
+    const ClipScore c = scoreClip(name, dir.str("clips/" + name + ".clip"),
+                                  dir.str("takes/" + name), SkeletonOptions{}, true);
+    print(c);
+    ASSERT_EQ(c.frames, 1);
+    if (name == "skirt") {
+      EXPECT_LT(c.frame_scores[0].endpoints, 5) << "the skirt's legs are apart in the hull";
+      EXPECT_EQ(c.fused, 1) << "the skirt's frame is not flagged";
+    } else {
+      EXPECT_EQ(c.human, 1);
+      EXPECT_EQ(c.fused, 0) << "the demo actor's frame is flagged";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace mugen::skeleton
