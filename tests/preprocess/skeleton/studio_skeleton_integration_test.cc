@@ -276,9 +276,10 @@ TEST(SkeletonStudioIntegration, SquattingThighsNeedCamerasAtKneeHeight) {
 }
 
 // A seeded performer in a skirt (seed 20 of the cast, docs/actors.md: long hair, bare legs
-// below the hem), standing idle, through rig-studio8 at 1 cm: the skirt joins the legs in the
-// hull and the frame is flagged fused; the demo actor's frame at the same time is not.
-TEST(SkeletonStudioIntegration, SkirtJoiningTheLegsIsFlaggedFused) {
+// below the hem), standing idle, through rig-studio8 at 1 cm: the hull joins the thighs inside
+// the skirt and a hanging arm with the body (measured: four ends, both thighs and the right arm
+// covered 0 %), and the frame is flagged fused; the demo actor's frame at the same time is not.
+TEST(SkeletonStudioIntegration, SkirtedPerformersFusedFrameIsFlagged) {
   if (!haveStudio()) GTEST_SKIP() << "no virtual studio recorder in this build: " << captureBin();
   mugen::test::TempDir dir;
   for (const std::string actor : {"builtin:seed=20", "builtin"}) {
@@ -291,7 +292,7 @@ TEST(SkeletonStudioIntegration, SkirtJoiningTheLegsIsFlaggedFused) {
     print(c);
     ASSERT_EQ(c.frames, 1);
     if (name == "skirt") {
-      EXPECT_LT(c.frame_scores[0].endpoints, 5) << "the skirt's legs are apart in the hull";
+      EXPECT_LT(c.frame_scores[0].endpoints, 5) << "the frame has the human's five ends";
       EXPECT_EQ(c.fused, 1) << "the skirt's frame is not flagged";
     } else {
       EXPECT_EQ(c.human, 1);
