@@ -71,7 +71,7 @@ struct GraphOptions {
   // line, and its corner would be under the heel).
   bool sharpen_corners = true;
   // A human body has five ends (head, hands, feet). Where the tree still has more after the
-  // rules above (long hair, a ponytail, a bag, a skirt's hem), the shortest spur that does not
+  // rules above (a coat's tail, a bag on a long strap, a hem), the shortest spur that does not
   // end highest (the head) or lowest but one (the feet) is pruned, until max_ends are left.
   // 0: off.
   int max_ends = 5;
