@@ -61,6 +61,41 @@ cv::Mat disc(int radius) {
   return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
 }
 
+// The plate test for every pixel of the (blurred) image against the (blurred) plate. Most
+// pixels are the plate within noise: an exact integer test of the squared byte difference, which
+// vectorises, settles those well below the noise floor, and only the rest take the float test
+// (so the mask is that of the float test everywhere).
+void compareWithPlate(const cv::Mat& imgf, const cv::Mat& bgf, const SegmentParams& p, Mask* mask) {
+  const float noise = static_cast<float>(p.noise_floor);
+  // Float rounding moves the scaled squared difference by far less than 0.1 % near the floor.
+  const int32_t settled =
+      static_cast<int32_t>(std::floor(double(noise * noise) * 255.0 * 255.0 * 0.999)) - 1;
+  constexpr float kScale = 1.0f / 255.0f;
+  std::vector<int32_t> diff(static_cast<size_t>(mask->width));
+  for (int y = 0; y < mask->height; ++y) {
+    const uint8_t* a = imgf.ptr<uint8_t>(y);
+    const uint8_t* b = bgf.ptr<uint8_t>(y);
+    uint8_t* out = mask->data.data() + static_cast<size_t>(y) * mask->width;
+    int32_t* d = diff.data();
+    for (int x = 0; x < mask->width; ++x) {
+      const int32_t d0 = int32_t(a[3 * x]) - b[3 * x], d1 = int32_t(a[3 * x + 1]) - b[3 * x + 1],
+                    d2 = int32_t(a[3 * x + 2]) - b[3 * x + 2];
+      d[x] = d0 * d0 + d1 * d1 + d2 * d2;
+    }
+    for (int x = 0; x < mask->width; ++x) {
+      if (d[x] <= settled) {
+        out[x] = 0;
+        continue;
+      }
+      const uint8_t* ax = a + 3 * x;
+      const uint8_t* bx = b + 3 * x;
+      const float I[3] = {ax[0] * kScale, ax[1] * kScale, ax[2] * kScale};
+      const float B[3] = {bx[0] * kScale, bx[1] * kScale, bx[2] * kScale};
+      out[x] = differsFromPlate(I, B, p) ? 255 : 0;
+    }
+  }
+}
+
 }  // namespace
 
 size_t Mask::count() const {
@@ -250,17 +285,7 @@ Mask segment(const Image& image, const Image* plate, const SegmentParams& p,
       imgf = img;
       bgf = bg;
     }
-    constexpr float kScale = 1.0f / 255.0f;
-    for (int y = 0; y < image.height; ++y) {
-      const uint8_t* a = imgf.ptr<uint8_t>(y);
-      const uint8_t* b = bgf.ptr<uint8_t>(y);
-      uint8_t* out = mask.data.data() + static_cast<size_t>(y) * image.width;
-      for (int x = 0; x < image.width; ++x, a += 3, b += 3) {
-        const float I[3] = {a[0] * kScale, a[1] * kScale, a[2] * kScale};
-        const float B[3] = {b[0] * kScale, b[1] * kScale, b[2] * kScale};
-        out[x] = differsFromPlate(I, B, p) ? 255 : 0;
-      }
-    }
+    compareWithPlate(imgf, bgf, p, &mask);
   }
   cleanMask(&mask, p, stats);
   return mask;

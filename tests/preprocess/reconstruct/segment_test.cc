@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -152,6 +154,46 @@ TEST(Segment, ThresholdMethodAndMorphology) {
   EXPECT_TRUE(m.at(50, 50)) << "closing fills the hole";
   EXPECT_FALSE(m.at(10, 10));
   EXPECT_NEAR(static_cast<double>(m.count()), 1600.0, 40.0);
+}
+
+// The whole-image segmentation gives, pixel by pixel, what the per-pixel test says: also for
+// differences right at the noise floor, where a shortcut in integers could disagree with it.
+TEST(Segment, ImageMaskIsThePixelTestEverywhere) {
+  const int w = 256, h = 200;
+  Image plate = solid(w, h, 0, 0, 0), img = plate;
+  uint32_t state = 12345;
+  auto next = [&] { return state = state * 1664525u + 1013904223u, state >> 24; };
+  for (size_t i = 0; i < plate.data.size(); i += 3) {
+    for (int k = 0; k < 3; ++k) plate.data[i + k] = static_cast<uint8_t>(next());
+    // Mostly small differences (squared sums around the 0.04 floor: about 104 in bytes), some
+    // of any size.
+    const bool small = next() < 220;
+    for (int k = 0; k < 3; ++k) {
+      const int d = small ? static_cast<int>(next() % 15) - 7 : static_cast<int>(next()) - 128;
+      img.data[i + k] = static_cast<uint8_t>(std::clamp(plate.data[i + k] + d, 0, 255));
+    }
+  }
+  for (double noise : {0.04, 0.0, 0.1}) {
+    SegmentParams p;
+    p.blur_px = 0;
+    p.morphology.clear();
+    p.min_component_px = 0;
+    p.noise_floor = noise;
+    const Mask m = segment(img, &plate, p, "t");
+    size_t fg = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const uint8_t* a = &img.data[(static_cast<size_t>(y) * w + x) * 3];
+        const uint8_t* b = &plate.data[(static_cast<size_t>(y) * w + x) * 3];
+        const float s = 1.0f / 255.0f;  // as the segmentation scales bytes
+        const float I[3] = {a[0] * s, a[1] * s, a[2] * s};
+        const float B[3] = {b[0] * s, b[1] * s, b[2] * s};
+        ASSERT_EQ(m.at(x, y), differsFromPlate(I, B, p)) << "pixel " << x << "," << y << " noise " << noise;
+        fg += m.at(x, y);
+      }
+    EXPECT_GT(fg, 1000u);
+    EXPECT_LT(fg, static_cast<size_t>(w) * h);
+  }
 }
 
 TEST(Segment, MaskPngRoundTrip) {
