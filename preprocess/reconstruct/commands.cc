@@ -6,7 +6,10 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <signal.h>
 #include <unistd.h>
+
+#include <atomic>
 
 #include "core/cli.h"
 #include <Eigen/Geometry>  // core/mesh.h needs AlignedBox3f
@@ -25,6 +28,10 @@
 
 namespace mugen::reconstruct {
 namespace {
+
+// SIGINT / SIGTERM to a follower: stop, report how far it got.
+std::atomic<bool> g_follow_stop{false};
+void onFollowSignal(int) { g_follow_stop = true; }
 
 // CLI11 callbacks cannot return a status: errors are printed the house way and the exit code
 // travels out as a RuntimeError, which CLI11 passes on silently.
@@ -120,9 +127,20 @@ void addReconstructCommand(CLI::App& app) {
       if (args->chunk) std::filesystem::remove(cluster::manifestPath(args->out));
       MUGEN_CHECK(!(args->follow && (args->chunk || !args->masks.empty())), "--follow",
                   "cannot be combined with --chunk or --masks");
-      const nlohmann::json report =
-          args->follow ? followTake(opt, config, skeletonHook()) : reconstructTake(opt, config, skeletonHook());
+      FollowOptions follow;
+      if (args->follow) {
+        follow.stop = &g_follow_stop;
+        ::signal(SIGINT, onFollowSignal);
+        ::signal(SIGTERM, onFollowSignal);
+      }
+      const nlohmann::json report = args->follow ? followTake(opt, config, skeletonHook(), follow)
+                                                 : reconstructTake(opt, config, skeletonHook());
       writeReport(args->report, report);
+      if (args->follow && report["follow"].value("stopped", false))
+        throw Error(args->take, fmt::format("--follow stopped by a signal with {} frame sets reconstructed, {} behind the "
+                                            "recording; no clip written",
+                                            report["follow"]["frames_reconstructed"].get<uint32_t>(),
+                                            report["follow"]["behind_when_stopped_frames"].get<uint32_t>()));
       if (args->chunk) {
         const uint32_t take_frames = TakeReader(args->take).frameCount();
         cluster::writeManifest(args->out, cluster::manifestFromReport(report, args->take, take_frames, opt.first_frame,

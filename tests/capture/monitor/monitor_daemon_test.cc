@@ -5,7 +5,8 @@
 // the take must lose nothing.
 // Environment (tools/monitor-bench.sh runs the bar's size): MUGEN_MONITOR_CAMERAS (4),
 // MUGEN_MONITOR_WIDTH / _HEIGHT (640x480), MUGEN_MONITOR_SECONDS (4), MUGEN_MONITOR_VOXEL (0.02),
-// MUGEN_MONITOR_RATE (15), MUGEN_MONITOR_PNG_EVERY (10), MUGEN_MONITOR_FOLLOW (below).
+// MUGEN_MONITOR_RATE (15), MUGEN_MONITOR_PNG_EVERY (10), MUGEN_MONITOR_FOLLOW (below), and
+// MUGEN_MONITOR_BIN_DIR (programs from another build tree, to measure a baseline side by side).
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -90,9 +91,14 @@ double envDouble(const char* name, double fallback) {
   return v ? std::atof(v) : fallback;
 }
 
+std::string programDir() {
+  const char* v = std::getenv("MUGEN_MONITOR_BIN_DIR");
+  return v ? v : test::binDir();
+}
+
 // With MUGEN_MONITOR_FOLLOW=VOXEL (tools/follow-bench.sh): `mugen-preprocess reconstruct
 // --follow` reconstructs the take as it is recorded; waits for it after the take's end (at most
-// MUGEN_MONITOR_FOLLOW_WAIT s, 900) and prints its follow report.
+// MUGEN_MONITOR_FOLLOW_WAIT s, 900; then stops it with SIGTERM) and prints its follow report.
 struct Follower {
   std::unique_ptr<Child> child;
   std::string report;
@@ -103,7 +109,7 @@ struct Follower {
     // A camera may miss the take's first set (docs/capture.md): such frames are skipped.
     writeJsonAtomic(dir + "/reconstruct.json", {{"on_error", "skip"}});
     child = std::make_unique<Child>(Child{-1, dir + "/follow.log"});
-    child->pid = spawn({test::binDir() + "/preprocess/mugen-preprocess", "reconstruct", take, "--follow", "--out",
+    child->pid = spawn({programDir() + "/preprocess/mugen-preprocess", "reconstruct", take, "--follow", "--out",
                         dir + "/follow.clip", "--voxel-size", voxel, "--config", dir + "/reconstruct.json",
                         "--report", report},
                        child->log);
@@ -115,11 +121,18 @@ struct Follower {
     for (double t = 0; t < wait && ::waitpid(child->pid, &st, WNOHANG) == 0; t += 0.5)
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     if (::waitpid(child->pid, &st, WNOHANG) == 0) {
-      std::cout << "follower still running after " << wait << " s: " << readFileText(child->log) << "\n";
-      return;  // Child kills it
+      // Told to stop, it finishes the frames in flight and reports how far it got (exit 1).
+      std::cout << "follower still running after " << wait << " s: stopping it\n";
+      ::kill(child->pid, SIGTERM);
+      for (double t = 0; t < 120 && ::waitpid(child->pid, &st, WNOHANG) == 0; t += 0.5)
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      if (::waitpid(child->pid, &st, WNOHANG) == 0) return;  // Child kills it
+      child->pid = -1;
+      EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 1) << readFileText(child->log);
+    } else {
+      child->pid = -1;
+      EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << readFileText(child->log);
     }
-    child->pid = -1;
-    EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << readFileText(child->log);
     if (fs::exists(report)) std::cout << "follow: " << nlohmann::json::parse(readFileText(report))["follow"].dump() << "\n";
   }
 };
@@ -148,7 +161,7 @@ TEST(CaptureMonitor, HeadlessBesideATakeShowsTilesAndTheHullAndTheTakeLosesNothi
   studio["rig"] = tmp.str("rig.json");
   for (int i = 0; i < cams; ++i) studio["cameras"][i]["name"] = scene.rig.cameras[i].name;
   writeJsonAtomic(tmp.str("studio.json"), studio);
-  const std::string bin = test::binDir() + "/capture/mugen-capture";
+  const std::string bin = programDir() + "/capture/mugen-capture";
   Child daemon{spawn({bin, "serve", "--config", tmp.str("studio.json")}, tmp.str("daemon.log")), tmp.str("daemon.log")};
   for (int i = 0; i < 300 && !fs::exists(sock); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_TRUE(fs::exists(sock));
