@@ -67,26 +67,39 @@ void reduceToRgb(const uint8_t* data, int img_width, int img_height, PixelFormat
   *height = h;
   rgb->assign(static_cast<size_t>(w) * h * 3, 0);
   const uint8_t* d = data;
-  if (img.format == PixelFormat::kMono8 || img.format == PixelFormat::kRgb8) {
+  if ((img.format == PixelFormat::kMono8 || img.format == PixelFormat::kRgb8) && s <= 256) {
     // The common case, row sums first: a frame reduces in one pass over its bytes.
     const int ch = img.format == PixelFormat::kRgb8 ? 3 : 1;
     const int wide = w * s * ch;  // the columns the reduced image covers
-    std::vector<uint32_t> col(static_cast<size_t>(wide)), acc(static_cast<size_t>(w) * ch);
+    // Column sums of s rows fit 16 bits (s <= 256), eight to an SSE register.
+    std::vector<uint16_t> col(static_cast<size_t>(wide));
+    // Dividing by s^2 as a multiply: floor(x * m / 2^32) = floor(x / n) while x * (m n - 2^32)
+    // < 2^32, which holds for every block sum (at most 255 n) while n < 4104.
+    const uint32_t n = static_cast<uint32_t>(s * s);
+    const uint64_t m = ((uint64_t{1} << 32) + n - 1) / n;
+    auto mean = [&](uint32_t x) { return static_cast<uint8_t>(n < 4096 ? (x * m) >> 32 : x / n); };
     for (int v = 0; v < h; ++v) {
       // Column sums over the block's rows (vectorizes), then sums over each block's columns.
       std::fill(col.begin(), col.end(), 0);
       for (int yy = v * s; yy < v * s + s; ++yy) {
         const uint8_t* row = d + static_cast<size_t>(yy) * img.width * ch;
-        for (int x = 0; x < wide; ++x) col[x] += row[x];
+        for (int x = 0; x < wide; ++x) col[x] = static_cast<uint16_t>(col[x] + row[x]);
       }
-      std::fill(acc.begin(), acc.end(), 0);
-      for (int u = 0; u < w; ++u)
-        for (int k = 0; k < s; ++k)
-          for (int c = 0; c < ch; ++c) acc[static_cast<size_t>(u) * ch + c] += col[(u * s + k) * ch + c];
       uint8_t* o = rgb->data() + static_cast<size_t>(v) * w * 3;
-      const uint32_t n = static_cast<uint32_t>(s * s);
-      for (int u = 0; u < w; ++u)
-        for (int c = 0; c < 3; ++c) o[3 * u + c] = static_cast<uint8_t>(acc[static_cast<size_t>(u) * ch + (ch == 3 ? c : 0)] / n);
+      if (ch == 1) {
+        for (int u = 0; u < w; ++u) {
+          uint32_t sum = 0;
+          for (int k = 0; k < s; ++k) sum += col[u * s + k];
+          o[3 * u] = o[3 * u + 1] = o[3 * u + 2] = mean(sum);
+        }
+      } else {
+        for (int u = 0; u < w; ++u)
+          for (int c = 0; c < 3; ++c) {
+            uint32_t sum = 0;
+            for (int k = 0; k < s; ++k) sum += col[(u * s + k) * 3 + c];
+            o[3 * u + c] = mean(sum);
+          }
+      }
     }
     return;
   }

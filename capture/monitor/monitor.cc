@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -142,13 +143,14 @@ bool Monitor::readFrames() {
   fresh_.resize(views_.size());  // buffers kept from update to update
   reduced_.resize(views_.size());
   has_fresh_.assign(views_.size(), 0);
-  bool any = false;
-  for (size_t i = 0; i < views_.size(); ++i) {
+  // Cameras in parallel: on a loaded host the monitor's threads each get their share of the
+  // processors, where one thread got one share; each camera's work is its own.
+  tbb::parallel_for(size_t{0}, views_.size(), [&](size_t i) {
     CameraView& v = views_[i];
     // Exposure and focus change slowly: the whole frame is copied out for them on every tenth
     // frame the monitor takes; otherwise it is reduced in place in the feed.
     if (v.frames_seen % 10 == 0) {
-      if (!feed_.latest(i, counts_[i], &fresh_[i])) continue;
+      if (!feed_.latest(i, counts_[i], &fresh_[i])) return;
       counts_[i] = fresh_[i].frame_count;
       has_fresh_[i] = 2;
     } else {
@@ -157,13 +159,12 @@ bool Monitor::readFrames() {
         reduceToRgb(d, w, h, f, v.scale, &r.width, &r.height, &r.rgb);
         r.count = n;
       });
-      if (!whole || r.count <= counts_[i]) continue;
+      if (!whole || r.count <= counts_[i]) return;
       counts_[i] = r.count;
       has_fresh_[i] = 1;
     }
-    any = true;
-  }
-  return any;
+  }, tbb::simple_partitioner());
+  return std::any_of(has_fresh_.begin(), has_fresh_.end(), [](char c) { return c != 0; });
 }
 
 void Monitor::refreshPlatesAndStatus(double now) {
@@ -201,11 +202,10 @@ void Monitor::refreshPlatesAndStatus(double now) {
 
 void Monitor::update(double elapsed) {
   Stopwatch sw;
-  // One camera after another: a few hundred microseconds each, and a parallel loop on a busy
-  // host waits for whichever of its threads the scheduler has put aside.
-  for (size_t i = 0; i < views_.size(); ++i) {
+  // Cameras in parallel, as in readFrames.
+  tbb::parallel_for(size_t{0}, views_.size(), [&](size_t i) {
     CameraView& v = views_[i];
-    if (!has_fresh_[i]) continue;
+    if (!has_fresh_[i]) return;
     const bool measure = has_fresh_[i] == 2;
     if (measure) {
       updateView(fresh_[i].image, o_.thresholds, &v, true);
@@ -222,7 +222,7 @@ void Monitor::update(double elapsed) {
     if (measure) v.image_warnings = v.warnings;
     v.warnings = v.image_warnings;
     for (const auto& w : status_warnings_[i]) v.warnings.push_back(w);
-  }
+  }, tbb::simple_partitioner());
   views_s_ += sw.seconds();
   Stopwatch sc;
   std::vector<const uint8_t*> masks(views_.size(), nullptr), colours(views_.size(), nullptr);

@@ -105,3 +105,33 @@ TEST(MonitorHull, SphereIsCarvedAroundItsVolumeAndDrawn) {
   EXPECT_EQ(view.width, 4 * 260 + 4 + 320 + 4);
   EXPECT_GE(view.height, 320);
 }
+
+// The tiles' reduction is the floor of each block's mean, channel by channel, for every scale
+// the monitor picks (random pixels, so no pattern hides an off-by-one).
+TEST(MonitorView, ReductionIsTheBlockMeanOfEveryChannel) {
+  uint32_t seed = 12345;
+  auto next = [&] { return static_cast<uint8_t>((seed = seed * 1664525u + 1013904223u) >> 24); };
+  for (const PixelFormat f : {PixelFormat::kMono8, PixelFormat::kRgb8})
+    for (const int s : {1, 2, 4, 6, 16}) {
+      Image img;
+      img.width = 103, img.height = 77, img.format = f;
+      img.data.resize(img.expectedSize());
+      for (auto& b : img.data) b = next();
+      if (s == 16) std::fill(img.data.begin(), img.data.end(), 255);  // the largest sums
+      int w = 0, h = 0;
+      std::vector<uint8_t> rgb;
+      reduceToRgb(img, s, &w, &h, &rgb);
+      ASSERT_EQ(w, img.width / s);
+      ASSERT_EQ(h, img.height / s);
+      const int ch = f == PixelFormat::kRgb8 ? 3 : 1;
+      for (int v = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u)
+          for (int c = 0; c < 3; ++c) {
+            uint32_t sum = 0;
+            for (int y = v * s; y < v * s + s; ++y)
+              for (int x = u * s; x < u * s + s; ++x) sum += img.data[(static_cast<size_t>(y) * img.width + x) * ch + (ch == 3 ? c : 0)];
+            ASSERT_EQ(rgb[(static_cast<size_t>(v) * w + u) * 3 + c], sum / (s * s))
+                << "format " << static_cast<int>(f) << ", scale " << s << ", pixel " << u << "," << v << ", channel " << c;
+          }
+    }
+}
