@@ -156,7 +156,7 @@ class SetSource {
   std::shared_ptr<const TakeReader> view_;
   uint32_t view_sets_ = 0;
   int open_failures_ = 0;
-  double last_log_ = nowS();
+  double last_log_ = nowS(), last_look_ = 0;
 };
 
 void SetSource::note(bool recording, uint32_t available) {
@@ -185,12 +185,19 @@ std::shared_ptr<const TakeReader> SetSource::waitFor(uint32_t frame) {
       stopped = true;
       return nullptr;
     }
-    if (view_ && frame < view_sets_) return view_;
+    // Behind the recording the view still holds the set; the take is looked at anyway every
+    // poll, so how far behind it is (and its end) is known when it happens.
+    const bool look = nowS() - last_look_ >= follow_.poll_s;
+    if (view_ && frame < view_sets_ && !look) return view_;
+    if (look && last_look_ > 0)
+      MUGEN_CHECK(growing_.poll(&info_), opt_.take_dir, "take.json disappeared while following the take");
+    last_look_ = nowS();
     const bool recording = info_.at("status").get<std::string>() == "recording";
     // A finished take's count is take.json's; a growing one's, the whole index entries.
     const uint32_t available =
         recording ? growing_.committed(info_.at("cameras").size()) : info_.at("frame_count").get<uint32_t>();
     note(recording, available);
+    if (view_ && frame < view_sets_) return view_;
     if (frame < available) {
       try {
         view_ = growing_.open(info_, available);

@@ -128,7 +128,9 @@ struct Follower {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));
       if (::waitpid(child->pid, &st, WNOHANG) == 0) return;  // Child kills it
       child->pid = -1;
-      EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 1) << readFileText(child->log);
+      const std::string log = readFileText(child->log);
+      std::cout << "follower's log, its end: " << log.substr(log.size() - std::min<size_t>(log.size(), 600)) << "\n";
+      EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 1) << log;
     } else {
       child->pid = -1;
       EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << readFileText(child->log);
