@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <thread>
 
 #include "core/clip.h"
@@ -129,6 +131,60 @@ TEST(Follow, GrowingTakeEndsAsTheClipOfThePlainReconstruct) {
     EXPECT_EQ(fa.skeleton.valid, fb.skeleton.valid);
   }
   // The follower's snapshot folder is gone.
+  for (const auto& e : std::filesystem::directory_iterator(dir.str()))
+    EXPECT_EQ(e.path().filename().string().find(".follow-"), std::string::npos) << e.path();
+}
+
+// Told to stop while the take is still being recorded, the follower finishes what it has in
+// flight, writes no clip, leaves no snapshot behind, and reports how far it got.
+TEST(Follow, StoppedFollowerReportsHowFarItGotAndWritesNoClip) {
+  test::TempDir dir;
+  const BallTake scene;
+  ReconstructConfig config;
+  config.carve.voxel_size = 0.02;
+  std::atomic<bool> stop{false}, recorded{false};
+  std::thread recorder([&] {
+    TakeWriter w(dir.str("take"), scene.rig, scene.info());
+    for (size_t c = 0; c < scene.plates.size(); ++c) w.writeBackground(c, scene.plates[c]);
+    for (int f = 0; f < 4; ++f) w.writeSet(static_cast<uint32_t>(f), f / 10.0, scene.set(f));
+    recorded = true;
+    while (!stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // still recording
+    w.finish();
+  });
+  std::thread stopper([&] {
+    while (!recorded) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    stop = true;
+  });
+  FollowOptions fo;
+  fo.poll_s = 0.05;
+  fo.nice = 0;
+  fo.stop = &stop;
+  nlohmann::json r;
+  try {
+    r = followTake(options(dir.str("take"), dir.str("out.clip")), config, nullptr, fo);
+  } catch (...) {
+    stop = true;
+    stopper.join();
+    recorder.join();
+    throw;
+  }
+  stopper.join();
+  recorder.join();
+  const auto& f = r["follow"];
+  EXPECT_TRUE(f["stopped"].get<bool>()) << f.dump();
+  EXPECT_EQ(f["take_status"], "recording") << f.dump();
+  // It had 4 sets; what it had not reconstructed when it stopped, it was behind by.
+  const int done = f["frames_reconstructed"].get<int>();
+  EXPECT_LE(done, 4) << f.dump();
+  EXPECT_EQ(f["behind_when_stopped_frames"].get<int>(), 4 - done) << f.dump();
+  if (done > 0) {
+    EXPECT_GT(f["core_s_per_set"].get<double>(), 0) << f.dump();
+  }
+  EXPECT_NEAR(f["cores_to_keep_up"].get<double>(), 10 * f["core_s_per_set"].get<double>(), 1e-9) << f.dump();
+  EXPECT_TRUE(f["clip_complete_after_take_end_s"].is_null()) << f.dump();
+  EXPECT_EQ(r["frames_written"].get<int>(), 0);
+  EXPECT_FALSE(std::filesystem::exists(dir.str("out.clip")));
   for (const auto& e : std::filesystem::directory_iterator(dir.str()))
     EXPECT_EQ(e.path().filename().string().find(".follow-"), std::string::npos) << e.path();
 }
