@@ -2,7 +2,9 @@
 # The --follow bar: 8 fake GigE cameras at 1024x768, 30 fps, a 60 s take by the daemon while
 # `mugen-preprocess reconstruct --follow` reconstructs it (1 cm voxels by default); prints how far
 # behind the follower was at the take's end and when the clip was complete. The monitor runs
-# beside it at 2 updates a second. Needs mugen-preprocess built.
+# beside it at 2 updates a second. Needs mugen-preprocess built. MUGEN_MONITOR_FOLLOW_WAIT (900 s):
+# how long after the take's end the follower may take before it is stopped (it then reports how
+# far it got); MUGEN_MONITOR_BIN_DIR runs another build's programs (a baseline).
 # Usage: tools/follow-bench.sh [BUILD_DIR] [VOXEL_M]
 set -e
 BUILD=${1:-build}

@@ -2,6 +2,7 @@
 # The monitor's bar: 8 fake GigE cameras at 1024x768, 30 fps, a 60 s take by the daemon, the
 # monitor headless at 2 cm beside it. Prints the take's sets, drops and the monitor's hull
 # update rate (CaptureMonitor test at full size; docs/capture.md, "The monitor").
+# MUGEN_MONITOR_BIN_DIR=OTHER_BUILD runs that build's programs instead (a baseline side by side).
 # Usage: tools/monitor-bench.sh [BUILD_DIR] [RATE]
 set -e
 BUILD=${1:-build}
