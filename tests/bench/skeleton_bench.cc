@@ -25,24 +25,15 @@
 
 #include "preprocess/skeleton/skeleton_from_volume.h"
 #include "preprocess/skeleton/topology.h"
+#include "tests/bench/cpu_time.h"
 #include "tests/preprocess/skeleton/shapes.h"
 
 namespace sk = mugen::skeleton;
 
 namespace {
 
-// Processor time of the whole process (all threads): the comparison stays fair on a loaded
-// machine, where wall-clock times of two programs run minutes apart are not comparable.
-double processCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-double wallMs() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+using mugen::bench::processCpuMs;
+using mugen::bench::wallMs;
 
 struct SkimageResult {
   double ms = -1;       // processor time of the call

@@ -16,16 +16,13 @@
 #include "capture/studio/renderer.h"
 #include "capture/studio/rig_builder.h"
 #include "core/rig.h"
+#include "tests/bench/cpu_time.h"
 
 namespace studio = mugen::studio;
 
 namespace {
 
-double processCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+using mugen::bench::processCpuMs;
 
 struct Scene {
   std::unique_ptr<studio::Actor> actor;

@@ -29,12 +29,10 @@ inline int envInt(const char* name, int fallback) {
   return v ? std::atoi(v) : fallback;
 }
 
-// Processor seconds (user + system) process `pid` has used so far; 0 once it is gone.
-inline double cpuSeconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string s((std::istreambuf_iterator<char>(in)), {});
-  if (s.empty()) return 0;
-  std::istringstream rest(s.substr(s.rfind(')') + 2));  // fields after the command name
+// Processor seconds (user + system) in a /proc stat line's fields after the command name
+// (field 3 on): utime and stime are fields 14 and 15, in clock ticks.
+inline double statCpuSeconds(const std::string& fields_from_3) {
+  std::istringstream rest(fields_from_3);
   std::string f;
   unsigned long long utime = 0, stime = 0;
   for (int i = 3; i <= 15; ++i) {
@@ -43,6 +41,14 @@ inline double cpuSeconds(pid_t pid) {
     if (i == 15) stime = std::stoull(f);
   }
   return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// Processor seconds (user + system) process `pid` has used so far; 0 once it is gone.
+inline double cpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(in)), {});
+  if (s.empty()) return 0;
+  return statCpuSeconds(s.substr(s.rfind(')') + 2));
 }
 
 inline std::string fakeGigeAddress(int i) { return "127.0.0." + std::to_string(11 + i); }

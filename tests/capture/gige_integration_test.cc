@@ -46,15 +46,7 @@ std::map<std::string, double> threadCpu(pid_t pid) {
     std::string name = s.substr(open + 1, close - open - 1);
     // Per-camera threads are summed: "rx-cam3" counts as "rx-*".
     if (const auto dash = name.find('-'); dash != std::string::npos) name = name.substr(0, dash) + "-*";
-    std::istringstream rest(s.substr(close + 2));
-    std::string f;
-    unsigned long long ut = 0, st = 0;
-    for (int i = 3; i <= 15; ++i) {
-      rest >> f;
-      if (i == 14) ut = std::stoull(f);
-      if (i == 15) st = std::stoull(f);
-    }
-    out[name] += static_cast<double>(ut + st) / static_cast<double>(sysconf(_SC_CLK_TCK));
+    out[name] += test::statCpuSeconds(s.substr(close + 2));
   }
   return out;
 }

@@ -68,6 +68,12 @@ void writeClip(const std::string& path, int frames, const std::string& name = "w
   w.finish();
 }
 
+// The bytes of a three-frame clip, written as DIR/g.clip.
+std::vector<uint8_t> goodClipBytes(const test::TempDir& dir) {
+  writeClip(dir.str("g.clip"), 3);
+  return fileBytes(dir.str("g.clip"));
+}
+
 // Reads everything a clip holds, volumes included, so every byte is checked.
 void readAll(const std::string& path) {
   ClipReader r(path);
@@ -199,9 +205,8 @@ TEST(Clip, KilledWriterLeavesNoFileThatReadsAsComplete) {
 
 TEST(Clip, EveryTruncationIsAnErrorNamingFileAndOffset) {
   test::TempDir dir;
-  const std::string good = dir.str("g.clip"), cut = dir.str("cut.clip");
-  writeClip(good, 3);
-  const auto b = fileBytes(good);
+  const std::string cut = dir.str("cut.clip");
+  const auto b = goodClipBytes(dir);
   for (size_t n = 0; n < b.size(); ++n) {
     writeBytes(cut, b, n);
     SCOPED_TRACE("truncated to " + std::to_string(n) + " of " + std::to_string(b.size()));
@@ -211,9 +216,8 @@ TEST(Clip, EveryTruncationIsAnErrorNamingFileAndOffset) {
 
 TEST(Clip, EverySingleByteCorruptionIsDetected) {
   test::TempDir dir;
-  const std::string good = dir.str("g.clip"), bad = dir.str("bad.clip");
-  writeClip(good, 3);
-  const auto b = fileBytes(good);
+  const std::string bad = dir.str("bad.clip");
+  const auto b = goodClipBytes(dir);
   for (size_t i = 0; i < b.size(); ++i) {
     auto c = b;
     c[i] ^= uint8_t(1u << (i % 8));
@@ -225,9 +229,8 @@ TEST(Clip, EverySingleByteCorruptionIsDetected) {
 
 TEST(Clip, ErrorsSayWhereAndWhy) {
   test::TempDir dir;
-  const std::string good = dir.str("g.clip"), p = dir.str("x.clip");
-  writeClip(good, 3);
-  const auto b = fileBytes(good);
+  const std::string p = dir.str("x.clip");
+  const auto b = goodClipBytes(dir);
   const Layout l(b);
 
   auto c = b;

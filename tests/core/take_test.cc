@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "tests/support/images.h"
 #include "tests/support/test_support.h"
 #include "tests/support/cameras.h"
 
@@ -23,11 +24,7 @@ namespace {
 
 // A pattern that differs per camera, frame and pixel, so a swapped or shifted frame shows.
 Image pattern(int w, int h, PixelFormat f, int cam, uint32_t frame) {
-  Image img;
-  img.width = w;
-  img.height = h;
-  img.format = f;
-  img.data.resize(img.expectedSize());
+  Image img = mugen::test::blankImage(w, h, f);
   for (size_t i = 0; i < img.data.size(); ++i)
     img.data[i] = static_cast<uint8_t>(i * 7 + cam * 31 + frame * 13);
   return img;
@@ -70,14 +67,15 @@ struct Fixture {
 
 using mugen::test::expectError;
 
+// DIR/take holding the fixture's sets 0..n-1; returns that path.
+std::string writtenTake(const mugen::test::TempDir& tmp, uint32_t n, bool finish = true) {
+  const std::string dir = tmp.str("take");
+  Fixture().write(dir, n, finish);
+  return dir;
+}
+
 void flipByte(const std::string& path, uint64_t offset) {
-  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-  f.seekg(static_cast<std::streamoff>(offset));
-  char c;
-  f.read(&c, 1);
-  c ^= 0x5A;
-  f.seekp(static_cast<std::streamoff>(offset));
-  f.write(&c, 1);
+  mugen::test::flipFileByte(path, static_cast<long>(offset));
 }
 
 constexpr uint64_t kFileHeader = 96, kRecordHeader = 48;
@@ -146,9 +144,7 @@ TEST(Take, WriterRejectsMismatchedImagesAndOrder) {
   TakeWriter w(tmp.str("take"), fx.rig, fx.info);
   auto bad = fx.set(0);
   bad[2] = pattern(8, 8, PixelFormat::kBayerRG8, 2, 0);
-  const std::string e = expectError([&] { w.writeSet(0, 0, bad); });
-  EXPECT_NE(e.find("camera cam2"), std::string::npos) << e;
-  EXPECT_NE(e.find("8x8"), std::string::npos) << e;
+  expectError([&] { w.writeSet(0, 0, bad); }, {"camera cam2", "8x8"});
   w.writeSet(5, 0, fx.set(5));
   EXPECT_NE(expectError([&] { w.writeSet(5, 0, fx.set(5)); }).find("increasing"), std::string::npos);
   EXPECT_NE(expectError([&] { TakeWriter again(tmp.str("take"), fx.rig, fx.info); }).find("already contains"),
@@ -157,97 +153,69 @@ TEST(Take, WriterRejectsMismatchedImagesAndOrder) {
 
 TEST(Take, UnfinishedTakeAsksForRecovery) {
   mugen::test::TempDir tmp;
-  const std::string dir = tmp.str("take");
-  Fixture().write(dir, 3, /*finish=*/false);
-  const std::string e = expectError([&] { TakeReader r(dir); });
-  EXPECT_NE(e.find("recover"), std::string::npos) << e;
+  const std::string dir = writtenTake(tmp, 3, /*finish=*/false);
+  expectError([&] { TakeReader r(dir); }, {"recover"});
   fs::remove(dir + "/take.json");
-  const std::string e2 = expectError([&] { TakeReader r(dir); });
-  EXPECT_NE(e2.find("take.json"), std::string::npos) << e2;
-  EXPECT_NE(e2.find("recover"), std::string::npos) << e2;
+  expectError([&] { TakeReader r(dir); }, {"take.json", "recover"});
 }
 
 TEST(Take, TruncatedFrameFileNamesFileCameraAndFrame) {
   mugen::test::TempDir tmp;
-  const std::string dir = tmp.str("take");
-  Fixture().write(dir, 4);
+  const std::string dir = writtenTake(tmp, 4);
   const std::string cam1 = dir + "/frames/cam1.frames";
   const uint64_t rec = kRecordHeader + 16 * 12 * 3;
   fs::resize_file(cam1, kFileHeader + 3 * rec + 100);  // set 3's payload cut short
   TakeReader r(dir);
   EXPECT_TRUE(r.readImage(2, 1).has_value());
-  const std::string e = expectError([&] { r.readImage(3, 1); });
-  EXPECT_NE(e.find("cam1.frames"), std::string::npos) << e;
-  EXPECT_NE(e.find("offset " + std::to_string(kFileHeader + 3 * rec)), std::string::npos) << e;
-  EXPECT_NE(e.find("camera cam1"), std::string::npos) << e;
-  EXPECT_NE(e.find("frame 3"), std::string::npos) << e;
-  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  expectError([&] { r.readImage(3, 1); },
+              {"cam1.frames", "offset " + std::to_string(kFileHeader + 3 * rec), "camera cam1", "frame 3", "truncated"});
   // Cut inside set 2's header: the index now points past the end; the reader refuses at open.
   fs::resize_file(cam1, kFileHeader + 2 * rec + 10);
-  const std::string e2 = expectError([&] { TakeReader r2(dir); });
-  EXPECT_NE(e2.find("index.wal"), std::string::npos) << e2;
-  EXPECT_NE(e2.find("camera cam1"), std::string::npos) << e2;
-  EXPECT_NE(e2.find("past the end"), std::string::npos) << e2;
+  expectError([&] { TakeReader r2(dir); }, {"index.wal", "camera cam1", "past the end"});
   fs::resize_file(cam1, 40);
-  const std::string e3 = expectError([&] { TakeReader r3(dir); });
-  EXPECT_NE(e3.find("cam1.frames at offset 0"), std::string::npos) << e3;
-  EXPECT_NE(e3.find("truncated"), std::string::npos) << e3;
+  expectError([&] { TakeReader r3(dir); }, {"cam1.frames at offset 0", "truncated"});
 }
 
 TEST(Take, CorruptedRecordsAreCaughtByTheirChecksums) {
   mugen::test::TempDir tmp;
-  const std::string dir = tmp.str("take");
-  Fixture().write(dir, 3);
+  const std::string dir = writtenTake(tmp, 3);
   const std::string cam0 = dir + "/frames/cam0.frames";
   const uint64_t rec = kRecordHeader + 16 * 12;
   flipByte(cam0, kFileHeader + rec + kRecordHeader + 50);  // payload of set 1
   flipByte(cam0, kFileHeader + 2 * rec + 16);              // header (width) of set 2
   TakeReader r(dir);
   EXPECT_TRUE(r.readImage(0, 0).has_value());
-  std::string e = expectError([&] { r.readImage(1, 0); });
-  EXPECT_NE(e.find("cam0.frames at offset " + std::to_string(kFileHeader + rec)), std::string::npos) << e;
-  EXPECT_NE(e.find("frame 1"), std::string::npos) << e;
-  EXPECT_NE(e.find("payload checksum mismatch"), std::string::npos) << e;
-  e = expectError([&] { r.readSet(2); });
-  EXPECT_NE(e.find("camera cam0"), std::string::npos) << e;
-  EXPECT_NE(e.find("record header checksum mismatch"), std::string::npos) << e;
+  expectError([&] { r.readImage(1, 0); },
+              {"cam0.frames at offset " + std::to_string(kFileHeader + rec), "frame 1", "payload checksum mismatch"});
+  expectError([&] { r.readSet(2); }, {"camera cam0", "record header checksum mismatch"});
   // A wrong magic in the file header.
   flipByte(cam0, 0);
-  e = expectError([&] { TakeReader r2(dir); });
-  EXPECT_NE(e.find("bad magic"), std::string::npos) << e;
+  expectError([&] { TakeReader r2(dir); }, {"bad magic"});
 }
 
 TEST(Take, CorruptedOrTruncatedIndexIsRejected) {
   mugen::test::TempDir tmp;
-  const std::string dir = tmp.str("take");
-  Fixture().write(dir, 3);
+  const std::string dir = writtenTake(tmp, 3);
   const std::string wal = dir + "/frames/index.wal";
   const uint64_t entry = 20 + 8 * 3;
   {
     const auto backup = mugen::readFileBytes(wal);
     flipByte(wal, 16 + entry + 20);  // entry 1's offset for camera 0
-    std::string e = expectError([&] { TakeReader r(dir); });
-    EXPECT_NE(e.find("index.wal at offset " + std::to_string(16 + entry)), std::string::npos) << e;
-    EXPECT_NE(e.find("checksum"), std::string::npos) << e;
+    expectError([&] { TakeReader r(dir); }, {"index.wal at offset " + std::to_string(16 + entry), "checksum"});
     mugen::writeFileAtomic(wal, std::string(backup.begin(), backup.end()));
   }
   fs::resize_file(wal, 16 + 2 * entry + 5);
-  std::string e = expectError([&] { TakeReader r(dir); });
-  EXPECT_NE(e.find("index.wal at offset " + std::to_string(16 + 2 * entry)), std::string::npos) << e;
-  EXPECT_NE(e.find("truncated index entry"), std::string::npos) << e;
+  expectError([&] { TakeReader r(dir); },
+              {"index.wal at offset " + std::to_string(16 + 2 * entry), "truncated index entry"});
   fs::resize_file(wal, 16 + 2 * entry);
-  e = expectError([&] { TakeReader r(dir); });
-  EXPECT_NE(e.find("2 frame sets"), std::string::npos) << e;
-  EXPECT_NE(e.find("frame_count 3"), std::string::npos) << e;
+  expectError([&] { TakeReader r(dir); }, {"2 frame sets", "frame_count 3"});
   fs::resize_file(wal, 7);
-  e = expectError([&] { TakeReader r(dir); });
-  EXPECT_NE(e.find("index.wal at offset 0"), std::string::npos) << e;
+  expectError([&] { TakeReader r(dir); }, {"index.wal at offset 0"});
 }
 
 TEST(Take, BadTakeJsonNamesTheField) {
   mugen::test::TempDir tmp;
-  const std::string dir = tmp.str("take");
-  Fixture().write(dir, 2);
+  const std::string dir = writtenTake(tmp, 2);
   const std::string tj = dir + "/take.json";
   const nlohmann::json good = mugen::readJsonFile(tj);
   auto withJson = [&](const nlohmann::json& j) {
@@ -280,9 +248,7 @@ TEST(Take, BadTakeJsonNamesTheField) {
   e = withJson(j);
   EXPECT_NE(e.find("incomplete_sets"), std::string::npos) << e;
   mugen::writeFileAtomic(tj, "{\"version\": 1, \"source\": ");
-  e = expectError([&] { TakeReader r(dir); });
-  EXPECT_NE(e.find("take.json at offset"), std::string::npos) << e;
-  EXPECT_NE(e.find("invalid JSON"), std::string::npos) << e;
+  expectError([&] { TakeReader r(dir); }, {"take.json at offset", "invalid JSON"});
 }
 
 TEST(Take, RecoverAfterACrashDropsTheTornTail) {
@@ -351,8 +317,7 @@ TEST(Take, RecoverRebuildsTakeJsonFromTheFrameFiles) {
 
 TEST(Take, RecoverRejectsAFolderThatIsNoTake) {
   mugen::test::TempDir tmp;
-  const std::string e = expectError([&] { mugen::recoverTake(tmp.str()); });
-  EXPECT_NE(e.find("not a take"), std::string::npos) << e;
+  expectError([&] { mugen::recoverTake(tmp.str()); }, {"not a take"});
 }
 
 TEST(Image, PixelFormatNamesAndBayerDemosaic) {

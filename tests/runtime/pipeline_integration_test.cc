@@ -20,12 +20,15 @@
 #include "core/graph.h"
 #include "core/graph_paths.h"
 #include "runtime/player/player.h"
+#include "tests/support/mesh_metrics.h"
 #include "tests/support/test_support.h"
 
 namespace mugen {
 namespace {
 
 namespace fs = std::filesystem;
+using test::aligned;
+using test::meanEdge;
 
 // CTest runs every test case as its own process, so the pipeline's output is kept in the build
 // tree and shared: the first case to get the lock runs tools/demo.sh, the others reuse what it
@@ -105,13 +108,6 @@ TEST_F(PipelineIntegration, GraphIsStronglyConnectedWithEnoughTransitionableFram
   EXPECT_TRUE(fs::exists(out("graph/transitionable.md")));
 }
 
-double meanEdge(const Mesh& m) {
-  double s = 0;
-  for (const auto& t : m.triangles)
-    for (int e = 0; e < 3; ++e) s += (m.positions[t[e]] - m.positions[t[(e + 1) % 3]]).norm();
-  return m.triangles.empty() ? 0 : s / (3.0 * m.triangles.size());
-}
-
 // Mean over a's vertices of the distance to the nearest vertex of b (brute force on a sample).
 double meanVertexDistance(const Mesh& a, const Mesh& b) {
   double s = 0;
@@ -122,13 +118,6 @@ double meanVertexDistance(const Mesh& a, const Mesh& b) {
     s += std::sqrt(best);
   }
   return s / std::max<size_t>(n, 1);
-}
-
-Mesh aligned(const Mesh& m, const Transition& t) {
-  Mesh o = m;
-  const Eigen::Matrix3f r = Eigen::AngleAxisf(static_cast<float>(t.yaw), Eigen::Vector3f::UnitZ()).toRotationMatrix();
-  for (auto& p : o.positions) p = r * p + t.translation.cast<float>();
-  return o;
 }
 
 // The transition bars on the demo's graph (tests/preprocess/transition measures the

@@ -71,13 +71,19 @@ std::string writeGraph(const test::TempDir& dir, int nclips, uint32_t frames,
 
 using PlaybackGl = test::EglTest;
 
+// Rendered playback of a synthetic graph, each eye width x height, in the given stereo mode.
+PlaybackOptions rendered(const std::string& graph_dir, int width, int height, StereoMode stereo) {
+  PlaybackOptions po;
+  po.graph_dir = graph_dir;
+  po.config.eye_width = width;
+  po.config.eye_height = height;
+  po.stereo = stereo;
+  return po;
+}
+
 TEST_F(PlaybackGl, HeadlessFramesShowTheAvatarWhereItStands) {
   test::TempDir dir;
-  PlaybackOptions po;
-  po.graph_dir = writeGraph(dir, 2, 40);
-  po.config.eye_width = 320;
-  po.config.eye_height = 360;
-  po.stereo = StereoMode::kMono;
+  const PlaybackOptions po = rendered(writeGraph(dir, 2, 40), 320, 360, StereoMode::kMono);
   Playback p(po);
   // The performer stands at the origin; the centre eye sees it in the middle of the picture.
   const EyeView v = offAxisView(po.config.screen, po.config.head.position, 0.05, 50);
@@ -116,12 +122,8 @@ TEST_F(PlaybackGl, SideBySideEyesDifferByTheExpectedParallax) {
   // A 2 cm marker at eye height, 1 m behind the screen plane (3 m from the eyes, the screen at
   // 2 m): parallax = separation * (3 - 2) / 3 on the screen.
   Mesh marker = box({-0.01f, -0.01f, 1.59f}, {0.01f, 0.01f, 1.61f}, Rgb{255, 0, 0});
-  PlaybackOptions po;
-  po.graph_dir = writeGraph(dir, 1, 20, &marker);
-  po.config.eye_width = 1000;
-  po.config.eye_height = 600;
+  PlaybackOptions po = rendered(writeGraph(dir, 1, 20, &marker), 1000, 600, StereoMode::kSideBySide);
   po.config.eye_separation = 0.065;
-  po.stereo = StereoMode::kSideBySide;
   Playback p(po);
   p.step();
   const Image img = p.readImage();
@@ -136,11 +138,7 @@ TEST_F(PlaybackGl, SideBySideEyesDifferByTheExpectedParallax) {
 
 TEST_F(PlaybackGl, AnaglyphAndTopBottomCompose) {
   test::TempDir dir;
-  PlaybackOptions po;
-  po.graph_dir = writeGraph(dir, 1, 20);
-  po.config.eye_width = 200;
-  po.config.eye_height = 220;
-  po.stereo = StereoMode::kTopBottom;
+  PlaybackOptions po = rendered(writeGraph(dir, 1, 20), 200, 220, StereoMode::kTopBottom);
   {
     Playback p(po);
     p.step();
@@ -192,28 +190,13 @@ TEST(Playback, BadGraphsAreClearErrors) {
   PlaybackOptions po;
   po.render = false;
   po.graph_dir = dir.str();
-  try {
-    Playback p(po);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("graph.json"), std::string::npos) << e.what();
-  }
+  test::expectError([&] { Playback p(po); }, {"graph.json"});
   writeGraph(dir, 2, 20);
   std::filesystem::remove(dir.str("motion1.clip"));
-  try {
-    Playback p(po);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("motion1.clip"), std::string::npos) << e.what();
-  }
+  test::expectError([&] { Playback p(po); }, {"motion1.clip"});
   writeGraph(dir, 2, 20);
   std::filesystem::resize_file(dir.str("motion0.clip"), 100);  // truncated
-  try {
-    Playback p(po);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("motion0.clip"), std::string::npos) << e.what();
-  }
+  test::expectError([&] { Playback p(po); }, {"motion0.clip"});
 }
 
 TEST(Playback, BadDirectorConfigNamesTheFileAndField) {

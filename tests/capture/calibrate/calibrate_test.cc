@@ -38,6 +38,19 @@ Error expectError(F&& f) {
   return Error("", "");
 }
 
+// solveExtrinsics' error on the 8-camera ring's observations (12 board poses) less those `drop`
+// selects.
+template <typename Drop>
+Error extrinsicsErrorWithout(Drop drop) {
+  const Rig truth = synth::ringRig(8);
+  const auto poses = studio::calibrationPoses(truth, kBoard, 12, 4, 2, "test");
+  auto obs = synth::observe(truth, kBoard, poses, 0.1);
+  std::erase_if(obs, drop);
+  return expectError([&] {
+    solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), {});
+  });
+}
+
 TEST(Extrinsics, SolvesRingRigFromDetections) {
   const Rig truth = synth::ringRig(8);
   const auto poses = studio::calibrationPoses(truth, kBoard, 16, 4, 2, "test");
@@ -112,13 +125,7 @@ TEST(Intrinsics, WarnsWhenCornersMissTheImageEdges) {
 }
 
 TEST(Extrinsics, CameraThatNeverSeesTheBoardIsNamed) {
-  const Rig truth = synth::ringRig(8);
-  const auto poses = studio::calibrationPoses(truth, kBoard, 12, 4, 2, "test");
-  auto obs = synth::observe(truth, kBoard, poses, 0.1);
-  std::erase_if(obs, [](const RigObservation& o) { return o.camera == 3; });
-  const Error e = expectError([&] {
-    solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), {});
-  });
+  const Error e = extrinsicsErrorWithout([](const RigObservation& o) { return o.camera == 3; });
   EXPECT_EQ(e.where(), "camera cam03");
   EXPECT_NE(e.why().find("never sees the board"), std::string::npos) << e.why();
 }
@@ -144,13 +151,7 @@ TEST(Extrinsics, CameraNotConnectedToTheRigIsNamed) {
 }
 
 TEST(Extrinsics, MissingFloorPoseIsNamed) {
-  const Rig truth = synth::ringRig(8);
-  const auto poses = studio::calibrationPoses(truth, kBoard, 12, 4, 2, "test");
-  auto obs = synth::observe(truth, kBoard, poses, 0.1);
-  std::erase_if(obs, [](const RigObservation& o) { return o.frame == 0; });
-  const Error e = expectError([&] {
-    solveExtrinsics(intrinsicsOnly(truth), kBoard, obs, static_cast<uint32_t>(poses.size()), {});
-  });
+  const Error e = extrinsicsErrorWithout([](const RigObservation& o) { return o.frame == 0; });
   EXPECT_EQ(e.where(), "frame set 0 (floor)");
 }
 

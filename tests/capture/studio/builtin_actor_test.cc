@@ -50,11 +50,7 @@ TEST(BuiltinActor, FacesMinusYWithItsLeftTowardsPlusX) {
 }
 
 TEST(BuiltinActor, PlacementScalesTurnsAndMoves) {
-  ActorPlacement place;
-  place.height_m = 1.5;
-  place.x = 1;
-  place.y = 2;
-  place.yaw_deg = 90;
+  const ActorPlacement place{.height_m = 1.5, .x = 1, .y = 2, .yaw_deg = 90};
   auto a = loadActor("builtin", place);
   const PosedActor p = a->pose("idle", 0);
   const auto box = p.mesh.bounds();

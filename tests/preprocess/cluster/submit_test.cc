@@ -158,17 +158,8 @@ TEST(ClusterSubmitIntegration, FailedTaskNamesTakeFrameAndLogAndNoMergeRuns) {
   MUGEN_START_SLURM(cluster);
   TempDir dir;
   ASSERT_EQ(recordTake("idle", 6, dir.str("idle")), "");
-  {
-    // The last record of cam03's file is frame 5's image: flip a byte of its payload.
-    std::fstream f(dir.str("idle/frames/cam03.frames"), std::ios::in | std::ios::out | std::ios::binary);
-    ASSERT_TRUE(f.good());
-    f.seekg(-100, std::ios::end);
-    char c;
-    f.read(&c, 1);
-    f.seekp(-100, std::ios::end);
-    c = static_cast<char>(c ^ 0x5a);
-    f.write(&c, 1);
-  }
+  // The last record of cam03's file is frame 5's image: flip a byte of its payload.
+  mugen::test::flipFileByte(dir.str("idle/frames/cam03.frames"), -100);
   writeFileAtomic(dir.str("fail.json"), R"({"on_error": "fail"})");
   std::string out;
   EXPECT_NE(runCommand(preprocessBin() + " submit " + dir.str("idle") + " --out " + dir.str("run") + " --voxel-size " +

@@ -4,8 +4,10 @@
 
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/image_cv.h"
 #include "core/rig.h"
 #include "preprocess/reconstruct/colour.h"
 #include "preprocess/reconstruct/segment.h"
@@ -209,16 +211,9 @@ TEST(CarveMiddlebury, DinoHullReprojectsOntoTheSilhouettes) {
   for (const std::string& name : good) {
     const cv::Mat bgr = cv::imread(dir + "/" + name, cv::IMREAD_COLOR);
     ASSERT_FALSE(bgr.empty()) << name;
-    Image img;
-    img.width = bgr.cols;
-    img.height = bgr.rows;
-    img.data.resize(img.expectedSize());
-    for (int y = 0; y < bgr.rows; ++y)
-      for (int x = 0; x < bgr.cols; ++x) {
-        const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
-        uint8_t* d = &img.data[(static_cast<size_t>(y) * img.width + x) * 3];
-        d[0] = p[2], d[1] = p[1], d[2] = p[0];
-      }
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    const Image img = imageFromMat(rgb, PixelFormat::kRgb8);
     const std::string cam_name = name.substr(0, name.find('.'));
     cams.push_back(rig.at(cam_name));
     masks.push_back(segment(img, nullptr, sp, cam_name));

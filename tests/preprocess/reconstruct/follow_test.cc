@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "core/take.h"
 #include "preprocess/reconstruct/carve.h"
-#include "tests/preprocess/reconstruct/synthetic.h"
+#include "tests/preprocess/reconstruct/synthetic_take.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
@@ -23,9 +23,7 @@ struct BallTake {
   std::vector<Image> plates;
 
   BallTake() {
-    rig.name = "follow";
-    rig.cameras = test::ringCameras(6, 3.0, 1.2, Eigen::Vector3d(0, 0, 0.4), 320, 240, 300);
-    rig.capture_volume = Eigen::AlignedBox3d(Eigen::Vector3d(-0.6, -0.6, 0), Eigen::Vector3d(0.6, 0.6, 1));
+    rig = test::ballRig("follow");
     for (const Camera& c : rig.cameras) {
       Image p;
       p.width = c.width, p.height = c.height;
@@ -48,24 +46,11 @@ struct BallTake {
     return out;
   }
 
-  TakeInfo info() const {
-    TakeInfo i;
-    i.source = "import";
-    i.fps = 10;
-    for (const Camera& c : rig.cameras) {
-      TakeCamera tc;
-      tc.name = c.name, tc.width = c.width, tc.height = c.height;
-      i.cameras.push_back(tc);
-    }
-    return i;
-  }
+  TakeInfo info() const { return test::importTakeInfo(rig); }
 };
 
 ReconstructOptions options(const std::string& take, const std::string& out) {
-  ReconstructOptions o;
-  o.take_dir = take;
-  o.out_path = out;
-  o.progress = false;
+  ReconstructOptions o = test::quietOptions(take, out);
   o.threads = 2;
   return o;
 }

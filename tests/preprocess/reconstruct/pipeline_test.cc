@@ -10,7 +10,7 @@
 #include "core/fileio.h"
 #include "core/take.h"
 #include "preprocess/reconstruct/carve.h"
-#include "tests/preprocess/reconstruct/synthetic.h"
+#include "tests/preprocess/reconstruct/synthetic_take.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
@@ -26,9 +26,7 @@ struct SyntheticTake {
   std::vector<std::vector<Image>> frames;
 
   explicit SyntheticTake(int n_frames = 3) {
-    rig.name = "synthetic";
-    rig.cameras = test::ringCameras(6, 3.0, 1.2, Eigen::Vector3d(0, 0, 0.4), 320, 240, 300);
-    rig.capture_volume = Eigen::AlignedBox3d(Eigen::Vector3d(-0.6, -0.6, 0), Eigen::Vector3d(0.6, 0.6, 1));
+    rig = test::ballRig("synthetic");
     for (const Camera& c : rig.cameras) {
       Image p;
       p.width = c.width, p.height = c.height;
@@ -64,17 +62,7 @@ struct SyntheticTake {
     }
   }
 
-  TakeInfo info() const {
-    TakeInfo i;
-    i.source = "import";
-    i.fps = 10;
-    for (const Camera& c : rig.cameras) {
-      TakeCamera tc;
-      tc.name = c.name, tc.width = c.width, tc.height = c.height;
-      i.cameras.push_back(tc);
-    }
-    return i;
-  }
+  TakeInfo info() const { return test::importTakeInfo(rig); }
 
   // missing: (frame, camera) left out of the frame set.
   void write(const std::string& dir, std::optional<std::pair<int, int>> missing = {}) const {
@@ -96,21 +84,17 @@ ReconstructConfig testConfig(ReconstructConfig::OnError on_error = ReconstructCo
   return c;
 }
 
-ReconstructOptions options(const test::TempDir& dir) {
-  ReconstructOptions o;
-  o.take_dir = dir.str("take");
-  o.out_path = dir.str("out.clip");
-  o.progress = false;
-  return o;
+// `mugen-preprocess reconstruct DIR/take --out DIR/CLIP --config DIR/CONFIG EXTRA`: its status,
+// with what it printed in *out.
+int reconstructCommand(const test::TempDir& dir, const std::string& clip, const std::string& config,
+                       const std::string& extra, std::string* out) {
+  return test::runCommand(test::binDir() + "/preprocess/mugen-preprocess reconstruct " + dir.str("take") +
+                              " --out " + dir.str(clip) + " --config " + dir.str(config) + extra + " 2>&1",
+                          out);
 }
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+ReconstructOptions options(const test::TempDir& dir) {
+  return test::quietOptions(dir.str("take"), dir.str("out.clip"));
 }
 
 TEST(Pipeline, TakeToClipWithMeshColoursAndVolume) {
@@ -193,14 +177,14 @@ TEST(Pipeline, FramesRangeThreadsAndSkeletonHook) {
   EXPECT_THROW(parseFrameRange("3:1", &first, &end), Error);
   EXPECT_THROW(parseFrameRange("a:b", &first, &end), Error);
   o.first_frame = 2, o.end_frame = 9;
-  EXPECT_NE(errorOf([&] { reconstructTake(o, testConfig()); }).find("--frames"), std::string::npos);
+  EXPECT_NE(test::expectError([&] { reconstructTake(o, testConfig()); }).find("--frames"), std::string::npos);
 }
 
 TEST(Pipeline, MissingImageNamesFrameAndCameraOrIsSkipped) {
   test::TempDir dir;
   SyntheticTake take;
   take.write(dir.str("take"), std::make_pair(1, 4));
-  const std::string err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
+  const std::string err = test::expectError([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("frame 1"), std::string::npos) << err;
   EXPECT_NE(err.find("cam4"), std::string::npos) << err;
   EXPECT_NE(err.find("missing"), std::string::npos) << err;
@@ -222,17 +206,8 @@ TEST(Pipeline, CorruptImageNamesFrameAndCamera) {
   SyntheticTake take;
   take.write(dir.str("take"));
   // The last record of cam2's file is frame 2's image: flip a byte of its payload.
-  const std::string path = dir.str("take/frames/cam2.frames");
-  {
-    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekg(-100, std::ios::end);
-    char c;
-    f.read(&c, 1);
-    f.seekp(-100, std::ios::end);
-    c = static_cast<char>(c ^ 0x5a);
-    f.write(&c, 1);
-  }
-  const std::string err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
+  test::flipFileByte(dir.str("take/frames/cam2.frames"), -100);
+  const std::string err = test::expectError([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("frame 2"), std::string::npos) << err;
   EXPECT_NE(err.find("cam2"), std::string::npos) << err;
   const nlohmann::json report =
@@ -246,7 +221,7 @@ TEST(Pipeline, CorruptBackgroundPlateNamesTheCameraAndFile) {
   SyntheticTake take;
   take.write(dir.str("take"));
   writeFileAtomic(dir.str("take/background/cam1.png"), "\x89PNG\r\n\x1a\n not really");
-  const std::string err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
+  const std::string err = test::expectError([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("cam1"), std::string::npos) << err;
   EXPECT_NE(err.find("background"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(dir.str("out.clip")));
@@ -260,21 +235,12 @@ TEST(Pipeline, CommandLineSkipPolicyReportsTheBadFrame) {
   take.write(dir.str("take"), std::make_pair(2, 0));
   writeFileAtomic(dir.str("skip.json"), R"({"on_error": "skip", "carve": {"voxel_size": 0.02}})");
   writeFileAtomic(dir.str("fail.json"), R"({"carve": {"voxel_size": 0.02}})");
-  const std::string bin = test::binDir() + "/preprocess/mugen-preprocess";
   std::string out;
-  EXPECT_NE(test::runCommand(bin + " reconstruct " + dir.str("take") + " --out " +
-                                 dir.str("a.clip") + " --config " + dir.str("fail.json") + " 2>&1",
-                             &out),
-            0);
+  EXPECT_NE(reconstructCommand(dir, "a.clip", "fail.json", "", &out), 0);
   EXPECT_NE(out.find("mugen-preprocess: error: frame 2"), std::string::npos) << out;
   EXPECT_NE(out.find("cam0"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir.str("a.clip")));
-  ASSERT_EQ(test::runCommand(bin + " reconstruct " + dir.str("take") + " --out " +
-                                 dir.str("b.clip") + " --config " + dir.str("skip.json") +
-                                 " --report " + dir.str("r.json") + " 2>&1",
-                             &out),
-            0)
-      << out;
+  ASSERT_EQ(reconstructCommand(dir, "b.clip", "skip.json", " --report " + dir.str("r.json"), &out), 0) << out;
   const nlohmann::json r = readJsonFile(dir.str("r.json"));
   EXPECT_EQ(r["frames_written"], 2);
   ASSERT_EQ(r["skipped"].size(), 1u);
@@ -290,13 +256,13 @@ TEST(Pipeline, RigThatDoesNotMatchTheTakeNamesTheCamera) {
   Rig other = take.rig;
   other.cameras[3].name = "elsewhere";
   other.save(dir.str("take/rig.json"));
-  std::string err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
+  std::string err = test::expectError([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("cam3"), std::string::npos) << err;
 
   other = take.rig;
   other.cameras[1].width = 640;
   other.save(dir.str("take/rig.json"));
-  err = errorOf([&] { reconstructTake(options(dir), testConfig()); });
+  err = test::expectError([&] { reconstructTake(options(dir), testConfig()); });
   EXPECT_NE(err.find("cam1"), std::string::npos) << err;
 
   // No capture volume anywhere: one is derived from the cameras and the take (volume_test.cc).
@@ -313,11 +279,7 @@ TEST(Pipeline, CommandLineWritesClipReportAndExports) {
   writeFileAtomic(dir.str("config.json"), R"({"carve": {"voxel_size": 0.02}})");
   const std::string bin = test::binDir() + "/preprocess/mugen-preprocess";
   std::string out;
-  ASSERT_EQ(test::runCommand(bin + " reconstruct " + dir.str("take") + " --out " +
-                                 dir.str("c.clip") + " --config " + dir.str("config.json") +
-                                 " --threads 2 --report " + dir.str("r.json") + " 2>&1",
-                             &out),
-            0)
+  ASSERT_EQ(reconstructCommand(dir, "c.clip", "config.json", " --threads 2 --report " + dir.str("r.json"), &out), 0)
       << out;
   const nlohmann::json r = readJsonFile(dir.str("r.json"));
   EXPECT_EQ(r["frames_written"], 2);

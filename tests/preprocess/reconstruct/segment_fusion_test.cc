@@ -13,30 +13,23 @@
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/pipeline.h"
 #include "preprocess/reconstruct/segment_fusion.h"
+#include "tests/support/images.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
 namespace {
 
-Image solid(int w, int h, uint8_t r, uint8_t g, uint8_t b) {
-  Image img;
-  img.width = w;
-  img.height = h;
-  img.format = PixelFormat::kRgb8;
-  img.data.resize(img.expectedSize());
-  for (size_t i = 0; i < img.data.size(); i += 3) img.data[i] = r, img.data[i + 1] = g, img.data[i + 2] = b;
-  return img;
-}
+using test::solidImage;
 
 TEST(SegmentFusion, ShadowLikePixelsAreAmbiguousThePlateAndClearColoursAreNot) {
   const SegmentParams p;
-  const Image plate = solid(8, 8, 160, 106, 62);  // a floor plank
-  EXPECT_EQ(ambiguousPixels(solid(8, 8, 96, 64, 37), plate, p, 0.9).count(), 64u)
+  const Image plate = solidImage(8, 8, 160, 106, 62);  // a floor plank
+  EXPECT_EQ(ambiguousPixels(solidImage(8, 8, 96, 64, 37), plate, p, 0.9).count(), 64u)
       << "the plank at 0.6 of its brightness: shadow, or dark skin of its hue";
   EXPECT_EQ(ambiguousPixels(plate, plate, p, 0.9).count(), 0u) << "the plate itself";
-  EXPECT_EQ(ambiguousPixels(solid(8, 8, 40, 90, 170), plate, p, 0.9).count(), 0u)
+  EXPECT_EQ(ambiguousPixels(solidImage(8, 8, 40, 90, 170), plate, p, 0.9).count(), 0u)
       << "a blue shirt is clear foreground";
-  EXPECT_EQ(ambiguousPixels(solid(8, 8, 152, 101, 59), plate, p, 0.9).count(), 0u)
+  EXPECT_EQ(ambiguousPixels(solidImage(8, 8, 152, 101, 59), plate, p, 0.9).count(), 0u)
       << "0.95 of the plate: lighting, not a body";
 }
 

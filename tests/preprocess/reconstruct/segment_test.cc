@@ -5,19 +5,13 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "tests/support/images.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
 namespace {
 
-Image solid(int w, int h, uint8_t r, uint8_t g, uint8_t b) {
-  Image img;
-  img.width = w;
-  img.height = h;
-  img.data.resize(img.expectedSize());
-  for (size_t i = 0; i < img.data.size(); i += 3) img.data[i] = r, img.data[i + 1] = g, img.data[i + 2] = b;
-  return img;
-}
+using test::solidImage;
 
 void paint(Image* img, int x0, int y0, int x1, int y1, uint8_t r, uint8_t g, uint8_t b) {
   for (int y = y0; y < y1; ++y)
@@ -37,7 +31,7 @@ size_t countIn(const Mask& m, int x0, int y0, int x1, int y1) {
 // A plate of a warm grey floor; the performer wears a red shirt, dark trousers and a shirt whose
 // colour is close to the floor's but of another hue; he casts a shadow.
 struct Scene {
-  Image plate = solid(200, 150, 150, 140, 120);
+  Image plate = solidImage(200, 150, 150, 140, 120);
   Image image = plate;
   Scene() {
     paint(&image, 20, 20, 60, 80, 200, 40, 40);     // red: chroma differs
@@ -96,7 +90,7 @@ TEST(Segment, PerCameraThresholdsFromTheConfig) {
   EXPECT_DOUBLE_EQ(d.segmentFor("cam02").chroma_threshold, 0.05);
 
   // A hue 0.1 away from the plate's: foreground for the sensitive camera only.
-  Image plate = solid(60, 60, 150, 140, 120);
+  Image plate = solidImage(60, 60, 150, 140, 120);
   Image image = plate;
   paint(&image, 10, 10, 50, 50, 150, 140, 138);
   EXPECT_EQ(segment(image, &plate, c.segmentFor("cam01"), "cam01").count(), 0u);
@@ -125,8 +119,8 @@ TEST(Segment, ConfigErrorsNameTheField) {
 }
 
 TEST(Segment, BadImagesAreErrorsNamingTheCamera) {
-  Image plate = solid(40, 30, 100, 100, 100);
-  Image small = solid(20, 30, 100, 100, 100);
+  Image plate = solidImage(40, 30, 100, 100, 100);
+  Image small = solidImage(20, 30, 100, 100, 100);
   SegmentParams p;
   try {
     segment(small, &plate, p, "frame 3 camera cam07");
@@ -141,7 +135,7 @@ TEST(Segment, BadImagesAreErrorsNamingTheCamera) {
 }
 
 TEST(Segment, ThresholdMethodAndMorphology) {
-  Image img = solid(100, 100, 0, 0, 0);
+  Image img = solidImage(100, 100, 0, 0, 0);
   paint(&img, 30, 30, 70, 70, 200, 200, 200);
   paint(&img, 48, 48, 52, 52, 20, 20, 20);  // a dark hole in the object
   SegmentParams p;

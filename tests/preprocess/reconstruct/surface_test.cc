@@ -8,6 +8,7 @@
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/colour.h"
 #include "tests/preprocess/reconstruct/synthetic.h"
+#include "tests/support/images.h"
 
 namespace mugen::reconstruct {
 namespace {
@@ -32,6 +33,15 @@ HullGrid::Ptr ballGrid(double vs, const std::vector<Sphere>& balls) {
         }
   }
   return g;
+}
+
+// The masks' hull carved in kCarveVoxel voxels within `box`, as a mesh with the default surface
+// settings.
+constexpr double kCarveVoxel = 0.01;
+Mesh carvedMesh(const std::vector<Camera>& cams, const std::vector<Mask>& masks, const Eigen::AlignedBox3d& box) {
+  CarveParams cp;
+  cp.voxel_size = kCarveVoxel;
+  return hullToMesh(*carveHull(cams, masks, box, cp), SurfaceParams{});
 }
 
 TEST(Surface, ClosedOutwardMeshOfTheHull) {
@@ -194,14 +204,11 @@ TEST(Colour, MostFrontalUnoccludedCameraGivesTheColour) {
     images.push_back(img);
     masks.push_back(both);
   }
-  CarveParams cp;
-  cp.voxel_size = 0.01;
-  const Eigen::AlignedBox3d box(Eigen::Vector3d(-0.6, -0.4, -0.4), Eigen::Vector3d(0.6, 0.4, 0.4));
-  auto hull = carveHull(cams, masks, box, cp);
-  Mesh mesh = hullToMesh(*hull, SurfaceParams{});
+  Mesh mesh =
+      carvedMesh(cams, masks, Eigen::AlignedBox3d(Eigen::Vector3d(-0.6, -0.4, -0.4), Eigen::Vector3d(0.6, 0.4, 0.4)));
   ColourParams colp;
   ColourStats st;
-  colourMesh(&mesh, cams, images, colp, cp.voxel_size, &st);
+  colourMesh(&mesh, cams, images, colp, kCarveVoxel, &st);
   ASSERT_EQ(mesh.colors.size(), mesh.vertexCount());
   EXPECT_EQ(st.seen + st.filled, st.vertices);
   EXPECT_GT(st.seen, st.vertices * 3 / 4);  // the hull's bridge between the balls is hidden
@@ -244,10 +251,7 @@ TEST(Colour, SamplesAtTheOutlineAreTakenFromInside) {
   std::vector<Mask> masks;
   for (const Camera& c : cams) {
     const Mask m = test::sphereSilhouette(c, ball);
-    Image img;
-    img.width = c.width;
-    img.height = c.height;
-    img.data.resize(img.expectedSize());
+    Image img = test::blankImage(c.width, c.height);
     for (int y = 0; y < c.height; ++y)
       for (int x = 0; x < c.width; ++x) {
         const bool in = m.at(x, y);
@@ -265,11 +269,8 @@ TEST(Colour, SamplesAtTheOutlineAreTakenFromInside) {
     images.push_back(img);
     masks.push_back(m);
   }
-  CarveParams cp;
-  cp.voxel_size = 0.01;
-  const Eigen::AlignedBox3d box(Eigen::Vector3d(-0.4, -0.4, -0.4), Eigen::Vector3d(0.4, 0.4, 0.4));
-  auto hull = carveHull(cams, masks, box, cp);
-  Mesh plain = hullToMesh(*hull, SurfaceParams{});
+  Mesh plain =
+      carvedMesh(cams, masks, Eigen::AlignedBox3d(Eigen::Vector3d(-0.4, -0.4, -0.4), Eigen::Vector3d(0.4, 0.4, 0.4)));
   Mesh pulled = plain;
   const auto greenish = [](const Mesh& m) {
     size_t n = 0;
@@ -277,8 +278,8 @@ TEST(Colour, SamplesAtTheOutlineAreTakenFromInside) {
     return n;
   };
   ColourParams colp;
-  colourMesh(&plain, cams, images, colp, cp.voxel_size);
-  colourMesh(&pulled, cams, images, colp, cp.voxel_size, nullptr, &masks);
+  colourMesh(&plain, cams, images, colp, kCarveVoxel);
+  colourMesh(&pulled, cams, images, colp, kCarveVoxel, nullptr, &masks);
   // Without the silhouettes the outline shows, in bands midway between the cameras.
   std::printf("greenish vertices: %zu plain, %zu pulled, of %zu\n", greenish(plain), greenish(pulled), plain.vertexCount());
   EXPECT_GT(greenish(plain), plain.vertexCount() / 10);
@@ -287,7 +288,7 @@ TEST(Colour, SamplesAtTheOutlineAreTakenFromInside) {
   std::vector<Mask> wrong = masks;
   wrong[2] = Mask(10, 10);
   Mesh again = plain;
-  EXPECT_THROW(colourMesh(&again, cams, images, colp, cp.voxel_size, nullptr, &wrong), Error);
+  EXPECT_THROW(colourMesh(&again, cams, images, colp, kCarveVoxel, nullptr, &wrong), Error);
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 #include "core/take_masks.h"
 #include "preprocess/reconstruct/carve.h"
 #include "preprocess/reconstruct/pipeline.h"
-#include "tests/preprocess/reconstruct/synthetic.h"
+#include "tests/preprocess/reconstruct/synthetic_take.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
@@ -28,34 +28,15 @@ struct MaskedTake {
   Sphere in_images{{-0.2, 0, 0.4}, 0.2};
   Sphere in_masks{{0.2, 0, 0.4}, 0.2};
 
-  MaskedTake() {
-    rig.name = "masked";
-    rig.cameras = test::ringCameras(6, 3.0, 1.2, Eigen::Vector3d(0, 0, 0.4), 320, 240, 300);
-    rig.capture_volume =
-        Eigen::AlignedBox3d(Eigen::Vector3d(-0.6, -0.6, 0), Eigen::Vector3d(0.6, 0.6, 1));
-  }
+  MaskedTake() : rig(test::ballRig("masked")) {}
 
   void write(const std::string& dir, bool masks = true, int frames = 2) const {
-    TakeInfo info;
-    info.source = "import";
-    info.fps = 10;
-    for (const Camera& c : rig.cameras) {
-      TakeCamera tc;
-      tc.name = c.name, tc.width = c.width, tc.height = c.height;
-      tc.masks = masks;
-      info.cameras.push_back(tc);
-    }
+    const TakeInfo info = test::importTakeInfo(rig, masks);
     TakeWriter w(dir, rig, info);
     for (int f = 0; f < frames; ++f) {
       std::vector<std::optional<Image>> set;
       for (size_t c = 0; c < rig.cameras.size(); ++c) {
-        const Mask bright = test::sphereSilhouette(rig.cameras[c], {in_images});
-        Image img;
-        img.width = bright.width, img.height = bright.height;
-        img.data.assign(img.expectedSize(), 0);
-        for (size_t k = 0; k < bright.data.size(); ++k)
-          if (bright.data[k]) img.data[3 * k] = img.data[3 * k + 1] = img.data[3 * k + 2] = 220;
-        set.push_back(img);
+        set.push_back(test::silhouetteImage(test::sphereSilhouette(rig.cameras[c], {in_images}), 220));
         if (!masks) continue;
         const Mask m = test::sphereSilhouette(rig.cameras[c], {in_masks});
         Image mi;
@@ -70,26 +51,13 @@ struct MaskedTake {
 };
 
 ReconstructOptions options(const test::TempDir& dir) {
-  ReconstructOptions o;
-  o.take_dir = dir.str("take");
-  o.out_path = dir.str("out.clip");
-  o.progress = false;
-  return o;
+  return test::quietOptions(dir.str("take"), dir.str("out.clip"));
 }
 
 ReconstructConfig coarse() {
   ReconstructConfig c;
   c.carve.voxel_size = 0.02;
   return c;
-}
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 double clipCentreX(const std::string& path) {
@@ -131,7 +99,7 @@ TEST(TakeMasks, MaskMethodWithoutMasksNamesTheCamera) {
   const ReconstructConfig c = ReconstructConfig::fromJson(
       nlohmann::json::parse(R"({"segmentation": {"cameras": {"cam3": {"method": "mask"}}}})"),
       "test");
-  const std::string e = errorOf([&] { reconstructTake(options(dir), c); });
+  const std::string e = test::expectError([&] { reconstructTake(options(dir), c); });
   EXPECT_NE(e.find("camera cam3"), std::string::npos) << e;
   EXPECT_NE(e.find("no masks"), std::string::npos) << e;
 }
@@ -142,7 +110,7 @@ TEST(TakeMasks, MissingOrResizedMaskNamesFileCameraAndFrame) {
   const std::string path = takeMaskPath(dir.str("take"), "cam2", 1);
   ASSERT_TRUE(fs::exists(path));
   fs::remove(path);
-  std::string e = errorOf([&] { reconstructTake(options(dir), coarse()); });
+  std::string e = test::expectError([&] { reconstructTake(options(dir), coarse()); });
   EXPECT_NE(e.find(path), std::string::npos) << e;
   EXPECT_NE(e.find("camera cam2"), std::string::npos) << e;
   EXPECT_NE(e.find("frame set 1"), std::string::npos) << e;
@@ -154,7 +122,7 @@ TEST(TakeMasks, MissingOrResizedMaskNamesFileCameraAndFrame) {
   m.width = 100, m.height = 80, m.format = PixelFormat::kMono8;
   m.data.assign(m.expectedSize(), 255);
   writeTakeMask(dir.str("take"), small, 1, m);  // a 100x80 file where a 320x240 one belongs
-  e = errorOf([&] { reconstructTake(options(dir), coarse()); });
+  e = test::expectError([&] { reconstructTake(options(dir), coarse()); });
   EXPECT_NE(e.find(path), std::string::npos) << e;
   EXPECT_NE(e.find("100x80"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(dir.str("out.clip")));
@@ -167,12 +135,12 @@ TEST(TakeMasks, WriterRefusesAMaskOfAnotherFormatOrSize) {
   Image rgb;
   rgb.width = 8, rgb.height = 6;
   rgb.data.assign(rgb.expectedSize(), 0);
-  EXPECT_NE(errorOf([&] { writeTakeMask(dir.str(), cam, 0, rgb); }).find("8-bit grey"),
+  EXPECT_NE(test::expectError([&] { writeTakeMask(dir.str(), cam, 0, rgb); }).find("8-bit grey"),
             std::string::npos);
   Image grey;
   grey.width = 7, grey.height = 6, grey.format = PixelFormat::kMono8;
   grey.data.assign(grey.expectedSize(), 0);
-  EXPECT_NE(errorOf([&] { writeTakeMask(dir.str(), cam, 0, grey); }).find("7x6"),
+  EXPECT_NE(test::expectError([&] { writeTakeMask(dir.str(), cam, 0, grey); }).find("7x6"),
             std::string::npos);
   // Soft values survive the round trip.
   grey.width = 8;
@@ -188,7 +156,7 @@ TEST(TakeMasks, ConfigAcceptsMaskAndNamesTheBadMethod) {
   EXPECT_EQ(c.segment.method, SegmentParams::Method::kMask);
   EXPECT_TRUE(c.segment.method_given);
   EXPECT_EQ(c.toJson()["segmentation"]["method"], "mask");
-  const std::string e = errorOf([] {
+  const std::string e = test::expectError([] {
     ReconstructConfig::fromJson(nlohmann::json::parse(R"({"segmentation": {"method": "matte"}})"),
                                 "cfg");
   });

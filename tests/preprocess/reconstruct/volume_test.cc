@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "core/take.h"
 #include "preprocess/reconstruct/pipeline.h"
-#include "tests/preprocess/reconstruct/synthetic.h"
+#include "tests/preprocess/reconstruct/synthetic_take.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
@@ -128,25 +128,11 @@ void writeBallTake(const std::string& dir) {
   Rig rig;
   rig.name = "ball";
   rig.cameras = studioRing();
-  TakeInfo info;
-  info.source = "import";
-  info.fps = 10;
-  for (const Camera& c : rig.cameras) {
-    TakeCamera tc;
-    tc.name = c.name, tc.width = c.width, tc.height = c.height;
-    info.cameras.push_back(tc);
-  }
-  TakeWriter w(dir, rig, info);
+  TakeWriter w(dir, rig, test::importTakeInfo(rig));
   for (uint32_t f = 0; f < 2; ++f) {
     std::vector<std::optional<Image>> set;
     for (const Camera& c : rig.cameras) {
-      const Mask m = test::sphereSilhouette(c, {{{0.1 * f, 0.2, 1.0}, 0.25}});
-      Image img;
-      img.width = c.width, img.height = c.height;
-      img.data.assign(img.expectedSize(), 0);
-      for (size_t k = 0; k < m.data.size(); ++k)
-        if (m.data[k]) img.data[3 * k] = img.data[3 * k + 1] = img.data[3 * k + 2] = 200;
-      set.push_back(img);
+      set.push_back(test::silhouetteImage(test::sphereSilhouette(c, {{{0.1 * f, 0.2, 1.0}, 0.25}}), 200));
     }
     w.writeSet(f, f / 10.0, set);
   }

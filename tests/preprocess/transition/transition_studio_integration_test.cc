@@ -21,19 +21,15 @@
 #include "preprocess/link/match.h"
 #include "preprocess/transition/interpolate.h"
 #include "preprocess/transition/point_grid.h"
+#include "tests/support/mesh_metrics.h"
 #include "tests/support/test_support.h"
 
 namespace mugen {
 namespace {
 
 namespace fs = std::filesystem;
-
-double meanEdge(const Mesh& m) {
-  double s = 0;
-  for (const auto& t : m.triangles)
-    for (int e = 0; e < 3; ++e) s += (m.positions[t[e]] - m.positions[t[(e + 1) % 3]]).norm();
-  return m.triangles.empty() ? 0 : s / (3.0 * m.triangles.size());
-}
+using test::aligned;
+using test::meanEdge;
 
 // Mean over a's vertices of the distance to the nearest vertex of b.
 double meanVertexDistance(const Mesh& a, const Mesh& b) {
@@ -45,13 +41,6 @@ double meanVertexDistance(const Mesh& a, const Mesh& b) {
     s += std::sqrt(d2);
   }
   return a.positions.empty() ? 0 : s / a.positions.size();
-}
-
-Mesh aligned(const Mesh& m, const Transition& t) {
-  Mesh o = m;
-  const Eigen::Matrix3f r = Eigen::AngleAxisf(static_cast<float>(t.yaw), Eigen::Vector3f::UnitZ()).toRotationMatrix();
-  for (auto& p : o.positions) p = r * p + t.translation.cast<float>();
-  return o;
 }
 
 // Every transition of the graph measured once for the suite.

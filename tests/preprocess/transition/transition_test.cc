@@ -15,6 +15,7 @@
 #include "preprocess/link/search.h"
 #include "preprocess/transition/point_grid.h"
 #include "preprocess/transition/transition_builder.h"
+#include "tests/support/mesh_metrics.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::transition {
@@ -190,13 +191,6 @@ Mesh tube(const std::vector<Vec3>& axis, float r, int ring = 16) {
   return m;
 }
 
-double meanEdgeLength(const Mesh& m) {
-  double s = 0;
-  for (const auto& t : m.triangles)
-    for (int e = 0; e < 3; ++e) s += (m.positions[t[e]] - m.positions[t[(e + 1) % 3]]).norm();
-  return s / (3.0 * m.triangles.size());
-}
-
 double meanDistanceToVertices(const Mesh& a, const Mesh& b) {
   double s = 0;
   for (const auto& p : a.positions) {
@@ -228,9 +222,9 @@ TEST(MeshInterpolation, BendingTubeStaysClosedWholeAndKeepsItsVolume) {
   EXPECT_LT(meanDistanceToVertices(tf.meshes.front(), ma), 0.02);
   EXPECT_LT(meanDistanceToVertices(tf.meshes.back(), mb), 0.02);
   // No tearing: edges change smoothly from frame to frame.
-  double prev = meanEdgeLength(ma);
+  double prev = mugen::test::meanEdge(ma);
   for (const Mesh& m : tf.meshes) {
-    const double cur = meanEdgeLength(m);
+    const double cur = mugen::test::meanEdge(m);
     EXPECT_NEAR(cur / prev, 1.0, 0.05);
     prev = cur;
   }
@@ -314,14 +308,14 @@ TEST(MeshInterpolation, EachHalfStartsFromTheVerticesOfTheFrameItJoins) {
   // step is much more than an even share of the whole change; unrefined, the switch jumps (the
   // counts' ratio alone is 8 % in edge length here).
   auto worstStep = [&](const TransitionFrames& frames) {
-    double worst = 0, prev = meanEdgeLength(ma);
+    double worst = 0, prev = mugen::test::meanEdge(ma);
     for (const Mesh& m : frames.meshes) {
-      worst = std::max(worst, std::abs(meanEdgeLength(m) - prev));
-      prev = meanEdgeLength(m);
+      worst = std::max(worst, std::abs(mugen::test::meanEdge(m) - prev));
+      prev = mugen::test::meanEdge(m);
     }
-    return std::max(worst, std::abs(meanEdgeLength(mb) - prev));
+    return std::max(worst, std::abs(mugen::test::meanEdge(mb) - prev));
   };
-  const double even = std::abs(meanEdgeLength(mb) - meanEdgeLength(ma)) / 10;
+  const double even = std::abs(mugen::test::meanEdge(mb) - mugen::test::meanEdge(ma)) / 10;
   TransitionOptions plain = opt;
   plain.refine = false;
   const TransitionFrames unrefined = interpolateTransition(ma, mb, p, plain);
@@ -400,7 +394,7 @@ TEST(EdgeSplits, KeepTheShapeClosedAndWholeAndAnyPrefixApplies) {
     EXPECT_EQ(r.colors.size(), r.positions.size());
     if (n > 0) {
       EXPECT_EQ(r.colors.back(), (Rgb{10, 200, 30}));
-      EXPECT_LT(meanEdgeLength(r), meanEdgeLength(m)) << n;
+      EXPECT_LT(mugen::test::meanEdge(r), mugen::test::meanEdge(m)) << n;
     }
   }
   // Asking for more splits than there are independent edges gives what there is.
@@ -411,21 +405,21 @@ TEST(EdgeSplits, CountForAMeanEdgeAgreesWithApplyingThem) {
   const auto a = arm(0.7, 0.2, 10);
   const Mesh m = tube(a, 0.05f, 12);
   const std::vector<EdgeSplit> plan = planSplits(m, m.triangles.size() / 8);
-  const double full = meanEdgeLength(m);
-  EXPECT_DOUBLE_EQ(transition::meanEdgeLength(m.triangles, m.positions), full);
+  const double full = mugen::test::meanEdge(m);
+  EXPECT_DOUBLE_EQ(transition::test::meanEdge(m.triangles, m.positions), full);
   // The positions may have moved since the plan (a carried mesh): stretch the tube along x.
   std::vector<Vec3> moved = m.positions;
   for (auto& q : moved) q.x() *= 1.1f;
   Mesh mm = m;
   mm.positions = moved;
   for (double drop : {0.0, 0.01, 0.03}) {
-    const double target = meanEdgeLength(mm) * (1 - drop);
+    const double target = mugen::test::meanEdge(mm) * (1 - drop);
     const size_t n = splitsToMeanEdge(m.triangles, moved, plan, target);
     // The nearest over every count, found by applying them.
     size_t best = 0;
     double best_gap = 1e9;
     for (size_t k = 0; k <= plan.size(); ++k) {
-      const double gap = std::abs(meanEdgeLength(applySplits(mm, plan, k)) - target);
+      const double gap = std::abs(mugen::test::meanEdge(applySplits(mm, plan, k)) - target);
       if (gap < best_gap - 1e-12) {
         best_gap = gap;
         best = k;
@@ -436,7 +430,7 @@ TEST(EdgeSplits, CountForAMeanEdgeAgreesWithApplyingThem) {
       EXPECT_EQ(n, 0u);
     }
     if (drop > 0) {
-      EXPECT_NEAR(meanEdgeLength(applySplits(mm, plan, n)) / target, 1.0, 0.002) << drop;
+      EXPECT_NEAR(mugen::test::meanEdge(applySplits(mm, plan, n)) / target, 1.0, 0.002) << drop;
     }
   }
   // Below what every planned split reaches: all of them.

@@ -67,14 +67,20 @@ TEST(TouchDetector, HysteresisKeepsOneTouchAtTheBoundary) {
   EXPECT_EQ(d.surfaceBuilds(), 1u);
 }
 
-TEST(TouchHeadless, ReplayedStylusTouchesTheRightHandAndTheRuleServesIt) {
-  test::TempDir dir;
+// Headless playback of the avatar graph written into `dir`, one display frame per content frame.
+PlaybackOptions avatarPlayback(const test::TempDir& dir) {
   test::touch::writeAvatarGraph(dir.str());
   PlaybackOptions po;
   po.graph_dir = dir.str();
   po.render = false;
+  po.config.display_hz = 30;
+  return po;
+}
+
+TEST(TouchHeadless, ReplayedStylusTouchesTheRightHandAndTheRuleServesIt) {
+  test::TempDir dir;
+  PlaybackOptions po = avatarPlayback(dir);
   po.mode = "interactive";
-  po.config.display_hz = 30;  // one display frame per content frame
   po.config.start_clip = "idle";
   po.event_log_path = dir.str("events.jsonl");
 
@@ -133,11 +139,7 @@ TEST(TouchHeadless, ReplayedStylusTouchesTheRightHandAndTheRuleServesIt) {
 
 TEST(TouchHeadless, GarbageAndAFinishedDeviceDoNotStopPlayback) {
   test::TempDir dir;
-  test::touch::writeAvatarGraph(dir.str());
-  PlaybackOptions po;
-  po.graph_dir = dir.str();
-  po.render = false;
-  po.config.display_hz = 30;
+  const PlaybackOptions po = avatarPlayback(dir);
   input::Recording rec;
   rec.device = input::DeviceKind::kHydra;
   for (int i = 0; i < 30; ++i) rec.reports.push_back({i * 0.01, std::vector<uint8_t>(i, 0xab)});
