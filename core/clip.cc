@@ -81,6 +81,13 @@ std::vector<uint8_t> encodeSkeleton(const Skeleton& s) {
   return std::move(w.data());
 }
 
+// A section's decoder read all of it: bytes left over are an error at their offset.
+void expectSectionEnd(const bytes::Reader& r, const char* section) {
+  if (!r.atEnd())
+    throw Error(atOffset(r.file(), r.offset()), std::string(section) + " section has " +
+                                                    std::to_string(r.remaining()) + " bytes after its data");
+}
+
 // Fills `v` with `count` packed items of sizeof(T) bytes; checks the size before allocating.
 template <typename T>
 void readPacked(bytes::Reader& r, std::vector<T>& v, uint64_t count, const char* field) {
@@ -104,9 +111,7 @@ Mesh decodeMesh(bytes::Reader& r, const std::string& where) {
   if (flags & kMeshHasNormals) readPacked(r, m.normals, nv, "mesh normals");
   if (flags & kMeshHasColors) readPacked(r, m.colors, nv, "mesh colours");
   readPacked(r, m.triangles, nt, "mesh triangles");
-  if (!r.atEnd())
-    throw Error(atOffset(r.file(), r.offset()),
-                "mesh section has " + std::to_string(r.remaining()) + " bytes after its data");
+  expectSectionEnd(r, "mesh");
   m.validate(where);
   return m;
 }
@@ -141,9 +146,7 @@ Skeleton decodeSkeleton(bytes::Reader& r, const std::string& where) {
     p.label = r.getString("skeleton part label", kMaxNameLength);
     readPacked(r, p.points, npts, "skeleton part points");
   }
-  if (!r.atEnd())
-    throw Error(atOffset(r.file(), r.offset()),
-                "skeleton section has " + std::to_string(r.remaining()) + " bytes after its data");
+  expectSectionEnd(r, "skeleton");
   s.validate(where);
   return s;
 }

@@ -80,6 +80,13 @@ const json& arrayField(const json& root, const char* key, const std::string& whe
   return root[key];
 }
 
+// Calls each(fields) for every element of root's array `key` (absent and not required: none).
+template <typename F>
+void forEachElement(const json& root, const char* key, const std::string& path, bool required, F&& each) {
+  const json& a = arrayField(root, key, path, required);
+  for (size_t i = 0; i < a.size(); ++i) each(Fields(a[i], path, idx(key, i)));
+}
+
 }  // namespace
 
 int MotionGraph::clipIndex(const std::string& name) const {
@@ -164,25 +171,21 @@ MotionGraph MotionGraph::load(const std::string& path) {
   MUGEN_CHECK(version <= kGraphVersion, top.loc("version"),
               "graph version " << version << " is newer than this build reads (" << kGraphVersion << ")");
   MotionGraph g;
-  const json& jc = arrayField(root, "clips", path, true);
-  for (size_t i = 0; i < jc.size(); ++i) {
-    const Fields f(jc[i], path, idx("clips", i));
+  forEachElement(root, "clips", path, true, [&](const Fields& f) {
     GraphClip c;
     c.name = f.str("name", false);
     c.file = f.str("file", false);
     c.frames = uint32_t(f.integer("frames", 1, UINT32_MAX));
     c.fps = f.num("fps");
     g.clips.push_back(std::move(c));
-  }
+  });
   auto clipRef = [&](const Fields& f, const char* key) {
     const std::string name = f.str(key, false);
     const int c = g.clipIndex(name);
     MUGEN_CHECK(c >= 0, f.loc(key), "names no clip in 'clips': '" << name << "'");
     return c;
   };
-  const json& jt = arrayField(root, "transitions", path, false);
-  for (size_t i = 0; i < jt.size(); ++i) {
-    const Fields f(jt[i], path, idx("transitions", i));
+  forEachElement(root, "transitions", path, false, [&](const Fields& f) {
     Transition t;
     t.from_clip = clipRef(f, "from_clip");
     t.from_frame = uint32_t(f.integer("from_frame", 0, UINT32_MAX));
@@ -199,15 +202,13 @@ MotionGraph MotionGraph::load(const std::string& path) {
     if (f.has("clip_file")) t.clip_file = f.str("clip_file");
     if (f.has("length")) t.length = uint32_t(f.integer("length", 0, UINT32_MAX));
     g.transitions.push_back(std::move(t));
-  }
-  const json& jl = arrayField(root, "loops", path, false);
-  for (size_t i = 0; i < jl.size(); ++i) {
-    const Fields f(jl[i], path, idx("loops", i));
+  });
+  forEachElement(root, "loops", path, false, [&](const Fields& f) {
     Loop l;
     l.clip = clipRef(f, "clip");
     l.transition = int(f.integer("transition", 0, INT32_MAX));
     g.loops.push_back(l);
-  }
+  });
   if (root.contains("wait")) {
     const json& jw = root["wait"];
     MUGEN_CHECK(jw.is_array(), path + " field wait", "is not an array");

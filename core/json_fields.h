@@ -82,4 +82,16 @@ class JsonFields {
   std::string file_;
 };
 
+// A JSON array of three numbers; errors name `where` ("expected an array of 3 numbers", "element 1
+// is not a number").
+inline Eigen::Vector3d vec3FromJson(const nlohmann::json& j, const std::string& where) {
+  MUGEN_CHECK(j.is_array() && j.size() == 3, where, "expected an array of 3 numbers");
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i) {
+    MUGEN_CHECK(j[i].is_number(), where, "element " << i << " is not a number");
+    v[i] = j[i].get<double>();
+  }
+  return v;
+}
+
 }  // namespace mugen

@@ -28,27 +28,31 @@ void Mesh::computeNormals() {
   }
 }
 
-double Mesh::area() const {
+namespace {
+
+// The sum over the mesh's triangles of f(a, b, c), their corners in double precision.
+template <typename F>
+double sumOverTriangles(const Mesh& m, F&& f) {
   double sum = 0;
-  for (const Triangle& t : triangles) {
-    const Eigen::Vector3d a = positions[t[0]].cast<double>();
-    const Eigen::Vector3d b = positions[t[1]].cast<double>();
-    const Eigen::Vector3d c = positions[t[2]].cast<double>();
-    sum += 0.5 * (b - a).cross(c - a).norm();
-  }
+  for (const Triangle& t : m.triangles)
+    sum += f(m.positions[t[0]].cast<double>(), m.positions[t[1]].cast<double>(), m.positions[t[2]].cast<double>());
   return sum;
+}
+
+}  // namespace
+
+double Mesh::area() const {
+  return sumOverTriangles(*this, [](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    return 0.5 * (b - a).cross(c - a).norm();
+  });
 }
 
 double Mesh::signedVolume() const {
   // Divergence theorem: sum of signed tetrahedra against the origin.
-  double sum = 0;
-  for (const Triangle& t : triangles) {
-    const Eigen::Vector3d a = positions[t[0]].cast<double>();
-    const Eigen::Vector3d b = positions[t[1]].cast<double>();
-    const Eigen::Vector3d c = positions[t[2]].cast<double>();
-    sum += a.dot(b.cross(c));
-  }
-  return sum / 6.0;
+  return sumOverTriangles(*this, [](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+           return a.dot(b.cross(c));
+         }) /
+         6.0;
 }
 
 bool Mesh::isClosed() const {

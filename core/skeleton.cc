@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/json_fields.h"
 
 namespace mugen {
 namespace {
@@ -23,12 +24,7 @@ const char* kindName(SkeletonNode::Kind k) {
 nlohmann::json vec(const Eigen::Vector3f& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 
 Eigen::Vector3f vecFrom(const nlohmann::json& j, const std::string& where) {
-  MUGEN_CHECK(j.is_array() && j.size() == 3, where, "expected an array of 3 numbers");
-  Eigen::Vector3f v;
-  for (int k = 0; k < 3; ++k) {
-    MUGEN_CHECK(j[k].is_number(), where, "element " << k << " is not a number");
-    v[k] = j[k].get<float>();
-  }
+  const Eigen::Vector3f v = vec3FromJson(j, where).cast<float>();
   MUGEN_CHECK(v.allFinite(), where, "non-finite coordinate");
   return v;
 }

@@ -4,19 +4,15 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "core/json_fields.h"
 
 namespace mugen::runtime {
 
 namespace {
 
 glm::dvec3 vec3(const nlohmann::json& j, const std::string& where) {
-  MUGEN_CHECK(j.is_array() && j.size() == 3, where, "expected an array of 3 numbers");
-  glm::dvec3 v;
-  for (int i = 0; i < 3; ++i) {
-    MUGEN_CHECK(j[i].is_number(), where, "element " << i << " is not a number");
-    v[i] = j[i].get<double>();
-  }
-  return v;
+  const Eigen::Vector3d v = vec3FromJson(j, where);
+  return {v.x(), v.y(), v.z()};
 }
 
 }  // namespace

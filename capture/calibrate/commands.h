@@ -4,9 +4,7 @@
 //   record-calibration   the virtual studio's calibration take and intrinsics images
 #pragma once
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::calib {
 

@@ -9,9 +9,7 @@
 #include <functional>
 #include <string>
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::capture {
 

@@ -10,11 +10,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/cli_fwd.h"
 #include "core/rig.h"
-
-namespace CLI {
-class App;
-}
 
 namespace mugen::importer {
 

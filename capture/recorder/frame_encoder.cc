@@ -103,21 +103,19 @@ void FrameEncoder::workLoop() {
   }
 }
 
-uint64_t FrameEncoder::encodedFrames() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return encoded_;
+namespace {
+
+// A counter read under the lock that guards it.
+uint64_t readLocked(std::mutex& m, const uint64_t& counter) {
+  std::lock_guard<std::mutex> lock(m);
+  return counter;
 }
-uint64_t FrameEncoder::fallbackFrames() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return fallback_;
-}
-uint64_t FrameEncoder::rawBytes() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return raw_bytes_;
-}
-uint64_t FrameEncoder::storedBytes() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return stored_bytes_;
-}
+
+}  // namespace
+
+uint64_t FrameEncoder::encodedFrames() const { return readLocked(mutex_, encoded_); }
+uint64_t FrameEncoder::fallbackFrames() const { return readLocked(mutex_, fallback_); }
+uint64_t FrameEncoder::rawBytes() const { return readLocked(mutex_, raw_bytes_); }
+uint64_t FrameEncoder::storedBytes() const { return readLocked(mutex_, stored_bytes_); }
 
 }  // namespace mugen::capture

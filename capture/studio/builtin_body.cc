@@ -88,24 +88,11 @@ void addJoints(Body& b, const Style& st) {
 struct Shapes {
   Body& b;
   void capsule(Eigen::Vector3d a, Eigen::Vector3d c, double ra, double rc, int joint, Region region) {
-    Shape s;
-    s.kind = Shape::Kind::kCapsule;
-    s.a = a;
-    s.b = c;
-    s.ra = ra;
-    s.rb = rc;
-    s.joint = joint;
-    s.region = region;
-    b.shapes.push_back(s);
+    b.shapes.push_back(
+        {.kind = Shape::Kind::kCapsule, .a = a, .b = c, .ra = ra, .rb = rc, .joint = joint, .region = region});
   }
   void ellipsoid(Eigen::Vector3d centre, Eigen::Vector3d radii, int joint, Region region) {
-    Shape s;
-    s.kind = Shape::Kind::kEllipsoid;
-    s.a = centre;
-    s.b = radii;
-    s.joint = joint;
-    s.region = region;
-    b.shapes.push_back(s);
+    b.shapes.push_back({.kind = Shape::Kind::kEllipsoid, .a = centre, .b = radii, .joint = joint, .region = region});
   }
   void cone(Eigen::Vector3d a, Eigen::Vector3d c, double ra, double rc, double squash, int joint,
             Region region) {

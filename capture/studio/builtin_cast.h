@@ -1,9 +1,7 @@
 // `mugen-capture cast`: the seeded built-in performers, listed and rendered into a picture sheet.
 #pragma once
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::studio {
 

@@ -5,9 +5,7 @@
 //   record --backend sim ...  records a take (the options below, added to capture's `record`)
 #pragma once
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::studio {
 

@@ -17,7 +17,11 @@ struct ContextInfo {
 
 class Context {
  public:
+  Context() = default;
   virtual ~Context() = default;
+  // A context owns its window or display connection: neither it nor its subclasses copy.
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
   // GL calls go to the context current on the calling thread.
   virtual void makeCurrent() = 0;
   virtual void releaseCurrent() = 0;
@@ -35,8 +39,6 @@ class EglOffscreenContext final : public Context {
  public:
   explicit EglOffscreenContext(const OffscreenOptions& options = {});
   ~EglOffscreenContext() override;
-  EglOffscreenContext(const EglOffscreenContext&) = delete;
-  EglOffscreenContext& operator=(const EglOffscreenContext&) = delete;
 
   void makeCurrent() override;
   void releaseCurrent() override;
@@ -61,8 +63,6 @@ class WindowContext final : public Context {
  public:
   explicit WindowContext(const WindowOptions& options = {});
   ~WindowContext() override;
-  WindowContext(const WindowContext&) = delete;
-  WindowContext& operator=(const WindowContext&) = delete;
 
   void makeCurrent() override;
   void releaseCurrent() override;

@@ -32,6 +32,21 @@ void flipRows(uint8_t* data, int height, size_t row_bytes) {
   }
 }
 
+// Attachment `src` of `n_src` to `dst` of `n_dst` (a blit or copy, named by `what`) exist.
+void checkAttachmentPair(const char* what, int src, int n_src, int dst, int n_dst) {
+  MUGEN_CHECK(src >= 0 && src < n_src && dst >= 0 && dst < n_dst, what,
+              "attachment " << src << " -> " << dst << " of " << n_src << " -> " << n_dst);
+}
+
+// The image a readback of colour attachment `attachment` (of `count`) fills, sized for it.
+Image readbackImage(int attachment, size_t count, int width, int height, PixelFormat format) {
+  MUGEN_CHECK(attachment >= 0 && attachment < static_cast<int>(count), "framebuffer readback",
+              "no colour attachment " << attachment);
+  Image img{width, height, format, {}};
+  img.data.resize(img.expectedSize());
+  return img;
+}
+
 }  // namespace
 
 Framebuffer::Framebuffer(const FramebufferSpec& spec) : spec_(spec) {
@@ -158,9 +173,7 @@ void Framebuffer::readInto(int attachment, unsigned int format, unsigned int typ
 void Framebuffer::blitTo(const Framebuffer& dst, int src, int dst_attachment) const {
   const int n_src = static_cast<int>(spec_.colors.size());
   const int n_dst = static_cast<int>(dst.spec_.colors.size());
-  MUGEN_CHECK(src >= 0 && src < n_src && dst_attachment >= 0 && dst_attachment < n_dst,
-              "framebuffer blit", "attachment " << src << " -> " << dst_attachment << " of "
-                                                << n_src << " -> " << n_dst);
+  checkAttachmentPair("framebuffer blit", src, n_src, dst_attachment, n_dst);
   MUGEN_CHECK(dst.spec_.width == spec_.width && dst.spec_.height == spec_.height,
               "framebuffer blit",
               "sizes differ: " << spec_.width << "x" << spec_.height << " -> "
@@ -182,11 +195,8 @@ void Framebuffer::blitTo(const Framebuffer& dst, int src, int dst_attachment) co
 }
 
 void Framebuffer::copyTo(const Framebuffer& dst, int src, int dst_attachment) const {
-  const int n_src = static_cast<int>(spec_.colors.size());
-  const int n_dst = static_cast<int>(dst.spec_.colors.size());
-  MUGEN_CHECK(src >= 0 && src < n_src && dst_attachment >= 0 && dst_attachment < n_dst,
-              "framebuffer copy", "attachment " << src << " -> " << dst_attachment << " of "
-                                                << n_src << " -> " << n_dst);
+  checkAttachmentPair("framebuffer copy", src, static_cast<int>(spec_.colors.size()), dst_attachment,
+                      static_cast<int>(dst.spec_.colors.size()));
   MUGEN_CHECK(dst.spec_.width == spec_.width && dst.spec_.height == spec_.height &&
                   dst.spec_.samples == spec_.samples &&
                   dst.spec_.colors[dst_attachment] == spec_.colors[src],
@@ -210,14 +220,8 @@ void Framebuffer::copyTo(const Framebuffer& dst, int src, int dst_attachment) co
 }
 
 Image Framebuffer::readRgb8(int attachment, RowOrder order) const {
-  MUGEN_CHECK(attachment >= 0 && attachment < static_cast<int>(colors_.size()),
-              "framebuffer readback", "no colour attachment " << attachment);
-  Image img;
-  img.width = spec_.width;
-  img.height = spec_.height;
-  img.format = PixelFormat::kRgb8;
+  Image img = readbackImage(attachment, colors_.size(), spec_.width, spec_.height, PixelFormat::kRgb8);
   const size_t n = static_cast<size_t>(img.width) * img.height;
-  img.data.resize(n * 3);
   if (spec_.colors[attachment] == TextureFormat::kRgba8) {
     // Reading the attachment's own layout is a copy; asking GL for RGB makes Mesa convert on
     // the rasteriser (a blit pass). Packing RGBA to RGB here is cheaper.
@@ -235,13 +239,7 @@ Image Framebuffer::readRgb8(int attachment, RowOrder order) const {
 }
 
 Image Framebuffer::readMono8(int attachment, RowOrder order) const {
-  MUGEN_CHECK(attachment >= 0 && attachment < static_cast<int>(colors_.size()),
-              "framebuffer readback", "no colour attachment " << attachment);
-  Image img;
-  img.width = spec_.width;
-  img.height = spec_.height;
-  img.format = PixelFormat::kMono8;
-  img.data.resize(static_cast<size_t>(img.width) * img.height);
+  Image img = readbackImage(attachment, colors_.size(), spec_.width, spec_.height, PixelFormat::kMono8);
   readInto(attachment, GL_RED, GL_UNSIGNED_BYTE, 1, order, img.data.data());
   return img;
 }

@@ -30,10 +30,9 @@ class Framebuffer {
   // Throws mugen::Error naming the incompleteness status when the driver rejects it.
   explicit Framebuffer(const FramebufferSpec& spec);
   ~Framebuffer();
+  // Movable only: the move operations leave copying deleted.
   Framebuffer(Framebuffer&& other) noexcept;
   Framebuffer& operator=(Framebuffer&& other) noexcept;
-  Framebuffer(const Framebuffer&) = delete;
-  Framebuffer& operator=(const Framebuffer&) = delete;
 
   // Binds for drawing into all colour attachments and sets the viewport to the whole target.
   void bind() const;

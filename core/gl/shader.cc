@@ -1,5 +1,6 @@
 #include "core/gl/shader.h"
 
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <vector>
@@ -44,6 +45,20 @@ std::string trimmed(std::string s) {
   return s;
 }
 
+// When the shader's or program's `status` (GL_COMPILE_STATUS, GL_LINK_STATUS) says it failed, its
+// info log, trimmed (getIv/getLog: glGetShaderiv/glGetShaderInfoLog or the program pair).
+template <typename GetIv, typename GetLog>
+std::optional<std::string> failureLog(GLuint id, GLenum status, GetIv getIv, GetLog getLog) {
+  GLint ok = 0;
+  getIv(id, status, &ok);
+  if (ok) return std::nullopt;
+  GLint len = 0;
+  getIv(id, GL_INFO_LOG_LENGTH, &len);
+  std::string log(std::max(len, 1), '\0');
+  getLog(id, len, nullptr, log.data());
+  return trimmed(log);
+}
+
 }  // namespace
 
 unsigned int compileShader(const std::string& name, unsigned int stage,
@@ -54,15 +69,9 @@ unsigned int compileShader(const std::string& name, unsigned int stage,
   const char* src = source.c_str();
   glShaderSource(shader, 1, &src, nullptr);
   glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    GLint len = 0;
-    glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &len);
-    std::string log(std::max(len, 1), '\0');
-    glGetShaderInfoLog(shader, len, nullptr, log.data());
+  if (const auto log = failureLog(shader, GL_COMPILE_STATUS, glGetShaderiv, glGetShaderInfoLog)) {
     glDeleteShader(shader);
-    throw Error(where, "compile failed: " + quoteLines(trimmed(log), source));
+    throw Error(where, "compile failed: " + quoteLines(*log, source));
   }
   return shader;
 }
@@ -87,16 +96,10 @@ ShaderProgram::ShaderProgram(const std::string& name, const ShaderSources& sourc
     glDetachShader(program_, s);
     glDeleteShader(s);
   }
-  GLint ok = 0;
-  glGetProgramiv(program_, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    GLint len = 0;
-    glGetProgramiv(program_, GL_INFO_LOG_LENGTH, &len);
-    std::string log(std::max(len, 1), '\0');
-    glGetProgramInfoLog(program_, len, nullptr, log.data());
+  if (const auto log = failureLog(program_, GL_LINK_STATUS, glGetProgramiv, glGetProgramInfoLog)) {
     glDeleteProgram(program_);
     program_ = 0;
-    throw Error("shader '" + name + "' (link)", "link failed: " + trimmed(log));
+    throw Error("shader '" + name + "' (link)", "link failed: " + *log);
   }
 }
 

@@ -20,10 +20,9 @@ class ShaderProgram {
   // `name` appears in every error ("shader 'studio.room' (fragment): 0:12(3): error: ...").
   ShaderProgram(const std::string& name, const ShaderSources& sources);
   ~ShaderProgram();
+  // Movable only: the move operations leave copying deleted.
   ShaderProgram(ShaderProgram&& other) noexcept;
   ShaderProgram& operator=(ShaderProgram&& other) noexcept;
-  ShaderProgram(const ShaderProgram&) = delete;
-  ShaderProgram& operator=(const ShaderProgram&) = delete;
 
   void use() const;
   unsigned int id() const { return program_; }

@@ -2,9 +2,7 @@
 // into one clip); docs/cluster.md.
 #pragma once
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::cluster {
 

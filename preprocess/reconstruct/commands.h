@@ -1,9 +1,7 @@
 // `mugen-preprocess reconstruct` and `mugen-preprocess export` (docs/reconstruction.md).
 #pragma once
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::reconstruct {
 

@@ -1,26 +1,31 @@
 #include "runtime/input/device.h"
 
+#include <utility>
+
 #include "core/error.h"
 #include "runtime/input/hydra/hydra.h"
 #include "runtime/input/spacemouse/spacemouse.h"
 
 namespace mugen::runtime::input {
 
+namespace {
+
+// Every device kind with the name configs and recordings give it.
+constexpr std::pair<DeviceKind, const char*> kDeviceNames[] = {
+    {DeviceKind::kHydra, "hydra"}, {DeviceKind::kSpaceMouse, "spacemouse"}, {DeviceKind::kPen, "pen"},
+    {DeviceKind::kGlove, "glove"}};
+
+}  // namespace
+
 DeviceKind parseDeviceKind(const std::string& s) {
-  if (s == "hydra") return DeviceKind::kHydra;
-  if (s == "spacemouse") return DeviceKind::kSpaceMouse;
-  if (s == "pen") return DeviceKind::kPen;
-  if (s == "glove") return DeviceKind::kGlove;
+  for (const auto& [kind, name] : kDeviceNames)
+    if (s == name) return kind;
   throw Error("device", "unknown input device '" + s + "' (hydra, spacemouse, pen, glove)");
 }
 
 const char* deviceKindName(DeviceKind k) {
-  switch (k) {
-    case DeviceKind::kHydra: return "hydra";
-    case DeviceKind::kSpaceMouse: return "spacemouse";
-    case DeviceKind::kPen: return "pen";
-    case DeviceKind::kGlove: return "glove";
-  }
+  for (const auto& [kind, name] : kDeviceNames)
+    if (kind == k) return name;
   return "?";
 }
 

@@ -1,6 +1,7 @@
 #include "runtime/input/hid_source.h"
 
 #include <hidapi.h>
+#include <iterator>
 #include <libusb.h>
 #include <spdlog/spdlog.h>
 
@@ -28,12 +29,9 @@ bool hidReady() {
 }  // namespace
 
 const char* connectionStateName(ConnectionState s) {
-  switch (s) {
-    case ConnectionState::kSearching: return "searching";
-    case ConnectionState::kConnected: return "connected";
-    case ConnectionState::kLost: return "lost";
-  }
-  return "?";
+  constexpr const char* kNames[] = {"searching", "connected", "lost"};  // in ConnectionState's order
+  const auto i = static_cast<size_t>(s);
+  return i < std::size(kNames) ? kNames[i] : "?";
 }
 
 HidSource::HidSource(const InputConfig& config) : config_(config), ids_(knownIds(config.device)) {

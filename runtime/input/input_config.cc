@@ -4,20 +4,11 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "core/json_fields.h"
 
 namespace mugen::runtime::input {
 
 namespace {
-
-Eigen::Vector3d vec3(const nlohmann::json& j, const std::string& where) {
-  MUGEN_CHECK(j.is_array() && j.size() == 3, where, "expected an array of 3 numbers");
-  Eigen::Vector3d v;
-  for (int i = 0; i < 3; ++i) {
-    MUGEN_CHECK(j[i].is_number(), where, "element " << i << " is not a number");
-    v[i] = j[i].get<double>();
-  }
-  return v;
-}
 
 // {"translation": [x, y, z], "rotation": [w, x, y, z]} (unit quaternion) or
 // {"matrix": 4x4 row-major rigid transform}.
@@ -39,7 +30,7 @@ Eigen::Isometry3d isometry(const nlohmann::json& j, const std::string& where) {
     t.translation() = a.topRightCorner<3, 1>();
     return t;
   }
-  if (j.contains("translation")) t.translation() = vec3(j["translation"], where + ".translation");
+  if (j.contains("translation")) t.translation() = vec3FromJson(j["translation"], where + ".translation");
   if (j.contains("rotation")) {
     const auto& q = j["rotation"];
     MUGEN_CHECK(q.is_array() && q.size() == 4, where + ".rotation", "expected [w, x, y, z]");
@@ -84,7 +75,7 @@ InteractionConfig interactionConfigFromJson(const nlohmann::json& j, const std::
                                                         : uint16_t{0}});
       if (in.contains("world_from_device"))
         i.world_from_device = isometry(in["world_from_device"], field("input.world_from_device"));
-      if (in.contains("tip_offset")) i.tip_offset = vec3(in["tip_offset"], field("input.tip_offset"));
+      if (in.contains("tip_offset")) i.tip_offset = vec3FromJson(in["tip_offset"], field("input.tip_offset"));
       i.hydra_controller = in.value("hydra_controller", i.hydra_controller);
       MUGEN_CHECK(i.hydra_controller == 0 || i.hydra_controller == 1, field("input.hydra_controller"),
                   "must be 0 or 1");
@@ -122,7 +113,7 @@ InteractionConfig interactionConfigFromJson(const nlohmann::json& j, const std::
                   "need 0 < radius_m <= release_radius_m (got " << tc.radius_m << ", "
                                                                 << tc.release_radius_m << ")");
       if (t.contains("facing")) {
-        tc.facing = vec3(t["facing"], field("touch.facing"));
+        tc.facing = vec3FromJson(t["facing"], field("touch.facing"));
         tc.facing.z() = 0;
         MUGEN_CHECK(tc.facing.norm() > 1e-6, field("touch.facing"), "must have a horizontal component");
         tc.facing.normalize();

@@ -1,8 +1,6 @@
 #pragma once
 
-namespace CLI {
-class App;
-}
+#include "core/cli_fwd.h"
 
 namespace mugen::runtime::input {
 
