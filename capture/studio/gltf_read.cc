@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <optional>
 
 #include "capture/studio/gltf_asset.h"
@@ -129,24 +130,17 @@ class Reader {
       std::memcpy(&v, p, sizeof(v));
       return v;
     };
+    // A normalised 8- or 16-bit integer is its value over the type's maximum, at least -1.
+    auto small = [&](auto v) {
+      const double d = load(v);
+      return normalized ? std::max(d / std::numeric_limits<decltype(v)>::max(), -1.0) : d;
+    };
     switch (ctype) {
       case TINYGLTF_COMPONENT_TYPE_FLOAT: return load(float{});
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
-        const double v = load(uint8_t{});
-        return normalized ? v / 255.0 : v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_BYTE: {
-        const double v = load(int8_t{});
-        return normalized ? std::max(v / 127.0, -1.0) : v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-        const double v = load(uint16_t{});
-        return normalized ? v / 65535.0 : v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_SHORT: {
-        const double v = load(int16_t{});
-        return normalized ? std::max(v / 32767.0, -1.0) : v;
-      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return small(uint8_t{});
+      case TINYGLTF_COMPONENT_TYPE_BYTE: return small(int8_t{});
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return small(uint16_t{});
+      case TINYGLTF_COMPONENT_TYPE_SHORT: return small(int16_t{});
       case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load(uint32_t{});
       case TINYGLTF_COMPONENT_TYPE_INT: return load(int32_t{});
     }

@@ -103,6 +103,18 @@ TEST_F(GlOffscreen, TriangleReadsBackWhereItWasDrawn) {
   EXPECT_EQ(px(gl_rows, 0, 0), (std::array<uint8_t, 3>{255, 0, 0}));
 }
 
+// Draws `what` with prog into the bound framebuffer fb, texture t on unit 0 as `sampler`; fb's
+// picture.
+template <typename Drawable>
+Image drawSampling(const Framebuffer& fb, const ShaderProgram& prog, const Texture2D& t, const char* sampler,
+                   const Drawable& what) {
+  prog.use();
+  t.bind(0);
+  prog.set(sampler, 0);
+  what.draw();
+  return fb.readRgb8();
+}
+
 // A full-viewport quad sampling a 2x2 nearest-filtered texture: each quadrant gets one texel,
 // with image row 0 of the texture at the top of the picture when uv.y runs downwards.
 TEST_F(GlOffscreen, TexturedQuadSamplesTheTexture) {
@@ -123,11 +135,7 @@ TEST_F(GlOffscreen, TexturedQuadSamplesTheTexture) {
   Framebuffer fb({.width = 32, .height = 32, .depth = DepthAttachment::kNone});
   fb.bind();
   glClear(GL_COLOR_BUFFER_BIT);
-  prog.use();
-  t.bind(0);
-  prog.set("u_tex", 0);
-  gpu.draw();
-  const Image img = fb.readRgb8();
+  const Image img = drawSampling(fb, prog, t, "u_tex", gpu);
   EXPECT_EQ(px(img, 4, 4), (std::array<uint8_t, 3>{255, 0, 0}));
   EXPECT_EQ(px(img, 27, 4), (std::array<uint8_t, 3>{0, 255, 0}));
   EXPECT_EQ(px(img, 4, 27), (std::array<uint8_t, 3>{0, 0, 255}));
@@ -252,11 +260,7 @@ void main() {
   Framebuffer fb({.width = 2, .height = 2, .depth = DepthAttachment::kNone});
   FullscreenTriangle full;
   fb.bind();
-  prog.use();
-  t.bind(0);
-  prog.set("u_lut", 0);
-  full.draw();
-  const Image img = fb.readRgb8();
+  const Image img = drawSampling(fb, prog, t, "u_lut", full);
   EXPECT_EQ(px(img, 0, 0), (std::array<uint8_t, 3>{0, 255, 0}));
 }
 
