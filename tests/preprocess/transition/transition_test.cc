@@ -406,7 +406,7 @@ TEST(EdgeSplits, CountForAMeanEdgeAgreesWithApplyingThem) {
   const Mesh m = tube(a, 0.05f, 12);
   const std::vector<EdgeSplit> plan = planSplits(m, m.triangles.size() / 8);
   const double full = mugen::test::meanEdge(m);
-  EXPECT_DOUBLE_EQ(transition::test::meanEdge(m.triangles, m.positions), full);
+  EXPECT_DOUBLE_EQ(transition::meanEdgeLength(m.triangles, m.positions), full);
   // The positions may have moved since the plan (a carried mesh): stretch the tube along x.
   std::vector<Vec3> moved = m.positions;
   for (auto& q : moved) q.x() *= 1.1f;
