@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/fileio.h"
 #include "tests/support/images.h"
+#include "tests/support/files.h"
 #include "tests/support/test_support.h"
 #include "tests/support/cameras.h"
 

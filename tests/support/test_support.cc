@@ -5,9 +5,7 @@
 
 #include <array>
 #include <cstdio>
-#include <fstream>
 #include <random>
-#include <stdexcept>
 
 namespace mugen::test {
 
@@ -42,18 +40,6 @@ int runCommand(const std::string& cmd, std::string* out) {
     if (out) out->append(buf.data(), n);
   const int status = ::pclose(p);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-void flipFileByte(const std::string& path, long offset, unsigned char mask) {
-  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-  if (!f) throw std::runtime_error("cannot open " + path);
-  const auto from = offset < 0 ? std::ios::end : std::ios::beg;
-  f.seekg(offset, from);
-  char c;
-  f.read(&c, 1);
-  c = static_cast<char>(c ^ static_cast<char>(mask));
-  f.seekp(offset, from);
-  f.write(&c, 1);
 }
 
 }  // namespace mugen::test

@@ -38,9 +38,6 @@ std::string sourceDir();   // the project root
 // Runs a shell command, returns its exit status; output captured into *out when given.
 int runCommand(const std::string& cmd, std::string* out = nullptr);
 
-// XORs the byte at `offset` (from the file's start, or its end when negative) with `mask`.
-void flipFileByte(const std::string& path, long offset, unsigned char mask = 0x5A);
-
 // Runs f, which must throw a mugen::Error; returns its message ("" and a failure when nothing is
 // thrown).
 template <typename F>

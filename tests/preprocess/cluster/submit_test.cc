@@ -12,6 +12,7 @@
 #include "core/fileio.h"
 #include "tests/preprocess/cluster/cluster_takes.h"
 #include "tests/preprocess/cluster/slurm_cluster.h"
+#include "tests/support/files.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::test {

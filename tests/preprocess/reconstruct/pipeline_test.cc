@@ -11,6 +11,7 @@
 #include "core/take.h"
 #include "preprocess/reconstruct/carve.h"
 #include "tests/preprocess/reconstruct/synthetic_take.h"
+#include "tests/support/files.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::reconstruct {
