@@ -15,7 +15,8 @@ else
 XRUN =
 endif
 
-.PHONY: all deps configure build test demo cast-survey sanitize bench clean fuzz fuzz-build fuzz-corpus
+.PHONY: all deps configure build test demo cast-survey sanitize bench clean fuzz fuzz-build fuzz-corpus \
+  soak-runtime soak-daemon
 
 all: build
 
@@ -73,6 +74,22 @@ fuzz-corpus: fuzz-build
 	# corpus/take_record/ holds records written by the take writer's codecs and is kept.
 	find tests/fuzz/corpus -mindepth 1 -maxdepth 1 ! -name take_record -exec rm -rf {} +
 	ASAN_OPTIONS=detect_leaks=0 $(FUZZ_BUILD)/make_corpus . tests/fuzz/corpus
+
+# Soak runs (tests/soak, docs/reliability.md "Soak runs"), kept out of `make test`.
+# soak-runtime plays SOAK_HOURS simulated hours in random and then interactive mode;
+# soak-daemon runs SOAK_SECONDS with fake GigE cameras, kill -9s and a filesystem filling up.
+SOAK_HOURS ?= 24
+SOAK_SECONDS ?= 600
+SOAK_KILLS ?= 10
+SOAK_OUT ?= out/soak
+soak-runtime: build
+	@mkdir -p $(SOAK_OUT)
+	$(BUILD)/tests/soak/runtime_soak --mode random --hours $(SOAK_HOURS) --report $(SOAK_OUT)/runtime-random.json
+	$(BUILD)/tests/soak/runtime_soak --mode interactive --hours $(SOAK_HOURS) --report $(SOAK_OUT)/runtime-interactive.json
+
+soak-daemon: build
+	@mkdir -p $(SOAK_OUT)
+	$(BUILD)/tests/soak/daemon_soak --seconds $(SOAK_SECONDS) --kills $(SOAK_KILLS) --report $(SOAK_OUT)/daemon.json
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)

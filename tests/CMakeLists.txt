@@ -29,4 +29,5 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE
 
 if(MUGEN_BUILD_BENCH)
   add_subdirectory(bench)
+  add_subdirectory(soak)
 endif()
