@@ -110,8 +110,8 @@ struct Tally {
   }
   json toJson() const {
     return {{"recorded", recorded}, {"corrupt", corrupt}, {"missing_inside_a_run", inner_missing},
-            {"of_those_reported", inner_reported}, {"lost_at_camera_dropouts", dropout_lost},
-            {"of_those_reported", dropout_reported}, {"lost_to_daemon_kills", kill_lost},
+            {"missing_inside_a_run_reported", inner_reported},
+            {"lost_at_camera_dropouts", dropout_lost}, {"lost_at_camera_dropouts_reported", dropout_reported}, {"lost_to_daemon_kills", kill_lost},
             {"lost_when_the_disk_filled", full_lost}, {"unaccounted", unaccounted}};
   }
 };
@@ -144,6 +144,7 @@ class Soak {
   std::string watchTake(double length_s, uint64_t* sets_before_kill);
   void endLives(const std::string& why);
   void fillDisk();
+  bool dropoutUnreported() const;
   Tally account(const std::string& dir, const std::string& ending, uint64_t sets_before_kill, json* out);
   double now() const { return clock_.seconds(); }
 
@@ -261,16 +262,21 @@ void Soak::endLives(const std::string& why) {
     }
 }
 
-// Fills the takes' filesystem but for 1 MB with a ballast file.
+// Fills the takes' filesystem to the last byte with a ballast file.
 void Soak::fillDisk() {
-  struct statvfs v {};
-  ::statvfs(takes_.c_str(), &v);
-  const uint64_t free_b = static_cast<uint64_t>(v.f_bavail) * v.f_frsize;
   std::FILE* f = std::fopen((takes_ + "/ballast").c_str(), "wb");
-  std::vector<char> block(1 << 20, 'x');
-  for (uint64_t w = 0; f && w + (2u << 20) < free_b; w += block.size()) std::fwrite(block.data(), 1, block.size(), f);
+  std::vector<char> block(1 << 16, 'x');
+  while (f && std::fwrite(block.data(), 1, block.size(), f) == block.size() && std::fflush(f) == 0) {
+  }
   if (f) std::fclose(f);
   filled_ = true;
+}
+
+// A camera lost and not yet reported: a kill of the daemon now would hide the report.
+bool Soak::dropoutUnreported() const {
+  for (const auto& [life, e] : take_lives_)
+    if (e.died_in_take && !e.reported_lost) return true;
+  return false;
 }
 
 // Runs the take until its length, a kill or the full disk ends it; returns how it ended.
@@ -293,7 +299,7 @@ std::string Soak::watchTake(double length_s, uint64_t* sets_before_kill) {
         ++dropouts_done_;
       }
     }
-    if (!kill_at_.empty() && kill_at_.front() <= now() && now() - start > 2) {
+    if (!kill_at_.empty() && kill_at_.front() <= now() && now() - start > 2 && !dropoutUnreported()) {
       kill_at_.erase(kill_at_.begin());
       *sets_before_kill = call({{"cmd", "status"}})["status"]["sets_written"].get<uint64_t>();
       endLives("kill");
@@ -302,7 +308,7 @@ std::string Soak::watchTake(double length_s, uint64_t* sets_before_kill) {
       ++kills_done_;
       return "kill";
     }
-    if (!filled_ && fill_at_ >= 0 && fill_at_ <= now() && now() - start > 2) {
+    if (!filled_ && fill_at_ >= 0 && fill_at_ <= now() && now() - start > 2 && !dropoutUnreported()) {
       fillDisk();
       json s2;
       for (int k = 0; k < 300; ++k) {
@@ -437,7 +443,6 @@ void Soak::take(int n) {
   const std::string ending = watchTake(std::uniform_real_distribution<>(4, 12)(rng_), &sets_before_kill);
   const std::string dir = takes_ + "/" + name;
   if (ending == "kill") {
-    std::string out;
     const std::string cmd = a_.capture_bin + " recover " + dir + " > " + a_.dir + "/recover.log 2>&1";
     if (std::system(cmd.c_str()) != 0) failures_.push_back(dir + ": recover failed: " + readFileText(a_.dir + "/recover.log"));
     spawnDaemon();

@@ -5,6 +5,7 @@
 // more than --max-growth-mb per simulated hour after the warm-up, a display frame is missed, or
 // a corrupt clip is not taken out. docs/reliability.md, "Soak runs".
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
