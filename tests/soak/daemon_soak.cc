@@ -172,11 +172,17 @@ void Soak::spawnCamera(int i) {
   c.life = lives_++;
   const std::string counter = a_.dir + "/life" + std::to_string(c.life) + ".count";
   const std::string self = fs::read_symlink("/proc/self/exe").string();
-  c.pid = ::fork();
-  if (c.pid == 0) {
-    ::execl(self.c_str(), "daemon_soak", "camera", std::to_string(i).c_str(), std::to_string(c.life).c_str(),
-            counter.c_str(), nullptr);
-    ::_exit(127);
+  // A camera whose address is not free yet (its predecessor's sockets) exits: start it again.
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    c.pid = ::fork();
+    if (c.pid == 0) {
+      ::execl(self.c_str(), "daemon_soak", "camera", std::to_string(i).c_str(), std::to_string(c.life).c_str(),
+              counter.c_str(), nullptr);
+      ::_exit(127);
+    }
+    sleepS(0.5);
+    if (::waitpid(c.pid, nullptr, WNOHANG) == 0) break;
+    std::printf("camera %d life %d exited at its start (its address not free yet): again\n", i, c.life);
   }
   for (int k = 0; k < 100 && (!fs::exists(counter) || fs::file_size(counter) < 8); ++k) sleepS(0.02);
   const int fd = ::open(counter.c_str(), O_RDWR);
@@ -430,7 +436,7 @@ void Soak::take(int n) {
   // Cameras due back come back before the next take, and the daemon must see them all.
   for (const auto& [when, i] : restarts_) sleepS(std::max(0.0, when - now()));
   restartDue(true);
-  if (!waitConnected(30)) failures_.push_back("take " + std::to_string(n) + ": not every camera connected within 30 s");
+  if (!waitConnected(60)) failures_.push_back("take " + std::to_string(n) + ": not every camera connected within 60 s");
   char name[16];
   std::snprintf(name, sizeof name, "t%03d", n);
   take_lives_.clear();

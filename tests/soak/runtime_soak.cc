@@ -108,8 +108,9 @@ void writeGraph(const std::string& dir, int nclips, uint32_t frames) {
   g.save(dir + "/graph.json");
 }
 
-// Corruption k: even k flips 64 bytes in the middle of the file in place; odd k swaps in (by
-// rename) a copy cut to half its size.
+// Corruption k, under the running playback: even k overwrites 64 bytes in the middle of the
+// file, odd k cuts the file to half its size (both in place: a file replaced by rename would
+// not reach readers that hold the old one open).
 void corruptClip(const std::string& path, int k) {
   const auto size = static_cast<long>(fs::file_size(path));
   if (k % 2 == 0) {
@@ -118,9 +119,7 @@ void corruptClip(const std::string& path, int k) {
     for (int i = 0; i < 64; ++i) f.put(static_cast<char>(0x5A ^ i));
     return;
   }
-  std::string bytes = readFileText(path);
-  bytes.resize(static_cast<size_t>(size / 2));
-  writeFileAtomic(path, bytes);
+  fs::resize_file(path, static_cast<uintmax_t>(size / 2));
 }
 
 struct Sample {
