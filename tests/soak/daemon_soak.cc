@@ -465,6 +465,17 @@ void Soak::take(int n) {
   if (ending == "full") fs::remove(takes_ + "/ballast");
   json tj;
   try {
+    if (ending == "full") {
+      try {
+        const TakeReader probe(dir);
+      } catch (const Error& e) {
+        // The full disk left the take unfinished on disk: note it, and recover what it holds.
+        failures_.push_back(dir + ": after the disk filled the take is not readable as aborted: " + e.what() +
+                            " (recovered for the count)");
+        const std::string cmd = a_.capture_bin + " recover " + dir + " > " + a_.dir + "/recover.log 2>&1";
+        if (std::system(cmd.c_str()) != 0) failures_.push_back(dir + ": recover failed: " + readFileText(a_.dir + "/recover.log"));
+      }
+    }
     total_.add(account(dir, ending, sets_before_kill, &tj));
   } catch (const Error& e) {
     failures_.push_back(dir + ": unreadable: " + e.what());
