@@ -76,7 +76,7 @@ fuzz-corpus: fuzz-build
 	ASAN_OPTIONS=detect_leaks=0 $(FUZZ_BUILD)/make_corpus . tests/fuzz/corpus
 
 # Soak runs (tests/soak, docs/reliability.md "Soak runs"), kept out of `make test`.
-# soak-runtime plays SOAK_HOURS simulated hours in random and then interactive mode;
+# soak-runtime plays SOAK_HOURS (over 1, the warm-up) simulated hours in random, then interactive mode;
 # soak-daemon runs SOAK_SECONDS with fake GigE cameras, kill -9s and a filesystem filling up.
 SOAK_HOURS ?= 24
 SOAK_SECONDS ?= 600

@@ -276,6 +276,7 @@ int main(int argc, char** argv) {
   try {
     if (a.mode != "random" && a.mode != "interactive") throw Error("--mode", "random or interactive, got '" + a.mode + "'");
     if (!(a.hours > 0) || a.clips < 2 || a.frames < 30) throw Error("arguments", "need --hours > 0, --clips >= 2, --frames >= 30");
+    if (!(a.hours > a.warmup_hours)) throw Error("--hours", "must exceed --warmup-hours (memory growth is judged after it)");
     spdlog::set_level(spdlog::level::warn);
     return run(a);
   } catch (const Error& e) {
