@@ -154,7 +154,7 @@ TEST(Segment, ThresholdMethodAndMorphology) {
 // differences right at the noise floor, where a shortcut in integers could disagree with it.
 TEST(Segment, ImageMaskIsThePixelTestEverywhere) {
   const int w = 256, h = 200;
-  Image plate = solid(w, h, 0, 0, 0), img = plate;
+  Image plate = solidImage(w, h, 0, 0, 0), img = plate;
   uint32_t state = 12345;
   auto next = [&] { return state = state * 1664525u + 1013904223u, state >> 24; };
   for (size_t i = 0; i < plate.data.size(); i += 3) {
