@@ -160,6 +160,7 @@ std::string framesPath(const std::string& dir, const std::string& cam) {
 }
 std::string walPath(const std::string& dir) { return (fs::path(dir) / "frames" / "index.wal").string(); }
 std::string takeJsonPath(const std::string& dir) { return (fs::path(dir) / "take.json").string(); }
+std::string takeJsonReservePath(const std::string& dir) { return (fs::path(dir) / ".take.json.reserve").string(); }
 std::string backgroundPath(const std::string& dir, const std::string& cam) {
   return (fs::path(dir) / "background" / (cam + ".png")).string();
 }

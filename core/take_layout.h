@@ -72,6 +72,10 @@ std::vector<WalEntry> readWal(const std::string& path, size_t cameras, bool stri
 std::string framesPath(const std::string& dir, const std::string& cam);
 std::string walPath(const std::string& dir);
 std::string takeJsonPath(const std::string& dir);
+// Space held while a take records so that finishing it can write take.json on a disk the frames
+// filled: removed just before take.json is written (by finish() or by recovery).
+std::string takeJsonReservePath(const std::string& dir);
+constexpr uint64_t kTakeJsonReserveBytes = 1 << 20;
 std::string backgroundPath(const std::string& dir, const std::string& cam);
 // A camera name is a file name: letters, digits, '_', '-', '.', under 64 bytes.
 bool validCameraName(const std::string& n);

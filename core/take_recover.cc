@@ -205,6 +205,8 @@ RecoverResult recoverTake(const std::string& dir) {
   for (const auto& c : info.cameras) cams.push_back(scanFrameFile(dir, c, &seen_codec, &result));
 
   const uint32_t frame_count = recoveredFrameCount(committedSets(wp, cams), cams);
+  std::error_code reserve_ec;  // the recorder's reserve for take.json: its space is for what follows
+  fs::remove(takeJsonReservePath(dir), reserve_ec);
   if (!have_info && !seen_codec.empty()) info.codec = seen_codec;
   // Rewrite the index atomically and take.json with the recounted numbers.
   writeFileAtomic(wp, rebuildIndex(frame_count, cams, &info));

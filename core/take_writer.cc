@@ -5,7 +5,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <condition_variable>
 #include <filesystem>
 #include <limits>
@@ -91,6 +93,29 @@ struct TakeWriter::Impl {
   }
 
   void writeInfo() { writeJsonAtomic(takeJsonPath(dir), infoToJson(info)); }
+
+  // Holds kTakeJsonReserveBytes on the take's disk (allocated, not sparse) for the final take.json.
+  void reserveTakeJsonSpace() {
+    const std::string path = takeJsonReservePath(dir);
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw Error(path, "cannot create: " + errnoText());
+    Fd f(fd);
+    int rc = ::posix_fallocate(fd, 0, static_cast<off_t>(kTakeJsonReserveBytes));
+    if (rc == EOPNOTSUPP || rc == EINVAL) {  // a file system without fallocate: write the bytes
+      const std::vector<uint8_t> zeros(kTakeJsonReserveBytes, 0);
+      rc = writeAll(fd, zeros.data(), zeros.size()) ? 0 : errno;
+    }
+    if (rc != 0) {
+      std::error_code ec;
+      fs::remove(path, ec);
+      throw Error(path, "cannot reserve " + std::to_string(kTakeJsonReserveBytes) +
+                            " bytes for take.json: " + std::strerror(rc));
+    }
+  }
+  void releaseTakeJsonSpace() {
+    std::error_code ec;
+    fs::remove(takeJsonReservePath(dir), ec);
+  }
 };
 
 TakeWriter::TakeWriter(const std::string& dir, const Rig& rig, const TakeInfo& info,
@@ -149,6 +174,7 @@ TakeWriter::TakeWriter(const std::string& dir, const Rig& rig, const TakeInfo& i
   // take.json with status "recording" names the cameras for recoverTake() after a crash; the
   // reader refuses it until finish() or recovery replaces it.
   m.writeInfo();
+  m.reserveTakeJsonSpace();
   m.syncAll();
   if (m.options.background_sync) m.sync_thread = std::thread([&m] { m.syncLoop(); });
 }
@@ -333,6 +359,7 @@ void TakeWriter::finish(const std::string& status, const std::string& error) {
   }
   m.info.status = st;
   m.info.error = err;
+  m.releaseTakeJsonSpace();
   m.writeInfo();
   m.finished = true;
   m.frame_fds.clear();

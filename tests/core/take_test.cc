@@ -1,6 +1,13 @@
 #include "core/take.h"
 
 #include <gtest/gtest.h>
+#include <sched.h>
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <filesystem>
 #include <fstream>
@@ -8,6 +15,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "core/take_layout.h"
 #include "tests/support/images.h"
 #include "tests/support/files.h"
 #include "tests/support/test_support.h"
@@ -336,4 +344,85 @@ TEST(Image, PixelFormatNamesAndBayerDemosaic) {
   EXPECT_GT(rgb.data[mid], 150);
   EXPECT_LT(rgb.data[mid + 1], 30);
   EXPECT_LT(rgb.data[mid + 2], 30);
+}
+
+namespace {
+
+// In a child process with its own mount namespace: a 2 MiB tmpfs at `mnt` holds a take; a
+// ballast file fills the disk after 5 sets, the next set fails, and finish("aborted") must still
+// write take.json there. Returns "" when all held, a message otherwise, "skip: ..." when the
+// namespace or the mount is not allowed here.
+std::string fullDiskTake(const std::string& mnt) {
+  if (::unshare(CLONE_NEWNS) != 0) return std::string("skip: unshare(CLONE_NEWNS): ") + std::strerror(errno);
+  if (::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0) return "skip: cannot make / private";
+  fs::create_directories(mnt);
+  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=2m") != 0)
+    return std::string("skip: cannot mount a tmpfs: ") + std::strerror(errno);
+  const Fixture f;
+  const std::string dir = mnt + "/take";
+  std::string failure;
+  {
+    TakeWriter w(dir, f.rig, f.info);
+    for (uint32_t s = 0; s < 5; ++s) w.writeSet(s, s / f.info.fps, f.set(s));
+    {
+      std::ofstream ballast(mnt + "/ballast", std::ios::binary);
+      const std::vector<char> block(4096, 'x');
+      while (ballast.write(block.data(), static_cast<std::streamsize>(block.size()))) {
+      }
+    }
+    try {
+      for (uint32_t s = 5; s < 1000; ++s) w.writeSet(s, s / f.info.fps, f.set(s));
+      return "the full disk never failed a set";
+    } catch (const Error& e) {
+      failure = e.what();
+    }
+    if (failure.find("No space left") == std::string::npos) return "the failure names no full disk: " + failure;
+    try {
+      w.finish("aborted", failure);
+    } catch (const Error& e) {
+      return std::string("finish on the full disk threw: ") + e.what();
+    }
+  }
+  if (fs::exists(mugen::take_detail::takeJsonReservePath(dir))) return "the reserve is still there";
+  try {
+    const TakeReader r(dir);
+    if (r.info().status != "aborted") return "take.json says " + r.info().status;
+    if (r.frameCount() < 5) return "only " + std::to_string(r.frameCount()) + " sets readable";
+    for (uint32_t s = 0; s < 5; ++s)
+      for (size_t c = 0; c < f.info.cameras.size(); ++c) {
+        const auto img = r.readImage(s, c);
+        if (!img || img->data != f.set(s)[c]->data) return "set " + std::to_string(s) + " differs";
+      }
+  } catch (const Error& e) {
+    return std::string("the aborted take does not read: ") + e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+// The frames fill the disk mid-take: the take still ends as aborted on that disk, and every set
+// written before stays readable without `recover` (the writer keeps space for take.json).
+TEST(Take, FullDiskEndsTheTakeAsAbortedAndKeepsWhatWasWritten) {
+  mugen::test::TempDir tmp;
+  const std::string msg_path = tmp.str("result.txt");
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::string msg;
+    try {
+      msg = fullDiskTake(tmp.str("mnt"));
+    } catch (const std::exception& e) {
+      msg = std::string("threw: ") + e.what();
+    }
+    std::ofstream(msg_path) << msg;
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "the child died, status " << status;
+  std::ifstream in(msg_path);
+  const std::string msg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (msg.rfind("skip: ", 0) == 0) GTEST_SKIP() << msg;
+  EXPECT_EQ(msg, "");
 }
