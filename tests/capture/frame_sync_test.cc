@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+
 using namespace mugen::capture;
 
 namespace {
@@ -16,6 +18,14 @@ CameraFrame frame(uint64_t id, double t, uint8_t tag) {
   return f;
 }
 uint8_t tagOf(const FrameSet& s, size_t c) { return s.frames[c]->image.data[0]; }
+
+// Two software-triggered cameras at 30 fps, tolerance 0.7 periods, patience 0.3 s.
+std::unique_ptr<FrameSync> twoTriggeredCameras(SyncMode mode) {
+  auto sync = std::make_unique<FrameSync>(2, mode, 30, 0.7 / 30, 0.3);
+  sync->expectCameraTriggers(0);
+  sync->expectCameraTriggers(1);
+  return sync;
+}
 }  // namespace
 
 TEST(FrameSync, HardwareOrderLeavesALostFrameOutInsteadOfShifting) {
@@ -100,9 +110,8 @@ TEST(FrameSync, SoftwareModeCountsFramesOutsideTheTolerance) {
 TEST(FrameSync, FramesBeforeACamerasFirstTriggerAreNotTheTakes) {
   const double p = 1.0 / 30;
   for (const SyncMode mode : {SyncMode::kSoftware, SyncMode::kHardware}) {
-    FrameSync sync(2, mode, 30, 0.7 * p, 0.3);
-    sync.expectCameraTriggers(0);
-    sync.expectCameraTriggers(1);
+    const auto sync_ptr = twoTriggeredCameras(mode);
+    FrameSync& sync = *sync_ptr;
     // Frames 40 answer the trigger before the take; they arrive before set 0's triggers.
     sync.push(0, frame(40, 10 - 0.02, 99));
     sync.push(1, frame(40, 10 - 0.01, 99));
@@ -130,9 +139,8 @@ TEST(FrameSync, FramesBeforeACamerasFirstTriggerAreNotTheTakes) {
 TEST(FrameSync, SkippedSoftwareTriggersLeaveTheirSetsAndKeepLaterFramesInPlace) {
   const double p = 1.0 / 30;
   for (const SyncMode mode : {SyncMode::kSoftware, SyncMode::kHardware}) {
-    FrameSync sync(2, mode, 30, 0.7 * p, 0.3);
-    sync.expectCameraTriggers(0);
-    sync.expectCameraTriggers(1);
+    const auto sync_ptr = twoTriggeredCameras(mode);
+    FrameSync& sync = *sync_ptr;
     uint64_t id1 = 7;
     // Camera 1 missed set 0 (the take's first tick) and sets 3 and 4.
     for (uint32_t k = 0; k < 8; ++k) {

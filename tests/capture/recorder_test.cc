@@ -345,13 +345,22 @@ TEST(Recorder, FullWriteQueueRecordsSetsAsMissingAndCountsTheFrames) {
   }
 }
 
+namespace {
+// Three cameras whose triggers pass through `gate`, started.
+std::unique_ptr<Recorder> gatedRecorder(const test::TempDir& tmp, TriggerGate* gate) {
+  auto rec = std::make_unique<Recorder>(triggeredStudio(tmp.str("takes"), 3), Rig{}, [gate](const StudioConfig& s, size_t i) {
+    return std::make_unique<TriggeredStub>(s.cameras[i].name, i, gate);
+  });
+  rec->start(true);
+  return rec;
+}
+}  // namespace
+
 TEST(Recorder, TakeBeginsAtTheFirstTickATriggerWasFiredForWhenTriggerThreadsStallAtTheStart) {
   test::TempDir tmp;
   TriggerGate gate;
-  Recorder rec(triggeredStudio(tmp.str("takes"), 3), Rig{}, [&](const StudioConfig& s, size_t i) {
-    return std::make_unique<TriggeredStub>(s.cameras[i].name, i, &gate);
-  });
-  rec.start(true);
+  const auto rec_ptr = gatedRecorder(tmp, &gate);
+  Recorder& rec = *rec_ptr;
   ASSERT_TRUE(rec.waitStreaming(5, 5));
   // Every trigger thread is held inside a trigger from before the take, and stays there past
   // the take's planned first ticks.
@@ -374,10 +383,8 @@ TEST(Recorder, TakeBeginsAtTheFirstTickATriggerWasFiredForWhenTriggerThreadsStal
 TEST(Recorder, CameraWhoseTriggerThreadStallsMidTakeKeepsItsLaterFramesInTheirSets) {
   test::TempDir tmp;
   TriggerGate gate;
-  Recorder rec(triggeredStudio(tmp.str("takes"), 3), Rig{}, [&](const StudioConfig& s, size_t i) {
-    return std::make_unique<TriggeredStub>(s.cameras[i].name, i, &gate);
-  });
-  rec.start(true);
+  const auto rec_ptr = gatedRecorder(tmp, &gate);
+  Recorder& rec = *rec_ptr;
   ASSERT_TRUE(rec.waitStreaming(5, 5));
   rec.startTake(tmp.str("take"), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
