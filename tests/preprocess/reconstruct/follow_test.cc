@@ -127,13 +127,15 @@ TEST(Follow, StoppedFollowerReportsHowFarItGotAndWritesNoClip) {
   const BallTake scene;
   ReconstructConfig config;
   config.carve.voxel_size = 0.02;
-  std::atomic<bool> stop{false}, recorded{false};
+  // The take stays "recording" until the follower has returned (stop alone would also let the
+  // recorder finish the take while the follower still looks at it).
+  std::atomic<bool> stop{false}, recorded{false}, followed{false};
   std::thread recorder([&] {
     TakeWriter w(dir.str("take"), scene.rig, scene.info());
     for (size_t c = 0; c < scene.plates.size(); ++c) w.writeBackground(c, scene.plates[c]);
     for (int f = 0; f < 4; ++f) w.writeSet(static_cast<uint32_t>(f), f / 10.0, scene.set(f));
     recorded = true;
-    while (!stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // still recording
+    while (!followed) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // still recording
     w.finish();
   });
   std::thread stopper([&] {
@@ -149,11 +151,12 @@ TEST(Follow, StoppedFollowerReportsHowFarItGotAndWritesNoClip) {
   try {
     r = followTake(options(dir.str("take"), dir.str("out.clip")), config, nullptr, fo);
   } catch (...) {
-    stop = true;
+    stop = followed = true;
     stopper.join();
     recorder.join();
     throw;
   }
+  followed = true;
   stopper.join();
   recorder.join();
   const auto& f = r["follow"];
