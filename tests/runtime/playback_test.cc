@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/gl/context.h"
 #include "tests/support/egl_test.h"
+#include "tests/support/loop_graph.h"
 #include "tests/support/test_support.h"
 
 namespace mugen::runtime {
@@ -34,38 +35,19 @@ Mesh box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, Rgb color) {
 // linking them in a ring with self loops; returns the graph folder.
 std::string writeGraph(const test::TempDir& dir, int nclips, uint32_t frames,
                        const Mesh* fixed_mesh = nullptr) {
-  MotionGraph g;
-  for (int c = 0; c < nclips; ++c) {
-    const std::string name = "motion" + std::to_string(c);
-    ClipWriter w(dir.str(name + ".clip"), name, 30);
-    for (uint32_t f = 0; f < frames; ++f) {
-      ClipFrame cf;
-      const float sway = 0.05f * std::sin(0.2f * f + c);
-      cf.mesh = fixed_mesh ? *fixed_mesh
-                           : box({-0.2f + sway, -0.15f, 0}, {0.2f + sway, 0.15f, 1.7f},
-                                 Rgb{static_cast<uint8_t>(200 - 40 * c), 120, 60});
-      cf.source_frame = f;
-      cf.timestamp = f / 30.0;
-      w.append(cf);
-    }
-    w.finish();
-    g.clips.push_back({name, name + ".clip", frames, 30});
-  }
-  for (int c = 0; c < nclips; ++c) {
-    Transition self;
-    self.from_clip = c;
-    self.from_frame = frames - 5;
-    self.to_clip = c;
-    self.to_frame = 2;
-    g.transitions.push_back(self);
-    g.loops.push_back({c, static_cast<int>(g.transitions.size() - 1)});
+  const auto mesh = [&](uint32_t f, int c) {
+    const float sway = 0.05f * std::sin(0.2f * f + c);
+    return fixed_mesh ? *fixed_mesh
+                      : box({-0.2f + sway, -0.15f, 0}, {0.2f + sway, 0.15f, 1.7f},
+                            Rgb{static_cast<uint8_t>(200 - 40 * c), 120, 60});
+  };
+  test::writeLoopGraph(dir.str(), nclips, frames, mesh, [&](MotionGraph& g, const Transition& self) {
     Transition next = self;
     next.from_frame = frames / 2;
-    next.to_clip = (c + 1) % nclips;
+    next.to_clip = (self.from_clip + 1) % nclips;
     next.to_frame = 3;
     g.transitions.push_back(next);
-  }
-  g.save(dir.str("graph.json"));
+  });
   return dir.str();
 }
 

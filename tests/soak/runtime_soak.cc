@@ -25,6 +25,7 @@
 #include "core/graph.h"
 #include "core/report.h"
 #include "runtime/playback.h"
+#include "tests/support/loop_graph.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -75,37 +76,15 @@ Mesh performer(uint32_t f, int clip) {
 // Clips of `frames` frames linked in a ring, each with a loop and a way to the next and the one
 // after (cuts: no transition clip files).
 void writeGraph(const std::string& dir, int nclips, uint32_t frames) {
-  MotionGraph g;
-  for (int c = 0; c < nclips; ++c) {
-    const std::string name = "motion" + std::to_string(c);
-    ClipWriter w(dir + "/" + name + ".clip", name, 30);
-    for (uint32_t f = 0; f < frames; ++f) {
-      ClipFrame cf;
-      cf.mesh = performer(f, c);
-      cf.source_frame = f;
-      cf.timestamp = f / 30.0;
-      w.append(cf);
-    }
-    w.finish();
-    g.clips.push_back({name, name + ".clip", frames, 30});
-  }
-  for (int c = 0; c < nclips; ++c) {
-    Transition self;
-    self.from_clip = c;
-    self.from_frame = frames - 5;
-    self.to_clip = c;
-    self.to_frame = 2;
-    g.transitions.push_back(self);
-    g.loops.push_back({c, static_cast<int>(g.transitions.size() - 1)});
+  test::writeLoopGraph(dir, nclips, frames, performer, [&](MotionGraph& g, const Transition& self) {
     for (int step = 1; step <= 2; ++step) {
       Transition t = self;
       t.from_frame = frames * static_cast<uint32_t>(step) / 3;
-      t.to_clip = (c + step) % nclips;
+      t.to_clip = (self.from_clip + step) % nclips;
       t.to_frame = 3;
       g.transitions.push_back(t);
     }
-  }
-  g.save(dir + "/graph.json");
+  });
 }
 
 // Corruption k, under the running playback: even k overwrites 64 bytes in the middle of the
